@@ -1,0 +1,2 @@
+//! The `scara` command.
+fn main() {}
