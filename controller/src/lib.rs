@@ -1,1 +1,52 @@
-//! TODO
+//! The controller of the SCARA arm: the hierarchical sliding-mode control of the paper
+//! ("Design of a Fuzzy–Sliding Mode Controller for a SCARA Robot to Reduce Chattering") and a
+//! PD + feed-forward baseline, as a pure, deterministic step function.
+//!
+//! Every tick [`Controller::step`] turns a [`JointReference`] (θd, θ̇d, θ̈d) and a [`JointState`]
+//! (θ, θ̇) into a [`ControlOutput`]: the joint voltages, clamped to `u_limit_v`, with the error,
+//! the switching line `s` (Eq. 3), the distance `d` to it (Eq. 10) and the [`Region`] each axis is
+//! in. Three laws, chosen by [`Law`]:
+//!
+//! - **`smc-two-dead-zones`**, the paper's reference: Eq. 4 with the disturbance term ψf reduced
+//!   in two nested dead zones around the switching line ([`dead_zones`]).
+//! - **`fsmc`**, the paper's proposal: Eq. 11, where ψf is replaced inside the fuzzy dead zone by
+//!   the output of a fuzzy inference ([`fuzzy`], Table 1, Eqs. 12-13) on `s` and its per-sample
+//!   change ([`fsmc`]).
+//! - **`pd`**: PD plus inverse-model feed-forward on the identified linear model ([`pd`]).
+//!
+//! Both sliding laws run the hybrid hierarchy of Section 2.1 ([`hierarchy`]): axis 1 slides from
+//! the start, axis 2 runs proportional control until axis 1 nears its switching line.
+//! [`existence`] evaluates the sliding-mode existence conditions (Eqs. 5-9) for a configuration.
+//!
+//! All parameters, the fuzzy rule base included, come from the `[controller]` section of the
+//! configuration ([`ControllerConfig`]), validated once at construction.
+//!
+//! This crate must never depend on hardware, IPC, the bus, clocks (`std::time`), threads, files or
+//! printing: it sees only joint references and joint states, so the simulated arm and the real
+//! drive are indistinguishable to it. The step and the fuzzy inference allocate nothing.
+
+pub mod config;
+pub mod controller;
+pub mod dead_zones;
+pub mod disturbance;
+pub mod existence;
+pub mod fsmc;
+pub mod fuzzy;
+pub mod hierarchy;
+pub mod joint;
+pub mod pd;
+pub mod region;
+pub mod switching_gains;
+pub mod switching_line;
+
+pub use config::{
+    AxisConfig, ControllerConfig, DeadZonesConfig, FuzzyScalingConfig, HierarchyConfig,
+    IdentifiedModel, Law, PdConfig, SlidingConfig,
+};
+pub use controller::{ControlOutput, Controller};
+pub use fuzzy::{FuzzyEngine, RuleBaseConfig};
+pub use joint::{JointReference, JointState};
+pub use region::Region;
+
+#[cfg(test)]
+pub(crate) mod test_support;

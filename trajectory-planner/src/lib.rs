@@ -1,1 +1,33 @@
-//! TODO
+//! Trajectory planner: the paper's continuous-path reference (Fig. 5) for the two SCARA axes.
+//!
+//! A straight line in the x-y plane ([`PlannerConfig`], section `[planner]`), time-scaled by a
+//! quintic or trapezoidal profile ([`TimeScaling`]), taken through the arm's inverse kinematics
+//! ([`ScaraKinematics`], section `[arm]`) to joint references θd, θ̇d, θ̈d, the rates from the
+//! Jacobian and its derivative (analytic, no finite differences). [`LinePlan`] evaluates it at
+//! any time; [`ContinuousPathPlan`] precomputes one sample per tick for the real-time loop.
+//! Paths that leave the workspace or near a singularity are refused when the plan is built
+//! ([`PlanError`]), never discovered mid-run.
+//!
+//! A pure core: it must never depend on IPC, the clock, threads, files or the network, nor on any
+//! other crate of the stack but `config-rules`. Time comes in as a number (`t_s`, a tick index).
+
+mod config;
+mod error;
+mod kinematics;
+mod line_path;
+mod plan;
+mod reference;
+mod time_scaling;
+mod workspace;
+
+#[cfg(test)]
+mod test_support;
+
+pub use config::{ArmConfig, DEFAULT_ACCEL_FRACTION, PlannerConfig};
+pub use error::PlanError;
+pub use kinematics::{Elbow, MIN_ABS_SIN_Q2, ScaraKinematics};
+pub use line_path::{LinePlan, reference_at};
+pub use plan::{ContinuousPathPlan, MAX_SAMPLES};
+pub use reference::JointReference;
+pub use time_scaling::{PathProgress, Profile, TimeScaling};
+pub use workspace::{check_segment, nearest_point_to_base};

@@ -1,0 +1,163 @@
+//! `Controller::step` and `FuzzyEngine::infer` allocate nothing (real-time discipline).
+//!
+//! A counting global allocator counts allocations made on the current thread only, so tests
+//! running in parallel on other threads cannot disturb the count.
+
+// A `GlobalAlloc` cannot be written without `unsafe`; it only forwards to the system allocator.
+#![allow(unsafe_code)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use controller::{
+    Controller, ControllerConfig, FuzzyEngine, JointReference, JointState, Law, Region,
+};
+use nalgebra::Vector2;
+
+struct CountingAllocator;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count_one() {
+    // `try_with`: the thread-local may already be gone while the thread shuts down.
+    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+}
+
+// SAFETY: every call forwards to `System` with the caller's arguments unchanged.
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count_one();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        count_one();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count_one();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAllocator = CountingAllocator;
+
+/// Allocations made on this thread while `f` runs.
+fn allocations_during(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.with(Cell::get);
+    f();
+    ALLOCATIONS.with(Cell::get) - before
+}
+
+fn paper_config(law: Law) -> ControllerConfig {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/paper-common.toml");
+    let text = std::fs::read_to_string(path).expect("configs/paper-common.toml is readable");
+    let mut doc: toml::Table = text.parse().expect("valid TOML");
+    let mut controller = doc.remove("controller").expect("a [controller] section");
+    controller
+        .as_table_mut()
+        .expect("[controller] is a table")
+        .insert("law".into(), law.name().into());
+    controller
+        .try_into()
+        .expect("the [controller] tree deserializes")
+}
+
+/// Ticks that visit every region of every law: far from the line, in each dead zone, and back.
+fn ticks() -> Vec<(JointReference, JointState)> {
+    let s1 = [
+        0.4, 0.2, 0.03, 0.02, 0.01, 0.001, 0.0, -0.001, -0.01, -0.02, -0.1, -0.6, 0.3,
+    ];
+    s1.iter()
+        .flat_map(|&s| {
+            [0.0, 0.5].map(|qd_d| {
+                let r = JointReference {
+                    q_rad: Vector2::new(-0.8, 1.75),
+                    qd_rad_s: Vector2::new(qd_d, -qd_d),
+                    qdd_rad_s2: Vector2::new(0.3, -0.3),
+                };
+                // e = 0, ė = s on both axes.
+                let x = JointState {
+                    q_rad: r.q_rad,
+                    qd_rad_s: r.qd_rad_s + Vector2::new(s, s),
+                };
+                (r, x)
+            })
+        })
+        .collect()
+}
+
+#[test]
+fn step_allocates_nothing_under_any_law() {
+    let ticks = ticks();
+    for law in Law::ALL {
+        let mut controller = Controller::new(&paper_config(law)).expect("valid config");
+        let mut regions = Vec::with_capacity(2 * ticks.len());
+        // Room for every output up front: the vector must not grow inside the count.
+        let mut outputs = Vec::with_capacity(2 * ticks.len());
+        let n = allocations_during(|| {
+            for (r, x) in &ticks {
+                outputs.push(controller.step(r, x));
+            }
+            controller.reset();
+            for (r, x) in &ticks {
+                outputs.push(controller.step(r, x));
+            }
+        });
+        for out in &outputs {
+            regions.extend(out.region);
+        }
+        assert_eq!(n, 0, "{law}: Controller::step allocated {n} times");
+        // The ticks did exercise the law's regions (else the count proves little).
+        let expected: &[Region] = match law {
+            Law::Fsmc => &[Region::Fuzzy, Region::Outside, Region::Proportional],
+            Law::SmcTwoDeadZones => &[
+                Region::DeadZone1,
+                Region::DeadZone2,
+                Region::Outside,
+                Region::Proportional,
+            ],
+            Law::Pd => &[Region::Pd],
+        };
+        for region in expected {
+            assert!(regions.contains(region), "{law}: never in {region}");
+        }
+    }
+}
+
+#[test]
+fn infer_allocates_nothing() {
+    let engine = FuzzyEngine::from_config(&paper_config(Law::Fsmc).fuzzy_rule_base)
+        .expect("valid rule base");
+    let mut sum = 0.0;
+    let n = allocations_during(|| {
+        for a in -12..=12 {
+            for b in -12..=12 {
+                sum += engine.infer(&[a as f64 / 10.0, b as f64 / 10.0]);
+            }
+        }
+    });
+    assert_eq!(n, 0, "FuzzyEngine::infer allocated {n} times");
+    assert!(sum.is_finite());
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    // Guards the guard: a counter that never counts would pass the tests above.
+    let n = allocations_during(|| {
+        std::hint::black_box(vec![1u8; 16]);
+    });
+    assert!(n >= 1);
+}

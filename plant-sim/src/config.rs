@@ -1,0 +1,283 @@
+//! `[plant.sim]` and `[plant.sim.non_ideal]`: the simulated arm's configuration and its rules.
+
+use config_rules::{InvalidKey, Rule, count_in_range, each, non_negative, positive};
+use serde::{Deserialize, Serialize};
+
+/// Largest accepted `non_ideal.extra_delay_ticks`: the delay line is a fixed array of this many
+/// slots, so `advance` never allocates. 100 ticks is 100 ms at 1 kHz, far beyond any drive.
+pub const MAX_EXTRA_DELAY_TICKS: u32 = 100;
+
+/// Largest accepted `substeps`: bounds the per-tick cost of [`crate::ScaraPlant::advance`].
+pub const MAX_SUBSTEPS: u32 = 1000;
+
+/// `[plant.sim]`: the nonlinear two-link arm in the horizontal plane (`design/model.md`, "Plant").
+///
+/// Link lengths are not here: they belong to `[arm]` and are passed to
+/// [`crate::DynamicParameters::from_config`] and [`crate::ScaraPlant::new`] as an argument.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimConfig {
+    /// Masses of link 1 and link 2 as uniform rods (Table 2: 15.07, 8.99 kg). Positive.
+    pub link_masses_kg: [f64; 2],
+    /// λ, scaling the rigid-body terms so that diag M matches Table 4's J at mid-path. Positive.
+    pub inertia_scale: f64,
+    /// Rotor inertias Jr added to the diagonal of M. Not negative.
+    pub rotor_inertia_kg_m2: [f64; 2],
+    /// Viscous damping B (Table 4). Not negative.
+    pub damping_kg_m2_s: [f64; 2],
+    /// Actuator gain k: torque per volt (implied by Table 5). Positive.
+    pub gain_nm_per_v: [f64; 2],
+    /// Coulomb friction level Fc. Not negative.
+    pub coulomb_nm: [f64; 2],
+    /// v_s in `Fc tanh(q̇ / v_s)`: the velocity over which Coulomb friction turns on. Positive.
+    pub coulomb_smoothing_rad_s: f64,
+    /// Input saturation: the applied voltage is clamped to ±`u_max_v`. Positive.
+    pub u_max_v: f64,
+    /// RK4 substeps per tick, in [1, [`MAX_SUBSTEPS`]].
+    pub substeps: u32,
+    /// Point mass at the tip of link 2. Not negative.
+    pub payload_kg: f64,
+    /// The non-ideal effects; all off when the table is absent.
+    #[serde(default)]
+    pub non_ideal: NonIdealConfig,
+}
+
+/// `[plant.sim.non_ideal]`: what makes a real arm differ from the model. Every key defaults to
+/// "off" (zero), and so does a missing table; the noise seed defaults to 0.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NonIdealConfig {
+    /// Encoder resolution. 0: exact angles and true velocity; otherwise angles are rounded to the
+    /// grid of 2π / counts and velocity is the backward difference of the rounded angles.
+    pub encoder_counts_per_rev: u32,
+    /// Time constant of a first-order lag between the saturated command and the applied voltage.
+    /// 0: none. Not negative.
+    pub actuator_lag_s: f64,
+    /// Standard deviation of Gaussian noise added to each measured angle. 0: none. Not negative.
+    pub noise_q_rad: f64,
+    /// Standard deviation of Gaussian noise added to each measured velocity. 0: none. Not negative.
+    pub noise_qd_rad_s: f64,
+    /// Seed of the noise generator: the same seed gives the same noisy run.
+    pub noise_seed: u64,
+    /// Transport delay of the command on top of the loop's one tick, in [0,
+    /// [`MAX_EXTRA_DELAY_TICKS`]].
+    pub extra_delay_ticks: u32,
+}
+
+impl SimConfig {
+    /// Checks every value; keys are relative to `[plant.sim]` (`non_ideal.actuator_lag_s`).
+    pub fn validate(&self) -> Result<(), InvalidKey> {
+        each("link_masses_kg", &self.link_masses_kg, positive)?;
+        positive("inertia_scale", self.inertia_scale)?;
+        each(
+            "rotor_inertia_kg_m2",
+            &self.rotor_inertia_kg_m2,
+            non_negative,
+        )?;
+        each("damping_kg_m2_s", &self.damping_kg_m2_s, non_negative)?;
+        each("gain_nm_per_v", &self.gain_nm_per_v, positive)?;
+        each("coulomb_nm", &self.coulomb_nm, non_negative)?;
+        positive("coulomb_smoothing_rad_s", self.coulomb_smoothing_rad_s)?;
+        positive("u_max_v", self.u_max_v)?;
+        count_in_range("substeps", self.substeps, 1, MAX_SUBSTEPS)?;
+        non_negative("payload_kg", self.payload_kg)?;
+        self.non_ideal.validate().map_err(|e| e.within("non_ideal"))
+    }
+}
+
+impl NonIdealConfig {
+    /// Checks every value; keys are relative to `[plant.sim.non_ideal]`.
+    pub fn validate(&self) -> Rule {
+        // Any count is a valid grid; 0 means off.
+        non_negative("actuator_lag_s", self.actuator_lag_s)?;
+        non_negative("noise_q_rad", self.noise_q_rad)?;
+        non_negative("noise_qd_rad_s", self.noise_qd_rad_s)?;
+        count_in_range(
+            "extra_delay_ticks",
+            self.extra_delay_ticks,
+            0,
+            MAX_EXTRA_DELAY_TICKS,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_support::paper_config;
+
+    #[test]
+    fn paper_common_plant_sim_table_deserializes() {
+        let cfg = paper_config();
+        assert_eq!(cfg.link_masses_kg, [15.07, 8.99]);
+        assert_eq!(cfg.inertia_scale, 0.116765);
+        assert_eq!(cfg.rotor_inertia_kg_m2, [0.0, 0.030128]);
+        assert_eq!(cfg.damping_kg_m2_s, [1.2703, 0.7864]);
+        assert_eq!(cfg.gain_nm_per_v, [4.776, 1.2705]);
+        assert_eq!(cfg.coulomb_nm, [0.20, 0.05]);
+        assert_eq!(cfg.coulomb_smoothing_rad_s, 0.01);
+        assert_eq!(cfg.u_max_v, 10.0);
+        assert_eq!(cfg.substeps, 10);
+        assert_eq!(cfg.payload_kg, 0.0);
+        // The paper configs switch every non-ideal effect off; only the seed is set.
+        assert_eq!(
+            cfg.non_ideal,
+            NonIdealConfig {
+                noise_seed: 1,
+                ..NonIdealConfig::default()
+            }
+        );
+        assert_eq!(cfg.validate(), Ok(()));
+    }
+
+    fn paper_toml_without_non_ideal() -> String {
+        r#"
+            link_masses_kg = [15.07, 8.99]
+            inertia_scale = 0.116765
+            rotor_inertia_kg_m2 = [0.0, 0.030128]
+            damping_kg_m2_s = [1.2703, 0.7864]
+            gain_nm_per_v = [4.776, 1.2705]
+            coulomb_nm = [0.20, 0.05]
+            coulomb_smoothing_rad_s = 0.01
+            u_max_v = 10.0
+            substeps = 10
+            payload_kg = 0.0
+        "#
+        .to_owned()
+    }
+
+    #[test]
+    fn missing_non_ideal_table_means_all_off() {
+        let cfg: SimConfig = toml::from_str(&paper_toml_without_non_ideal()).unwrap();
+        assert_eq!(cfg.non_ideal, NonIdealConfig::default());
+        assert_eq!(cfg.non_ideal.encoder_counts_per_rev, 0);
+        assert_eq!(cfg.non_ideal.actuator_lag_s, 0.0);
+        assert_eq!(cfg.non_ideal.noise_q_rad, 0.0);
+        assert_eq!(cfg.non_ideal.noise_qd_rad_s, 0.0);
+        assert_eq!(cfg.non_ideal.extra_delay_ticks, 0);
+    }
+
+    #[test]
+    fn partial_non_ideal_table_defaults_the_rest() {
+        let text = paper_toml_without_non_ideal() + "[non_ideal]\nactuator_lag_s = 0.002\n";
+        let cfg: SimConfig = toml::from_str(&text).unwrap();
+        assert_eq!(
+            cfg.non_ideal,
+            NonIdealConfig {
+                actuator_lag_s: 0.002,
+                ..NonIdealConfig::default()
+            }
+        );
+    }
+
+    #[test]
+    fn unknown_keys_are_rejected() {
+        let typo = paper_toml_without_non_ideal() + "substep = 5\n";
+        let err = toml::from_str::<SimConfig>(&typo).unwrap_err();
+        assert!(err.to_string().contains("substep"), "{err}");
+        let typo = paper_toml_without_non_ideal() + "[non_ideal]\nnoise_q = 0.1\n";
+        let err = toml::from_str::<SimConfig>(&typo).unwrap_err();
+        assert!(err.to_string().contains("noise_q"), "{err}");
+    }
+
+    #[test]
+    fn missing_required_key_is_rejected() {
+        let text = paper_toml_without_non_ideal().replace("u_max_v = 10.0", "");
+        let err = toml::from_str::<SimConfig>(&text).unwrap_err();
+        assert!(err.to_string().contains("u_max_v"), "{err}");
+    }
+
+    /// Applies `edit` to the paper config and returns the key validation names.
+    fn rejected_key(edit: impl FnOnce(&mut SimConfig)) -> String {
+        let mut cfg = paper_config();
+        edit(&mut cfg);
+        cfg.validate().unwrap_err().key
+    }
+
+    #[test]
+    fn validation_names_the_bad_key() {
+        assert_eq!(
+            rejected_key(|c| c.link_masses_kg[1] = -8.99),
+            "link_masses_kg[1]"
+        );
+        assert_eq!(
+            rejected_key(|c| c.link_masses_kg[0] = 0.0),
+            "link_masses_kg[0]"
+        );
+        assert_eq!(
+            rejected_key(|c| c.inertia_scale = f64::NAN),
+            "inertia_scale"
+        );
+        assert_eq!(
+            rejected_key(|c| c.rotor_inertia_kg_m2[1] = -1e-6),
+            "rotor_inertia_kg_m2[1]"
+        );
+        assert_eq!(
+            rejected_key(|c| c.damping_kg_m2_s[0] = -1.0),
+            "damping_kg_m2_s[0]"
+        );
+        assert_eq!(
+            rejected_key(|c| c.gain_nm_per_v[1] = 0.0),
+            "gain_nm_per_v[1]"
+        );
+        assert_eq!(rejected_key(|c| c.coulomb_nm[0] = -0.2), "coulomb_nm[0]");
+        assert_eq!(
+            rejected_key(|c| c.coulomb_smoothing_rad_s = 0.0),
+            "coulomb_smoothing_rad_s"
+        );
+        assert_eq!(rejected_key(|c| c.u_max_v = -10.0), "u_max_v");
+        assert_eq!(rejected_key(|c| c.u_max_v = f64::INFINITY), "u_max_v");
+        assert_eq!(rejected_key(|c| c.substeps = 0), "substeps");
+        assert_eq!(rejected_key(|c| c.substeps = MAX_SUBSTEPS + 1), "substeps");
+        assert_eq!(rejected_key(|c| c.payload_kg = -4.0), "payload_kg");
+        assert_eq!(
+            rejected_key(|c| c.non_ideal.actuator_lag_s = -0.001),
+            "non_ideal.actuator_lag_s"
+        );
+        assert_eq!(
+            rejected_key(|c| c.non_ideal.actuator_lag_s = f64::INFINITY),
+            "non_ideal.actuator_lag_s"
+        );
+        assert_eq!(
+            rejected_key(|c| c.non_ideal.noise_q_rad = -1e-3),
+            "non_ideal.noise_q_rad"
+        );
+        assert_eq!(
+            rejected_key(|c| c.non_ideal.noise_qd_rad_s = f64::NAN),
+            "non_ideal.noise_qd_rad_s"
+        );
+        assert_eq!(
+            rejected_key(|c| c.non_ideal.extra_delay_ticks = MAX_EXTRA_DELAY_TICKS + 1),
+            "non_ideal.extra_delay_ticks"
+        );
+    }
+
+    #[test]
+    fn validation_states_the_rule_and_the_value() {
+        let mut cfg = paper_config();
+        cfg.non_ideal.extra_delay_ticks = 500;
+        let err = cfg.validate().unwrap_err();
+        assert!(err.rule.contains("500"), "{err}");
+        assert!(
+            err.rule.contains(&MAX_EXTRA_DELAY_TICKS.to_string()),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn validation_accepts_the_limits() {
+        let mut cfg = paper_config();
+        cfg.substeps = 1;
+        cfg.damping_kg_m2_s = [0.0, 0.0];
+        cfg.coulomb_nm = [0.0, 0.0];
+        cfg.non_ideal = NonIdealConfig {
+            encoder_counts_per_rev: 4096,
+            actuator_lag_s: 0.002,
+            noise_q_rad: 1e-4,
+            noise_qd_rad_s: 1e-2,
+            noise_seed: u64::MAX,
+            extra_delay_ticks: MAX_EXTRA_DELAY_TICKS,
+        };
+        assert_eq!(cfg.validate(), Ok(()));
+    }
+}

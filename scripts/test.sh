@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# The project's test command: set up the machine, then formatting, lints and every test.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+./scripts/setup.sh
+cargo fmt --all -- --check
+cargo clippy --workspace --all-targets --release -- -D warnings
+cargo test --workspace --release

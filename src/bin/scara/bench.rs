@@ -1,0 +1,239 @@
+//! `scara bench offline`: how fast the offline composition runs, as a multiple of real time, and
+//! what one controller step and one fuzzy inference cost — each against a baseline measured in the
+//! same run.
+
+use std::hint::black_box;
+use std::path::Path;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use clap::{Args, Subcommand};
+
+use controller::{Controller, FuzzyEngine};
+use scara::config::{self, EMBEDDED_FILES, Overrides, Source};
+use scara::offline::{self, OfflineSet};
+
+/// Subcommands of `scara bench`.
+#[derive(Subcommand)]
+pub enum BenchCommand {
+    /// The offline run, the controller step per law and the fuzzy inference.
+    Offline(OfflineArgs),
+}
+
+/// Arguments of `scara bench offline`.
+#[derive(Args)]
+pub struct OfflineArgs {
+    /// Repetitions of each measurement.
+    #[arg(long, default_value_t = 30)]
+    runs: usize,
+    /// Exit non-zero when the fuzzy-SMC run is less than this many times faster than real time.
+    #[arg(long, default_value_t = 300.0)]
+    min_realtime_factor: f64,
+}
+
+const LAWS: [&str; 3] = [
+    "configs/fsmc.toml",
+    "configs/smc-two-dead-zones.toml",
+    "configs/pd.toml",
+];
+
+struct Percentiles {
+    p50: Duration,
+    p90: Duration,
+    max: Duration,
+}
+
+fn percentiles(mut samples: Vec<Duration>) -> Percentiles {
+    samples.sort();
+    let at = |q: f64| samples[((samples.len() - 1) as f64 * q).round() as usize];
+    Percentiles {
+        p50: at(0.5),
+        p90: at(0.9),
+        max: at(1.0),
+    }
+}
+
+fn time<T>(runs: usize, mut f: impl FnMut() -> T) -> Percentiles {
+    let samples = (0..runs.max(1))
+        .map(|_| {
+            let start = Instant::now();
+            black_box(f());
+            start.elapsed()
+        })
+        .collect();
+    percentiles(samples)
+}
+
+fn ns_per(d: Duration, n: usize) -> f64 {
+    d.as_nanos() as f64 / n as f64
+}
+
+pub fn run(cmd: &BenchCommand) -> anyhow::Result<ExitCode> {
+    let BenchCommand::Offline(a) = cmd;
+    let mut fsmc_factor = f64::INFINITY;
+    println!(
+        "offline run (build + run + metrics), {} repetitions each",
+        a.runs
+    );
+    println!(
+        "  {:<22} {:>9} {:>9} {:>9} {:>11} {:>11}",
+        "case", "p50 ms", "p90 ms", "max ms", "×RT (p50)", "×RT (max)"
+    );
+    for path in LAWS {
+        let loaded = config::load_from(
+            Path::new(path),
+            Source::Embedded(EMBEDDED_FILES),
+            &Overrides::default(),
+        )?;
+        let cfg = &loaded.config;
+        let ticks = OfflineSet::new(cfg)?.plan.len();
+        let simulated_s = ticks as f64 * cfg.system.tick_period_s;
+        let full = time(a.runs, || offline::simulate(cfg).map(|r| r.metrics));
+        // Baseline in the same run: the plant alone over the same ticks, no controller or metrics.
+        let plant_only = time(a.runs, || {
+            let mut plant = OfflineSet::new(cfg).map(|s| s.plant);
+            if let Ok(p) = plant.as_mut() {
+                for _ in 0..ticks {
+                    p.advance(black_box(nalgebra::Vector2::zeros()));
+                }
+            }
+            plant.map(|p| p.q_rad())
+        });
+        let factor = |d: Duration| simulated_s / d.as_secs_f64();
+        let name = Path::new(path)
+            .file_stem()
+            .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+        for (label, p) in [
+            (name.clone(), &full),
+            (format!("  plant only ({name})"), &plant_only),
+        ] {
+            println!(
+                "  {:<22} {:>9.3} {:>9.3} {:>9.3} {:>11.0} {:>11.0}",
+                label,
+                p.p50.as_secs_f64() * 1e3,
+                p.p90.as_secs_f64() * 1e3,
+                p.max.as_secs_f64() * 1e3,
+                factor(p.p50),
+                factor(p.max)
+            );
+        }
+        if path.ends_with("fsmc.toml") {
+            fsmc_factor = factor(full.p50);
+        }
+    }
+
+    // Controller step per law: replay the fuzzy-SMC run's references and states through each law.
+    let loaded = config::load_embedded_default(&Overrides::default())?;
+    let run = offline::simulate(&loaded.config)?;
+    let inputs: Vec<(controller::JointReference, controller::JointState)> = run
+        .trace
+        .records
+        .iter()
+        .map(|r| {
+            let v = |a: [f64; 2]| nalgebra::Vector2::new(a[0], a[1]);
+            (
+                controller::JointReference {
+                    q_rad: v(r.q_ref_rad),
+                    qd_rad_s: v(r.qd_ref_rad_s),
+                    qdd_rad_s2: v(r.qdd_ref_rad_s2),
+                },
+                controller::JointState {
+                    q_rad: v(r.q_rad),
+                    qd_rad_s: v(r.qd_rad_s),
+                },
+            )
+        })
+        .collect();
+    let n = inputs.len();
+    println!(
+        "\ncontroller step over the {n} ticks of the fuzzy-SMC run, {} repetitions",
+        a.runs
+    );
+    println!(
+        "  {:<32} {:>10} {:>10} {:>10}",
+        "law", "p50 ns", "p90 ns", "max ns"
+    );
+    let baseline = time(a.runs, || {
+        let mut acc = 0.0;
+        for (r, x) in &inputs {
+            acc += black_box(r).q_rad.x - black_box(x).q_rad.x;
+        }
+        acc
+    });
+    println!(
+        "  {:<32} {:>10.1} {:>10.1} {:>10.1}",
+        "baseline: read the inputs only",
+        ns_per(baseline.p50, n),
+        ns_per(baseline.p90, n),
+        ns_per(baseline.max, n)
+    );
+    for path in LAWS {
+        let loaded = config::load_from(
+            Path::new(path),
+            Source::Embedded(EMBEDDED_FILES),
+            &Overrides::default(),
+        )?;
+        let mut ctl = Controller::new(&loaded.config.controller)?;
+        let p = time(a.runs, || {
+            ctl.reset();
+            let mut acc = 0.0;
+            for (r, x) in &inputs {
+                acc += ctl.step(black_box(r), black_box(x)).u_v.x;
+            }
+            acc
+        });
+        println!(
+            "  {:<32} {:>10.1} {:>10.1} {:>10.1}",
+            loaded.config.controller.law.name(),
+            ns_per(p.p50, n),
+            ns_per(p.p90, n),
+            ns_per(p.max, n)
+        );
+    }
+
+    let engine = FuzzyEngine::from_config(loaded.config.controller.rule_base_for_axis(0))?;
+    let grid: Vec<[f64; 2]> = (0..101)
+        .flat_map(|i| (0..101).map(move |j| [-1.0 + 0.02 * i as f64, -1.0 + 0.02 * j as f64]))
+        .collect();
+    let m = grid.len();
+    let baseline = time(a.runs, || {
+        grid.iter()
+            .map(|g| black_box(g)[0] * black_box(g)[1])
+            .sum::<f64>()
+    });
+    let infer = time(a.runs, || {
+        grid.iter().map(|g| engine.infer(black_box(g))).sum::<f64>()
+    });
+    println!(
+        "\nfuzzy inference (Table 1, 25 rules) over a {m}-point grid, {} repetitions",
+        a.runs
+    );
+    println!(
+        "  {:<32} {:>10} {:>10} {:>10}",
+        "", "p50 ns", "p90 ns", "max ns"
+    );
+    for (label, p) in [
+        ("baseline: multiply the inputs", &baseline),
+        ("FuzzyEngine::infer", &infer),
+    ] {
+        println!(
+            "  {:<32} {:>10.1} {:>10.1} {:>10.1}",
+            label,
+            ns_per(p.p50, m),
+            ns_per(p.p90, m),
+            ns_per(p.max, m)
+        );
+    }
+    println!(
+        "\nfuzzy-SMC offline run: {fsmc_factor:.0}× faster than real time (p50; target ≥ {:.0}×)",
+        a.min_realtime_factor
+    );
+    if fsmc_factor < a.min_realtime_factor {
+        eprintln!(
+            "error: below the target of {:.0}× real time",
+            a.min_realtime_factor
+        );
+        return Ok(ExitCode::FAILURE);
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,94 @@
+//! `scara simulate` and `scara compare`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::Args;
+
+use scara::config::{self, Overrides};
+use scara::{offline, run_dir, table};
+
+/// Arguments of `scara simulate`.
+#[derive(Args)]
+pub struct SimulateArgs {
+    /// Configuration file (default: the embedded paper fuzzy-SMC configuration).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Write the per-tick trace, metrics, run description and effective config into DIR.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Payload at the tip of the simulated arm (kg); overrides `plant.sim.payload_kg`.
+    #[arg(long, value_name = "M")]
+    payload_kg: Option<f64>,
+    /// Print the metrics as one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Arguments of `scara compare`.
+#[derive(Args)]
+pub struct CompareArgs {
+    /// Configuration files, one column each.
+    #[arg(required = true, value_name = "FILE")]
+    files: Vec<PathBuf>,
+    /// Payload at the tip for every case (kg).
+    #[arg(long, value_name = "M")]
+    payload_kg: Option<f64>,
+    /// Print a JSON array (one object per case, as `simulate --json`) instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn simulate(a: &SimulateArgs) -> anyhow::Result<ExitCode> {
+    let overrides = Overrides {
+        payload_kg: a.payload_kg,
+    };
+    let loaded = config::load_or_default(a.config.as_deref(), &overrides)?;
+    let run = offline::simulate(&loaded.config)?;
+    let info = run_dir::RunInfo::new(&loaded, "simulate", &run.trace);
+    if let Some(dir) = &a.out {
+        run_dir::write(dir, &loaded, &info, &run.trace, &run.metrics)
+            .with_context(|| format!("writing the run to {}", dir.display()))?;
+    }
+    if a.json {
+        println!("{}", table::summary_json(&info, &run)?);
+    } else {
+        print!("{}", table::run_header(&info, &run.trace));
+        print!(
+            "{}",
+            table::metrics_table(&[(info.label.as_str(), &run.metrics)])
+        );
+        if let Some(dir) = &a.out {
+            println!("wrote {}", dir.display());
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn compare(a: &CompareArgs) -> anyhow::Result<ExitCode> {
+    let overrides = Overrides {
+        payload_kg: a.payload_kg,
+    };
+    let mut cases = Vec::new();
+    for file in &a.files {
+        let loaded = config::load(file, &overrides)?;
+        let run = offline::simulate(&loaded.config)?;
+        let info = run_dir::RunInfo::new(&loaded, "simulate", &run.trace);
+        cases.push((info, run));
+    }
+    if a.json {
+        let objects: Vec<String> = cases
+            .iter()
+            .map(|(info, run)| table::summary_json(info, run))
+            .collect::<Result<_, _>>()?;
+        println!("[{}]", objects.join(","));
+    } else {
+        let columns: Vec<(&str, &monitor::RunMetrics)> = cases
+            .iter()
+            .map(|(info, run)| (info.label.as_str(), &run.metrics))
+            .collect();
+        print!("{}", table::metrics_table(&columns));
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,175 @@
+//! One TOML file describes a whole process set. Each section is owned and validated by the crate
+//! that uses it; this module reads the layers (`extends`), applies command-line overrides, and
+//! turns every failure into an error naming the file, the key and the rule.
+
+mod embedded;
+mod error;
+mod layers;
+mod system;
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use toml::{Table, Value};
+
+pub use embedded::{DEFAULT as EMBEDDED_DEFAULT, FILES as EMBEDDED_FILES};
+pub use error::ConfigError;
+pub use layers::{Layered, Source};
+pub use system::{PlantKind, PlantSection, SystemSection};
+
+/// The whole configuration of a process set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SystemConfig {
+    /// `[system]`: name and tick period.
+    pub system: SystemSection,
+    /// `[arm]`: the arm's geometry, shared by planner, plant and metrics.
+    pub arm: trajectory_planner::ArmConfig,
+    /// `[planner]`: the continuous path.
+    pub planner: trajectory_planner::PlannerConfig,
+    /// `[plant]`: the simulated arm (or, later, the bridge).
+    pub plant: PlantSection,
+    /// `[controller]`: law and gains.
+    pub controller: controller::ControllerConfig,
+    /// `[metrics]`: the chattering metrics' filter.
+    pub metrics: monitor::MetricsConfig,
+}
+
+/// A configuration read and validated, with the files it came from.
+#[derive(Debug, Clone)]
+pub struct LoadedConfig {
+    /// The configuration.
+    pub config: SystemConfig,
+    /// The layers, for error messages and for writing the effective configuration.
+    pub layers: Layered,
+}
+
+impl LoadedConfig {
+    /// The file the user named (the outermost layer).
+    pub fn path(&self) -> &Path {
+        self.layers
+            .files
+            .first()
+            .map_or(Path::new(""), PathBuf::as_path)
+    }
+
+    /// The effective configuration (all layers and overrides merged) as TOML.
+    pub fn effective_toml(&self) -> String {
+        toml::to_string(&self.layers.table).unwrap_or_default()
+    }
+}
+
+/// Command-line overrides, laid over the files before validation.
+#[derive(Debug, Clone, Default)]
+pub struct Overrides {
+    /// `--payload-kg`: payload at the tip of the simulated arm.
+    pub payload_kg: Option<f64>,
+}
+
+impl Overrides {
+    fn to_layer(&self) -> Option<(Table, &'static str)> {
+        let payload = self.payload_kg?;
+        let sim = Table::from_iter([("payload_kg".to_owned(), Value::Float(payload))]);
+        let plant = Table::from_iter([("sim".to_owned(), Value::Table(sim))]);
+        Some((
+            Table::from_iter([("plant".to_owned(), Value::Table(plant))]),
+            "--payload-kg",
+        ))
+    }
+}
+
+/// Reads, merges, overrides and validates a configuration from disk.
+pub fn load(path: &Path, overrides: &Overrides) -> Result<LoadedConfig, ConfigError> {
+    load_from(path, Source::Disk, overrides)
+}
+
+/// The embedded default (the paper's fuzzy-SMC on the simulated arm).
+pub fn load_embedded_default(overrides: &Overrides) -> Result<LoadedConfig, ConfigError> {
+    load_from(
+        Path::new(EMBEDDED_DEFAULT),
+        Source::Embedded(EMBEDDED_FILES),
+        overrides,
+    )
+}
+
+/// `path` from disk, or the embedded default when `None`.
+pub fn load_or_default(
+    path: Option<&Path>,
+    overrides: &Overrides,
+) -> Result<LoadedConfig, ConfigError> {
+    match path {
+        Some(p) => load(p, overrides),
+        None => load_embedded_default(overrides),
+    }
+}
+
+/// Reads, merges, overrides and validates a configuration from `source`.
+pub fn load_from(
+    path: &Path,
+    source: Source,
+    overrides: &Overrides,
+) -> Result<LoadedConfig, ConfigError> {
+    let mut layers = layers::load(path, source)?;
+    if let Some((table, origin)) = overrides.to_layer() {
+        layers.overlay(table, Path::new(origin));
+    }
+    let config: SystemConfig = serde_path_to_error::deserialize(Value::Table(layers.table.clone()))
+        .map_err(|e| {
+            let (key, rule) = describe_serde_error(&e);
+            ConfigError::Invalid {
+                file: layers.origin_of(&key),
+                key,
+                rule,
+            }
+        })?;
+    validate(&config).map_err(|e| ConfigError::Invalid {
+        file: layers.origin_of(&e.key),
+        key: e.key,
+        rule: e.rule,
+    })?;
+    Ok(LoadedConfig { config, layers })
+}
+
+/// Key and rule from a deserialisation error: unknown keys, missing keys, wrong types.
+fn describe_serde_error(e: &serde_path_to_error::Error<toml::de::Error>) -> (String, String) {
+    let path = e.path().to_string();
+    let path = if path == "." { String::new() } else { path };
+    // toml appends "in `key`" lines; the path already says where.
+    let message = e.inner().to_string();
+    let message = message.lines().next().unwrap_or_default().trim().to_owned();
+    if let Some(field) = message
+        .strip_prefix("missing field `")
+        .and_then(|rest| rest.strip_suffix('`'))
+    {
+        let key = if path.is_empty() {
+            field.to_owned()
+        } else {
+            format!("{path}.{field}")
+        };
+        return (key, "is required but missing".to_owned());
+    }
+    if message.starts_with("unknown field") {
+        return (path, format!("is not a known key ({message})"));
+    }
+    (path, message)
+}
+
+/// Every section's own rules, then the rules that span sections.
+pub fn validate(cfg: &SystemConfig) -> Result<(), config_rules::InvalidKey> {
+    cfg.system.validate().map_err(|e| e.within("system"))?;
+    cfg.arm.validate().map_err(|e| e.within("arm"))?;
+    cfg.planner.validate().map_err(|e| e.within("planner"))?;
+    cfg.plant.validate().map_err(|e| e.within("plant"))?;
+    cfg.controller
+        .validate()
+        .map_err(|e| e.within("controller"))?;
+    cfg.metrics.validate().map_err(|e| e.within("metrics"))?;
+    cfg.metrics
+        .validate_for_period(cfg.system.tick_period_s)
+        .map_err(|e| e.within("metrics"))?;
+    // The path must be feasible for this arm: the plan is built once here to say so early.
+    let kin = trajectory_planner::ScaraKinematics::new(&cfg.arm).map_err(|e| e.within("arm"))?;
+    trajectory_planner::ContinuousPathPlan::new(&cfg.planner, &kin, cfg.system.tick_period_s)
+        .map_err(|e| config_rules::InvalidKey::from(e).within("planner"))?;
+    Ok(())
+}

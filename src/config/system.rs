@@ -1,0 +1,76 @@
+//! The sections the `scara` package owns itself: `[system]` and the choice of plant in `[plant]`.
+
+use config_rules::{InvalidKey, Rule, in_range};
+use serde::{Deserialize, Serialize};
+
+/// `[system]`: what every process of a set shares.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SystemSection {
+    /// Prefix of every bus service, so two process sets can run side by side.
+    pub name: String,
+    /// Sample, control and plant period (s).
+    pub tick_period_s: f64,
+}
+
+impl SystemSection {
+    /// Longest system name accepted (it becomes part of shared-memory file names).
+    pub const MAX_NAME_LEN: usize = 40;
+
+    /// Checks the section; keys relative to `[system]`.
+    pub fn validate(&self) -> Rule {
+        let ok_chars = self
+            .name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+        if self.name.is_empty() || self.name.len() > Self::MAX_NAME_LEN || !ok_chars {
+            return Err(InvalidKey::new(
+                "name",
+                format!(
+                    "must be 1 to {} characters of A-Z, a-z, 0-9, '-' or '_' (got {:?})",
+                    Self::MAX_NAME_LEN,
+                    self.name
+                ),
+            ));
+        }
+        in_range("tick_period_s", self.tick_period_s, 1e-4, 0.1)
+    }
+}
+
+/// Which plant answers the controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlantKind {
+    /// The simulated arm (`plant-sim`), configured by `[plant.sim]`.
+    Sim,
+}
+
+/// `[plant]`: the simulated arm, or in its place the hardware bridge.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantSection {
+    /// Which plant.
+    pub kind: PlantKind,
+    /// The simulated arm; required when `kind = "sim"`.
+    #[serde(default)]
+    pub sim: Option<plant_sim::SimConfig>,
+}
+
+impl PlantSection {
+    /// The simulated arm's configuration, or the error that says it is missing.
+    pub fn sim(&self) -> Result<&plant_sim::SimConfig, InvalidKey> {
+        self.sim.as_ref().ok_or_else(|| {
+            InvalidKey::new(
+                "sim",
+                "is required when `plant.kind = \"sim\"`: add a [plant.sim] table",
+            )
+        })
+    }
+
+    /// Checks the section; keys relative to `[plant]`.
+    pub fn validate(&self) -> Rule {
+        match self.kind {
+            PlantKind::Sim => self.sim()?.validate().map_err(|e| e.within("sim")),
+        }
+    }
+}

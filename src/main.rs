@@ -1,2 +1,0 @@
-//! The `scara` command.
-fn main() {}

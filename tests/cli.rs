@@ -1,0 +1,293 @@
+//! The `scara` command's offline subcommands, run as a user runs them.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn scara(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_scara"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("scara runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn configs() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("configs")
+}
+
+#[test]
+fn simulate_json_has_the_documented_keys() {
+    let o = scara(&["simulate", "--config", "configs/fsmc.toml", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).expect("one JSON object");
+    let axes = v["axes"].as_array().expect("axes array");
+    assert_eq!(axes.len(), 2);
+    for axis in axes {
+        for key in [
+            "rms_e_mrad",
+            "max_e_mrad",
+            "hp_rms_u_mv",
+            "tv_u_v_per_s",
+            "hp_rms_qd_mrad_s",
+            "s_sign_changes_per_s",
+        ] {
+            assert!(axis[key].is_number(), "missing {key} in {axis}");
+        }
+    }
+    assert!(v["end_error_mm_move"].is_number());
+    assert!(v["end_error_mm_final"].is_number());
+}
+
+#[test]
+fn simulate_without_config_uses_the_embedded_default_from_any_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_scara"))
+        .args(["simulate", "--json"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    assert_eq!(v["law"], "fsmc");
+}
+
+#[test]
+fn simulate_out_writes_a_run_that_report_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let fsmc = dir.path().join("fsmc");
+    let smc = dir.path().join("smc");
+    for (cfg, out) in [
+        ("configs/fsmc.toml", &fsmc),
+        ("configs/smc-two-dead-zones.toml", &smc),
+    ] {
+        let o = scara(&["simulate", "--config", cfg, "--out", out.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        for f in ["trace.csv", "metrics.json", "run.json", "config.toml"] {
+            assert!(out.join(f).is_file(), "{f} missing");
+        }
+    }
+    let trace = std::fs::read_to_string(fsmc.join("trace.csv")).unwrap();
+    let mut lines = trace.lines();
+    assert_eq!(
+        lines.next(),
+        Some(scara::trace_csv::COLUMNS.join(",").as_str())
+    );
+    assert_eq!(
+        lines.count(),
+        3001,
+        "one row per tick over 3 s at 1 kHz, both ends included"
+    );
+    // The metrics file is the same object `--json` prints (same keys, same values).
+    let metrics: monitor::RunMetrics =
+        serde_json::from_str(&std::fs::read_to_string(fsmc.join("metrics.json")).unwrap()).unwrap();
+    let run = scara::run_dir::read(&fsmc).unwrap();
+    let cfg = scara::config::load(&configs().join("fsmc.toml"), &Default::default()).unwrap();
+    assert_eq!(
+        monitor::run_metrics(&run.trace, &cfg.config.metrics),
+        metrics,
+        "trace round trip"
+    );
+
+    let plots = dir.path().join("plots");
+    let o = scara(&[
+        "report",
+        fsmc.to_str().unwrap(),
+        smc.to_str().unwrap(),
+        "--out",
+        plots.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in [
+        "joint-angles.png",
+        "joint-velocities.png",
+        "control-input.png",
+        "velocity-error.png",
+        "tracking-error.png",
+        "phase-plane.png",
+    ] {
+        let bytes = std::fs::read(plots.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        assert_eq!(&bytes[1..4], b"PNG", "{f} is a PNG");
+        assert!(bytes.len() > 10_000, "{f} has content");
+    }
+}
+
+#[test]
+fn compare_prints_both_cases_and_their_ratio() {
+    let o = scara(&[
+        "compare",
+        "configs/fsmc.toml",
+        "configs/smc-two-dead-zones.toml",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    let header = out.lines().next().unwrap();
+    assert!(
+        header.contains("fsmc") && header.contains("smc-two-dead-zones / fsmc"),
+        "{out}"
+    );
+    assert!(
+        out.contains("axis 1  HP RMS u (mV)") && out.contains("axis 2  HP RMS u (mV)"),
+        "{out}"
+    );
+}
+
+#[test]
+fn check_accepts_the_paper_gains_and_rejects_a_gain_violating_eq_6() {
+    let o = scara(&["check", "configs/fsmc.toml"]);
+    assert!(o.status.success(), "{}{}", stdout(&o), stderr(&o));
+    assert!(
+        stdout(&o).contains("every condition holds"),
+        "{}",
+        stdout(&o)
+    );
+
+    // α1 of axis 1 must be below (J c² − B c)/k = −0.379; 0.5 is above it.
+    let dir = tempfile::tempdir().unwrap();
+    for f in ["paper-common.toml", "fsmc.toml"] {
+        std::fs::copy(configs().join(f), dir.path().join(f)).unwrap();
+    }
+    let bad = dir.path().join("bad-alpha.toml");
+    std::fs::write(
+        &bad,
+        "extends = 'fsmc.toml'\n[controller.axis1.sliding]\nalpha_v_per_rad = [0.5, 0.621]\n",
+    )
+    .unwrap();
+    let o = scara(&["check", bad.to_str().unwrap()]);
+    assert!(
+        !o.status.success(),
+        "a violated Eq. 6 must fail: {}",
+        stdout(&o)
+    );
+    let err = stderr(&o);
+    assert!(
+        err.contains("controller.axis1.sliding.alpha_v_per_rad[0]"),
+        "{err}"
+    );
+    assert!(err.contains("Eq. 6"), "{err}");
+    assert!(err.contains("bad-alpha.toml"), "names the file: {err}");
+}
+
+#[test]
+fn check_reports_a_bad_config_with_file_and_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("typo.toml");
+    std::fs::write(
+        &bad,
+        format!(
+            "extends = '{}'\n[planner]\nmove_sec = 2.0\n",
+            configs().join("fsmc.toml").display()
+        ),
+    )
+    .unwrap();
+    let o = scara(&["check", bad.to_str().unwrap()]);
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert!(
+        err.contains("typo.toml") && err.contains("planner.move_sec"),
+        "{err}"
+    );
+}
+
+#[test]
+fn fuzzy_surface_is_the_grid_s_f_slowest() {
+    let o = scara(&[
+        "fuzzy-surface",
+        "--config",
+        "configs/fsmc.toml",
+        "--axis",
+        "1",
+        "--grid",
+        "5",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    let rows: Vec<Vec<f64>> = out
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(out.lines().next(), Some("s_f,sdot_f,y"));
+    assert_eq!(rows.len(), 25);
+    assert_eq!((rows[0][0], rows[0][1]), (-1.0, -1.0));
+    assert_eq!(
+        (rows[1][0], rows[1][1]),
+        (-1.0, -0.5),
+        "sdot_f varies fastest"
+    );
+    // Table 1 corners: s_f NB & sdot_f NB → PB; s_f PB & sdot_f PB → NB; centre ZO.
+    assert_eq!(rows[0][2], 1.0);
+    assert_eq!(rows[24][2], -1.0);
+    assert_eq!(rows[12][2], 0.0);
+    let o = scara(&[
+        "fuzzy-surface",
+        "--config",
+        "configs/fsmc.toml",
+        "--axis",
+        "3",
+    ]);
+    assert!(!o.status.success());
+}
+
+#[test]
+fn plant_open_loop_follows_the_input_and_rejects_bad_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("u.csv");
+    let mut text = String::from("t,u1,u2\n");
+    for k in 0..200 {
+        text.push_str(&format!("{},{},{}\n", k as f64 * 0.001, 2.0, 0.0));
+    }
+    std::fs::write(&input, &text).unwrap();
+    let out = dir.path().join("x.csv");
+    let o = scara(&[
+        "plant",
+        "open-loop",
+        "--config",
+        "configs/fsmc.toml",
+        "--input",
+        input.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let x = std::fs::read_to_string(&out).unwrap();
+    let rows: Vec<Vec<f64>> = x
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(x.lines().next(), Some("t,q1,q2,qd1,qd2"));
+    assert_eq!(
+        rows.len(),
+        201,
+        "the initial state plus one row per input tick"
+    );
+    // Starts at the path's initial configuration, at rest.
+    assert!((rows[0][1] - (-0.4097)).abs() < 1e-3 && (rows[0][2] - 1.7141).abs() < 1e-3);
+    assert_eq!((rows[0][3], rows[0][4]), (0.0, 0.0));
+    // +2 V on axis 1 accelerates it positively.
+    assert!(
+        rows[200][3] > 0.1,
+        "qd1 after 0.2 s at 2 V: {}",
+        rows[200][3]
+    );
+
+    std::fs::write(&input, "t,u1,u2\n0,1,1\n0.005,1,1\n").unwrap();
+    let o = scara(&[
+        "plant",
+        "open-loop",
+        "--config",
+        "configs/fsmc.toml",
+        "--input",
+        input.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("line 3"), "{}", stderr(&o));
+}

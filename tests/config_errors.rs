@@ -1,0 +1,156 @@
+//! Bad input gets a clear error naming the file, the key and the rule broken.
+
+use std::path::{Path, PathBuf};
+
+use scara::config::{self, ConfigError, Overrides};
+
+fn configs_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("configs")
+}
+
+/// Writes `text` as `name` in a temporary directory next to copies of the shipped configs, so
+/// that `extends = "fsmc.toml"` resolves.
+fn with_config(name: &str, text: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    for entry in std::fs::read_dir(configs_dir()).expect("configs dir") {
+        let entry = entry.expect("entry");
+        std::fs::copy(entry.path(), dir.path().join(entry.file_name())).expect("copy");
+    }
+    let path = dir.path().join(name);
+    std::fs::write(&path, text).expect("write");
+    (dir, path)
+}
+
+fn load_err(text: &str) -> (ConfigError, PathBuf, tempfile::TempDir) {
+    let (dir, path) = with_config("case.toml", text);
+    let err = config::load(&path, &Overrides::default()).expect_err("must be rejected");
+    (err, path, dir)
+}
+
+#[test]
+fn every_shipped_config_loads() {
+    for name in ["fsmc.toml", "smc-two-dead-zones.toml", "pd.toml"] {
+        let loaded = config::load(&configs_dir().join(name), &Overrides::default())
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(
+            loaded.layers.files.len(),
+            2,
+            "{name} extends paper-common.toml"
+        );
+    }
+    let embedded = config::load_embedded_default(&Overrides::default()).expect("embedded default");
+    let on_disk = config::load(&configs_dir().join("fsmc.toml"), &Overrides::default()).unwrap();
+    assert_eq!(
+        embedded.config, on_disk.config,
+        "the embedded default is configs/fsmc.toml"
+    );
+}
+
+#[test]
+fn the_law_comparison_differs_only_in_the_law() {
+    let load = |n: &str| config::load(&configs_dir().join(n), &Overrides::default()).unwrap();
+    let (mut a, b) = (
+        load("fsmc.toml").config,
+        load("smc-two-dead-zones.toml").config,
+    );
+    assert_ne!(a.controller.law, b.controller.law);
+    a.controller.law = b.controller.law;
+    assert_eq!(a, b);
+}
+
+#[test]
+fn unknown_key_names_file_and_key() {
+    let (err, path, _d) =
+        load_err("extends = 'fsmc.toml'\n[controller.axis1.sliding]\nc_per_sec = 4.0\n");
+    let msg = err.to_string();
+    assert_eq!(err.file(), path, "{msg}");
+    assert_eq!(
+        err.key(),
+        Some("controller.axis1.sliding.c_per_sec"),
+        "{msg}"
+    );
+    assert!(msg.contains("not a known key"), "{msg}");
+}
+
+#[test]
+fn wrong_type_names_file_and_key() {
+    let (err, path, _d) = load_err("extends = 'fsmc.toml'\n[plant.sim]\nsubsteps = 'ten'\n");
+    assert_eq!(err.file(), path);
+    assert_eq!(err.key(), Some("plant.sim.substeps"), "{err}");
+}
+
+#[test]
+fn broken_rule_names_the_file_that_set_the_value() {
+    let (err, path, _d) =
+        load_err("extends = 'fsmc.toml'\n[controller.axis2.sliding]\nc_per_s = -4.0\n");
+    assert_eq!(err.file(), path, "{err}");
+    assert_eq!(err.key(), Some("controller.axis2.sliding.c_per_s"), "{err}");
+    assert!(
+        err.to_string().contains("-4"),
+        "the rule quotes the value: {err}"
+    );
+}
+
+#[test]
+fn a_value_inherited_from_the_base_is_blamed_on_the_base() {
+    // The case file only selects the law; the bad value sits in the base it extends.
+    let (dir, _) = with_config("unused.toml", "");
+    let base = dir.path().join("paper-common.toml");
+    let text = std::fs::read_to_string(&base)
+        .unwrap()
+        .replace("u_max_v = 10.0", "u_max_v = -1.0");
+    std::fs::write(&base, text).unwrap();
+    let err = config::load(&dir.path().join("fsmc.toml"), &Overrides::default()).unwrap_err();
+    assert_eq!(err.file(), base, "{err}");
+    assert_eq!(err.key(), Some("plant.sim.u_max_v"), "{err}");
+}
+
+#[test]
+fn missing_law_is_reported() {
+    let (err, _p, _d) = load_err("extends = 'paper-common.toml'\n");
+    assert_eq!(err.key(), Some("controller.law"), "{err}");
+    assert!(err.to_string().contains("missing"), "{err}");
+}
+
+#[test]
+fn syntax_error_names_the_line() {
+    let (err, path, _d) = load_err("extends = 'fsmc.toml'\n[controller\nlaw = 'pd'\n");
+    match err {
+        ConfigError::Syntax { file, line, .. } => {
+            assert_eq!(file, path);
+            assert_eq!(line, 2);
+        }
+        other => panic!("expected a syntax error, got {other}"),
+    }
+}
+
+#[test]
+fn a_path_outside_the_workspace_is_rejected_with_the_key() {
+    let (err, path, _d) = load_err("extends = 'fsmc.toml'\n[planner]\nend_xy_m = [0.9, -0.15]\n");
+    assert_eq!(err.file(), path, "{err}");
+    assert!(
+        err.key().is_some_and(|k| k.starts_with("planner.")),
+        "{err}"
+    );
+}
+
+#[test]
+fn payload_override_is_applied_and_validated() {
+    let loaded = config::load(
+        &configs_dir().join("fsmc.toml"),
+        &Overrides {
+            payload_kg: Some(4.0),
+        },
+    )
+    .unwrap();
+    assert_eq!(loaded.config.plant.sim.as_ref().unwrap().payload_kg, 4.0);
+    let err = config::load(
+        &configs_dir().join("fsmc.toml"),
+        &Overrides {
+            payload_kg: Some(-1.0),
+        },
+    )
+    .unwrap_err();
+    assert_eq!(err.key(), Some("plant.sim.payload_kg"), "{err}");
+    assert_eq!(err.file(), Path::new("--payload-kg"), "{err}");
+}

@@ -1,0 +1,198 @@
+//! The `[arm]` and `[planner]` sections of the configuration, and their rules.
+//!
+//! Rules that need the arm (is the path reachable, does it stay clear of the singularity) are
+//! checked when the plan is built, [`crate::LinePlan::new`], and reported as [`crate::PlanError`].
+
+use config_rules::{InvalidKey, each, finite, positive};
+use serde::{Deserialize, Serialize};
+
+use crate::{Elbow, Profile, TimeScaling};
+
+/// `[arm]`: the arm's geometry.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmConfig {
+    /// Link lengths L1, L2 in metres, base joint to elbow and elbow to tip (Table 2: 0.35, 0.30).
+    pub link_lengths_m: [f64; 2],
+}
+
+impl ArmConfig {
+    /// Both links must be positive and finite.
+    pub fn validate(&self) -> Result<(), InvalidKey> {
+        each("link_lengths_m", &self.link_lengths_m, positive)
+    }
+}
+
+/// Default of [`PlannerConfig::accel_fraction`].
+pub const DEFAULT_ACCEL_FRACTION: f64 = 0.25;
+
+fn default_accel_fraction() -> f64 {
+    DEFAULT_ACCEL_FRACTION
+}
+
+/// `[planner]`: the continuous path (Fig. 5), a straight line in the x-y plane.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlannerConfig {
+    /// Where the tip starts, x-y in metres in the base frame.
+    pub start_xy_m: [f64; 2],
+    /// Where the tip ends. Equal to the start is allowed: the plan is then a hold.
+    pub end_xy_m: [f64; 2],
+    /// Time scaling of the move.
+    pub profile: Profile,
+    /// Duration of the move in seconds; positive.
+    pub move_s: f64,
+    /// Duration of the run in seconds, at least `move_s`: the tip holds at the end point after the move.
+    pub duration_s: f64,
+    /// Inverse-kinematics branch, kept along the whole path.
+    pub elbow: Elbow,
+    /// Trapezoidal profile only: the share of `move_s` spent accelerating, and again decelerating.
+    /// In (0, 0.5]; 0.5 is a triangular velocity profile. Default 0.25. Checked for every profile.
+    #[serde(default = "default_accel_fraction")]
+    pub accel_fraction: f64,
+}
+
+impl PlannerConfig {
+    /// Finite points; `duration_s >= move_s > 0`; `accel_fraction` in (0, 0.5].
+    pub fn validate(&self) -> Result<(), InvalidKey> {
+        self.time_scaling().map(|_| ())
+    }
+
+    /// The validated time scaling of the move; also checks the points and `duration_s`.
+    pub fn time_scaling(&self) -> Result<TimeScaling, InvalidKey> {
+        each("start_xy_m", &self.start_xy_m, finite)?;
+        each("end_xy_m", &self.end_xy_m, finite)?;
+        let scaling = TimeScaling::new(self.profile, self.move_s, self.accel_fraction)?;
+        finite("duration_s", self.duration_s)?;
+        if self.duration_s < self.move_s {
+            return Err(InvalidKey::new(
+                "duration_s",
+                format!(
+                    "must be at least move_s = {} s: the run contains the move (got {})",
+                    self.move_s, self.duration_s
+                ),
+            ));
+        }
+        Ok(scaling)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_support::paper_planner;
+
+    fn paper_common() -> toml::Table {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/paper-common.toml");
+        let text = std::fs::read_to_string(path).expect("configs/paper-common.toml is in the repo");
+        toml::from_str(&text).expect("paper-common.toml is valid TOML")
+    }
+
+    #[test]
+    fn paper_common_sections_deserialize_and_build_the_plan() {
+        let file = paper_common();
+        let arm: ArmConfig = file["arm"].clone().try_into().expect("[arm] deserializes");
+        let planner: PlannerConfig = file["planner"]
+            .clone()
+            .try_into()
+            .expect("[planner] deserializes");
+        let period_s = file["system"]["tick_period_s"]
+            .as_float()
+            .expect("system.tick_period_s is a float");
+        assert_eq!(arm.link_lengths_m, [0.35, 0.30]);
+        assert_eq!(planner, paper_planner());
+        arm.validate().expect("paper [arm] is valid");
+        planner.validate().expect("paper [planner] is valid");
+
+        let kin = crate::ScaraKinematics::new(&arm).expect("valid arm");
+        let plan = crate::ContinuousPathPlan::new(&planner, &kin, period_s).expect("paper plan");
+        assert_eq!(plan.len(), 3001);
+        assert_eq!(plan.move_end_tick(), 2000);
+        approx::assert_abs_diff_eq!(
+            kin.forward(plan.initial_q_rad()),
+            nalgebra::Vector2::new(0.4, 0.15),
+            epsilon = 1e-12
+        );
+    }
+
+    #[test]
+    fn unknown_keys_and_profiles_are_refused() {
+        let mut planner = paper_common()["planner"].clone();
+        let table = planner.as_table_mut().expect("[planner] is a table");
+        table.insert("move_ms".into(), toml::Value::Float(2000.0));
+        assert!(planner.clone().try_into::<PlannerConfig>().is_err());
+
+        let mut planner = paper_common()["planner"].clone();
+        let table = planner.as_table_mut().expect("[planner] is a table");
+        table.insert("profile".into(), toml::Value::String("cubic".into()));
+        assert!(planner.try_into::<PlannerConfig>().is_err());
+
+        let arm: Result<ArmConfig, _> = toml::from_str("link_lengths_m = [0.35, 0.30]\nlinks = 2");
+        assert!(arm.is_err());
+    }
+
+    #[test]
+    fn accel_fraction_defaults_and_trapezoidal_parses() {
+        let planner: PlannerConfig = toml::from_str(
+            "start_xy_m = [0.4, 0.15]\nend_xy_m = [0.4, -0.15]\nprofile = \"trapezoidal\"\n\
+             move_s = 2.0\nduration_s = 3.0\nelbow = \"negative\"",
+        )
+        .expect("a complete [planner]");
+        assert_eq!(planner.accel_fraction, 0.25);
+        assert_eq!(planner.profile, Profile::Trapezoidal);
+        assert_eq!(planner.elbow, Elbow::Negative);
+    }
+
+    #[test]
+    fn validation_names_the_bad_key() {
+        type Spoil = fn(&mut PlannerConfig);
+        let cases: [(Spoil, &str); 7] = [
+            (|c| c.move_s = 0.0, "move_s"),
+            (|c| c.move_s = -1.0, "move_s"),
+            (|c| c.duration_s = 1.5, "duration_s"),
+            (|c| c.duration_s = f64::NAN, "duration_s"),
+            (|c| c.accel_fraction = 0.6, "accel_fraction"),
+            (|c| c.start_xy_m[1] = f64::INFINITY, "start_xy_m[1]"),
+            (|c| c.end_xy_m[0] = f64::NAN, "end_xy_m[0]"),
+        ];
+        for (spoil, key) in cases {
+            let mut cfg = paper_planner();
+            spoil(&mut cfg);
+            let err = cfg.validate().expect_err("spoiled config must be rejected");
+            assert_eq!(err.key, key, "{err}");
+        }
+        let err = PlannerConfig {
+            duration_s: 1.5,
+            ..paper_planner()
+        }
+        .validate()
+        .expect_err("shorter run than move");
+        assert_eq!(
+            err.rule,
+            "must be at least move_s = 2 s: the run contains the move (got 1.5)"
+        );
+        // duration_s == move_s is a run that ends with the move.
+        let exact = PlannerConfig {
+            duration_s: 2.0,
+            ..paper_planner()
+        };
+        assert!(exact.validate().is_ok());
+
+        for (links, key) in [
+            ([0.0, 0.3], "link_lengths_m[0]"),
+            ([0.35, -0.3], "link_lengths_m[1]"),
+            ([f64::NAN, 0.3], "link_lengths_m[0]"),
+        ] {
+            let arm = ArmConfig {
+                link_lengths_m: links,
+            };
+            assert_eq!(arm.validate().expect_err("bad links").key, key);
+            assert_eq!(
+                crate::ScaraKinematics::new(&arm)
+                    .expect_err("bad links")
+                    .key,
+                key
+            );
+        }
+    }
+}
