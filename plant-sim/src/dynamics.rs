@@ -12,6 +12,21 @@ use nalgebra::{Matrix2, Vector2};
 
 use crate::DynamicParameters;
 
+/// |x| beyond which tanh(x) rounds to exactly ±1 in f64 (1 − tanh(x) ≈ 2e^(−2x) < 2^(−53) for x > 18.7).
+const TANH_SATURATED: f64 = 20.0;
+
+/// tanh, skipping the libm call where the result is exactly ±1 anyway: the Coulomb term runs
+/// 80 times per tick and the joints spend most of a move far beyond v_s. Bit-identical to `tanh`.
+fn saturating_tanh(x: f64) -> f64 {
+    if x > TANH_SATURATED {
+        1.0
+    } else if x < -TANH_SATURATED {
+        -1.0
+    } else {
+        x.tanh()
+    }
+}
+
 impl DynamicParameters {
     /// M(q): M11 = Jr1 + a1 + 2 a3 cos q2, M12 = M21 = a2 + a3 cos q2, M22 = Jr2 + a2.
     ///
@@ -62,7 +77,7 @@ impl DynamicParameters {
         self.damping_kg_m2_s.component_mul(&qd_rad_s)
             + self
                 .coulomb_nm
-                .component_mul(&qd_rad_s.map(|v| (v / vs).tanh()))
+                .component_mul(&qd_rad_s.map(|v| saturating_tanh(v / vs)))
     }
 
     /// sat(u, ±u_max), per axis. A NaN component gives 0 V, so no input can poison the state.
@@ -133,6 +148,25 @@ fn min_eigenvalue_sym2(m: &Matrix2<f64>) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn saturating_tanh_is_bit_identical_to_tanh() {
+        let mut x = -40.0;
+        while x <= 40.0 {
+            assert_eq!(saturating_tanh(x).to_bits(), x.tanh().to_bits(), "x = {x}");
+            x += 0.013;
+        }
+        for x in [
+            TANH_SATURATED,
+            -TANH_SATURATED,
+            1e300,
+            -1e300,
+            f64::INFINITY,
+        ] {
+            assert_eq!(saturating_tanh(x), x.tanh(), "x = {x}");
+        }
+        assert!(saturating_tanh(f64::NAN).is_nan());
+    }
     use crate::test_support::{PAPER_LINK_LENGTHS_M, nominal_q2_rad, paper_config};
 
     fn paper(payload_kg: f64) -> DynamicParameters {

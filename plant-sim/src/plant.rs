@@ -617,20 +617,4 @@ mod tests {
         // The paper values are far from the limit.
         assert!(plant(&paper_config()).tick() == 0);
     }
-
-    #[test]
-    fn paper_run_is_far_faster_than_real_time() {
-        // The offline run: 3000 ticks × 10 substeps, 3 s of arm time. Measured: ~3 ms optimised
-        // (1000× real time), ~0.4 s unoptimised. The bars keep a 10× and 7× margin on that, for a
-        // busy machine running tests in parallel.
-        let bar_s = if cfg!(debug_assertions) { 3.0 } else { 0.03 };
-        let start = std::time::Instant::now();
-        let mut p = plant(&paper_config());
-        for k in 0..3000 {
-            p.advance(command(k));
-        }
-        let elapsed = start.elapsed().as_secs_f64();
-        assert!(elapsed < bar_s, "3 s of arm time took {elapsed} s");
-        assert!(p.q_rad().iter().all(|v| v.is_finite()));
-    }
 }

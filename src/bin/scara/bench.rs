@@ -76,7 +76,7 @@ pub fn run(cmd: &BenchCommand) -> anyhow::Result<ExitCode> {
         a.runs
     );
     println!(
-        "  {:<22} {:>9} {:>9} {:>9} {:>11} {:>11}",
+        "  {:<26} {:>9} {:>9} {:>9} {:>11} {:>11}",
         "case", "p50 ms", "p90 ms", "max ms", "×RT (p50)", "×RT (max)"
     );
     for path in LAWS {
@@ -99,16 +99,25 @@ pub fn run(cmd: &BenchCommand) -> anyhow::Result<ExitCode> {
             }
             plant.map(|p| p.q_rad())
         });
+        let build = time(a.runs, || OfflineSet::new(cfg).map(|s| s.plan.len()));
+        let build_and_run = time(a.runs, || {
+            OfflineSet::new(cfg).map(|s| s.run().records.len())
+        });
+        let trace = OfflineSet::new(cfg)?.run();
+        let metrics = time(a.runs, || monitor::run_metrics(&trace, &cfg.metrics));
         let factor = |d: Duration| simulated_s / d.as_secs_f64();
         let name = Path::new(path)
             .file_stem()
             .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
         for (label, p) in [
-            (name.clone(), &full),
-            (format!("  plant only ({name})"), &plant_only),
+            (name.as_str(), &full),
+            ("  build the cores", &build),
+            ("  build + run, no metrics", &build_and_run),
+            ("  metrics of the trace", &metrics),
+            ("  baseline: plant alone", &plant_only),
         ] {
             println!(
-                "  {:<22} {:>9.3} {:>9.3} {:>9.3} {:>11.0} {:>11.0}",
+                "  {:<26} {:>9.3} {:>9.3} {:>9.3} {:>11.0} {:>11.0}",
                 label,
                 p.p50.as_secs_f64() * 1e3,
                 p.p90.as_secs_f64() * 1e3,

@@ -31,7 +31,7 @@ pub fn check(a: &CheckArgs) -> anyhow::Result<ExitCode> {
         "sliding-mode existence conditions (Eq. 5 split into Eqs. 6-9) on [controller.identified]:"
     );
     println!(
-        "  {:<4} {:<4} {:<40} {:>10}   {:>10}  holds",
+        "  {:<4} {:<4} {:<48} {:>10}   {:>10}  holds",
         "eq.", "axis", "gain", "value", "limit"
     );
     for c in &conditions {
@@ -40,7 +40,7 @@ pub fn check(a: &CheckArgs) -> anyhow::Result<ExitCode> {
             Relation::Greater => ">",
         };
         println!(
-            "  {:<4} {:<4} {:<40} {:>10.4} {} {:>10.4}  {}",
+            "  {:<4} {:<4} {:<48} {:>10.4} {} {:>10.4}  {}",
             c.equation,
             c.axis,
             format!("controller.{}", c.gain_key),
