@@ -35,6 +35,7 @@ pub mod fuzzy;
 pub mod hierarchy;
 pub mod joint;
 pub mod pd;
+pub mod reference_feed;
 pub mod region;
 pub mod switching_gains;
 pub mod switching_line;
@@ -46,6 +47,7 @@ pub use config::{
 pub use controller::{ControlOutput, Controller};
 pub use fuzzy::{FuzzyEngine, RuleBaseConfig};
 pub use joint::{JointReference, JointState};
+pub use reference_feed::{ReferenceFeed, ReferenceSource};
 pub use region::Region;
 
 #[cfg(test)]

@@ -4,7 +4,8 @@
 //! quintic or trapezoidal profile ([`TimeScaling`]), taken through the arm's inverse kinematics
 //! ([`ScaraKinematics`], section `[arm]`) to joint references θd, θ̇d, θ̈d, the rates from the
 //! Jacobian and its derivative (analytic, no finite differences). [`LinePlan`] evaluates it at
-//! any time; [`ContinuousPathPlan`] precomputes one sample per tick for the real-time loop.
+//! any time; [`ContinuousPathPlan`] precomputes one sample per tick for the real-time loop, and
+//! [`RunSchedule`] runs it once or back and forth.
 //! Paths that leave the workspace or near a singularity are refused when the plan is built
 //! ([`PlanError`]), never discovered mid-run.
 //!
@@ -17,6 +18,7 @@ mod kinematics;
 mod line_path;
 mod plan;
 mod reference;
+mod schedule;
 mod time_scaling;
 mod workspace;
 
@@ -29,5 +31,6 @@ pub use kinematics::{Elbow, MIN_ABS_SIN_Q2, ScaraKinematics};
 pub use line_path::{LinePlan, reference_at};
 pub use plan::{ContinuousPathPlan, MAX_SAMPLES};
 pub use reference::JointReference;
+pub use schedule::RunSchedule;
 pub use time_scaling::{PathProgress, Profile, TimeScaling};
 pub use workspace::{check_segment, nearest_point_to_base};

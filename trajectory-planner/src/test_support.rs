@@ -22,3 +22,8 @@ pub fn paper_planner() -> PlannerConfig {
         accel_fraction: DEFAULT_ACCEL_FRACTION,
     }
 }
+
+/// The paper's plan at 1 kHz.
+pub fn paper_plan() -> crate::ContinuousPathPlan {
+    crate::ContinuousPathPlan::new(&paper_planner(), &paper_arm(), 1e-3).expect("paper plan")
+}

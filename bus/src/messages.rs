@@ -1,0 +1,316 @@
+//! The messages of the process set. Every one is `#[repr(C)]`, fixed-size, plain old data with
+//! explicit padding, sent zero-copy through iceoryx2, with a stable type name (`scara::...`) so
+//! a client in another language (C, C++, Python) can subscribe with the same name, size and
+//! alignment. The first field of each is [`LAYOUT_VERSION`]: a reader checks it before trusting
+//! the rest. Byte layouts, rates and services: `docs/messages.md`.
+//!
+//! Timestamps are CLOCK_MONOTONIC nanoseconds ([`crate::clock::monotonic_ns`]).
+
+use iceoryx2::prelude::ZeroCopySend;
+
+/// The layout version of every message below; bump it whenever a field changes.
+pub const LAYOUT_VERSION: u32 = 1;
+
+/// The plant's sample of the joints, published every tick (the plant is the clock master).
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("scara::JointState")]
+#[repr(C)]
+pub struct JointState {
+    /// [`LAYOUT_VERSION`].
+    pub layout_version: u32,
+    /// [`plant_status`] bits.
+    pub status: u32,
+    /// Tick number of the sample, from 0.
+    pub tick: u64,
+    /// When the sample was taken.
+    pub t_sample_ns: u64,
+    /// Joint angles (rad).
+    pub q_rad: [f64; 2],
+    /// Joint velocities (rad/s).
+    pub qd_rad_s: [f64; 2],
+    /// The voltage the plant applies from this tick to the next (V).
+    pub applied_u_v: [f64; 2],
+}
+
+/// Bits of [`JointState::status`].
+pub mod plant_status {
+    /// The command for the previous tick did not arrive in time: the last one is held.
+    pub const HOLDING: u32 = 1 << 0;
+    /// A fault is latched: the output is zero volts.
+    pub const FAULT: u32 = 1 << 1;
+    /// The last sample of the run: the plant has gone to its safe state.
+    pub const FINAL: u32 = 1 << 2;
+}
+
+/// One tick of the planner's reference, published ahead of time.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("scara::Reference")]
+#[repr(C)]
+pub struct Reference {
+    /// [`LAYOUT_VERSION`].
+    pub layout_version: u32,
+    /// Reserved, 0.
+    pub flags: u32,
+    /// The tick this reference is for.
+    pub tick: u64,
+    /// When it was published.
+    pub t_sent_ns: u64,
+    /// θd (rad).
+    pub q_rad: [f64; 2],
+    /// θ̇d (rad/s).
+    pub qd_rad_s: [f64; 2],
+    /// θ̈d (rad/s²).
+    pub qdd_rad_s2: [f64; 2],
+    /// The planned tip position (m).
+    pub xy_m: [f64; 2],
+}
+
+/// The controller's answer to one joint-state sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("scara::Command")]
+#[repr(C)]
+pub struct Command {
+    /// [`LAYOUT_VERSION`].
+    pub layout_version: u32,
+    /// [`command_flags`] bits.
+    pub flags: u32,
+    /// The tick of the joint state this command answers (the plant applies it at `tick + 1`).
+    pub tick: u64,
+    /// The sample's stamp, copied from the joint state.
+    pub t_sample_ns: u64,
+    /// When the controller took the sample off the bus.
+    pub t_woke_ns: u64,
+    /// Just before the command was sent.
+    pub t_sent_ns: u64,
+    /// The command (V).
+    pub u_v: [f64; 2],
+    /// Tracking error e = θ − θd (rad).
+    pub e_rad: [f64; 2],
+    /// Switching function s = c e + ė (Eq. 3).
+    pub s: [f64; 2],
+    /// Distance to the switching line D (Eq. 10).
+    pub d: [f64; 2],
+    /// The reference followed at this tick (planned, or the hold): θd (rad).
+    pub q_ref_rad: [f64; 2],
+    /// θ̇d (rad/s).
+    pub qd_ref_rad_s: [f64; 2],
+    /// θ̈d (rad/s²).
+    pub qdd_ref_rad_s2: [f64; 2],
+    /// The planned tip position (m).
+    pub xy_ref_m: [f64; 2],
+    /// Law region per axis (`controller::Region` codes).
+    pub region: [u8; 2],
+    /// Padding, 0.
+    pub reserved: [u8; 6],
+}
+
+/// Bits of [`Command::flags`].
+pub mod command_flags {
+    /// No reference for this tick: the controller holds the last planned position.
+    pub const REFERENCE_HELD: u32 = 1 << 0;
+    /// The joint state was not finite: the command is zero volts.
+    pub const STATE_INVALID: u32 = 1 << 1;
+}
+
+/// Which process a health message comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum Role {
+    /// trajectory-planner
+    Planner = 1,
+    /// controller
+    Controller = 2,
+    /// plant-sim
+    Plant = 3,
+    /// monitor
+    Monitor = 4,
+    /// hardware bridge
+    Bridge = 5,
+}
+
+impl Role {
+    /// From the wire value.
+    pub fn from_code(code: u32) -> Option<Self> {
+        [
+            Self::Planner,
+            Self::Controller,
+            Self::Plant,
+            Self::Monitor,
+            Self::Bridge,
+        ]
+        .into_iter()
+        .find(|r| *r as u32 == code)
+    }
+
+    /// The process's name (its `scara` subcommand).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Planner => "planner",
+            Self::Controller => "controller",
+            Self::Plant => "plant",
+            Self::Monitor => "monitor",
+            Self::Bridge => "bridge",
+        }
+    }
+}
+
+/// A process's lifecycle state, as published in its health.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+#[repr(u32)]
+pub enum LifeState {
+    /// Setting up.
+    Starting = 0,
+    /// Services open, subscribers in place, waiting for the loop to start.
+    Ready = 1,
+    /// Planner: the first references are out, the plant may start.
+    Primed = 2,
+    /// In the loop.
+    Running = 3,
+    /// The run is over; the process is going (the plant is safe).
+    Finished = 4,
+    /// A fault is latched.
+    Faulted = 5,
+}
+
+impl LifeState {
+    /// From the wire value.
+    pub fn from_code(code: u32) -> Option<Self> {
+        [
+            Self::Starting,
+            Self::Ready,
+            Self::Primed,
+            Self::Running,
+            Self::Finished,
+            Self::Faulted,
+        ]
+        .into_iter()
+        .find(|s| *s as u32 == code)
+    }
+
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Starting => "starting",
+            Self::Ready => "ready",
+            Self::Primed => "primed",
+            Self::Running => "running",
+            Self::Finished => "finished",
+            Self::Faulted => "faulted",
+        }
+    }
+}
+
+/// Number of role-specific counters in a health message.
+pub const HEALTH_COUNTERS: usize = 8;
+
+/// A process's heartbeat: who it is, what it got from the kernel, what it counted. Published at
+/// about 10 Hz from inside the loop, and on every change of state.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("scara::Health")]
+#[repr(C)]
+pub struct Health {
+    /// [`LAYOUT_VERSION`].
+    pub layout_version: u32,
+    /// [`Role`] code.
+    pub role: u32,
+    /// OS process id.
+    pub pid: u32,
+    /// [`LifeState`] code.
+    pub state: u32,
+    /// Heartbeat number, from 0.
+    pub seq: u64,
+    /// When it was sent.
+    pub t_ns: u64,
+    /// The last tick the process handled.
+    pub tick: u64,
+    /// Ticks in the run (planner: the schedule's length; 0 if unknown or endless).
+    pub run_ticks: u64,
+    /// Core the loop thread is pinned to (−1: not pinned to one core).
+    pub core: i32,
+    /// Scheduling policy held (`SCHED_OTHER` 0, `SCHED_FIFO` 1).
+    pub policy: i32,
+    /// Real-time priority held.
+    pub priority: i32,
+    /// 1 if memory is locked.
+    pub memory_locked: u32,
+    /// Heap allocations made by the loop thread since it reached steady state.
+    pub loop_allocations: u64,
+    /// CPU time used by the process so far (ns).
+    pub cpu_time_ns: u64,
+    /// Role-specific counters: [`plant_counters`], [`controller_counters`], [`planner_counters`].
+    pub counters: [u64; HEALTH_COUNTERS],
+}
+
+/// Indices into [`Health::counters`] for the plant (and bridge).
+pub mod plant_counters {
+    /// Ticks whose command was not at the plant by the tick.
+    pub const DEADLINE_MISSES: usize = 0;
+    /// Commands applied on time.
+    pub const ON_TIME: usize = 1;
+    /// Commands rejected: not finite.
+    pub const REJECTED_NOT_FINITE: usize = 2;
+    /// Commands rejected: beyond the limit.
+    pub const REJECTED_OUT_OF_RANGE: usize = 3;
+    /// Commands rejected: impossible tick.
+    pub const REJECTED_BAD_TICK: usize = 4;
+    /// Ticks the last command was held.
+    pub const HELD: usize = 5;
+    /// Ticks at zero volts under a latched fault.
+    pub const FAULTED: usize = 6;
+    /// Ticks that woke a full period or more late.
+    pub const TICK_OVERRUNS: usize = 7;
+}
+
+/// Indices into [`Health::counters`] for the controller.
+pub mod controller_counters {
+    /// Joint states received.
+    pub const STATES: usize = 0;
+    /// Joint states never seen (gaps in the tick sequence) or out of order.
+    pub const STATES_MISSED: usize = 1;
+    /// Ticks controlled on a held reference.
+    pub const REFERENCE_HELD: usize = 2;
+    /// References received.
+    pub const REFERENCES: usize = 3;
+    /// Joint states that were not finite.
+    pub const INVALID_STATES: usize = 4;
+    /// Commands sent.
+    pub const COMMANDS: usize = 5;
+}
+
+/// Indices into [`Health::counters`] for the planner.
+pub mod planner_counters {
+    /// References published.
+    pub const REFERENCES: usize = 0;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::mem::{align_of, size_of};
+
+    #[test]
+    fn sizes_and_alignments_are_what_docs_messages_md_says() {
+        assert_eq!((size_of::<JointState>(), align_of::<JointState>()), (72, 8));
+        assert_eq!((size_of::<Reference>(), align_of::<Reference>()), (88, 8));
+        assert_eq!((size_of::<Command>(), align_of::<Command>()), (176, 8));
+        assert_eq!((size_of::<Health>(), align_of::<Health>()), (144, 8));
+    }
+
+    #[test]
+    fn codes_round_trip() {
+        for r in [
+            Role::Planner,
+            Role::Controller,
+            Role::Plant,
+            Role::Monitor,
+            Role::Bridge,
+        ] {
+            assert_eq!(Role::from_code(r as u32), Some(r));
+        }
+        assert_eq!(Role::from_code(0), None);
+        for s in 0..6 {
+            assert_eq!(LifeState::from_code(s).map(|x| x as u32), Some(s));
+        }
+        assert_eq!(LifeState::from_code(6), None);
+    }
+}

@@ -1,0 +1,188 @@
+//! A process's node on the bus and its typed ports. A publisher sends a message and then notifies
+//! the stream's event, so a reader sleeping on it wakes at once; a subscriber copies messages out
+//! (they are small and plain) and can wait on the event with a timeout.
+
+use core::time::Duration;
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher as IoxPublisher;
+use iceoryx2::port::subscriber::Subscriber as IoxSubscriber;
+use iceoryx2::prelude::*;
+
+use crate::BusError;
+use crate::services::{self, OnStream, Stream};
+
+/// A failure on a port inside the loop: no allocation, just what failed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum PortError {
+    /// Loaning or sending a sample failed.
+    #[error("send failed")]
+    Send,
+    /// Notifying the stream's event failed.
+    #[error("notify failed")]
+    Notify,
+    /// Receiving failed.
+    #[error("receive failed")]
+    Receive,
+    /// Waiting on the stream's event failed.
+    #[error("wait failed")]
+    Wait,
+}
+
+/// One process's node on a system's bus.
+pub struct Bus {
+    node: Node<ipc::Service>,
+    system: String,
+}
+
+impl Bus {
+    /// Joins system `system` as `process` (the node is `<system>-<process>`). iceoryx2's own
+    /// signal handling is disabled: the process installs its own ([`crate::stop::StopFlag`]).
+    /// Creating the node also removes what dead nodes of earlier runs left behind.
+    pub fn join(system: &str, process: &str) -> Result<Self, BusError> {
+        set_log_level(LogLevel::Error);
+        let node_name = format!("{system}-{process}");
+        let name: NodeName = node_name
+            .as_str()
+            .try_into()
+            .map_err(|e| BusError::new(&node_name, format!("invalid node name: {e:?}")))?;
+        let node = NodeBuilder::new()
+            .name(&name)
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| BusError::new(&node_name, format!("cannot create the node: {e:?}")))?;
+        Ok(Self {
+            node,
+            system: system.to_owned(),
+        })
+    }
+
+    /// The system name.
+    pub fn system(&self) -> &str {
+        &self.system
+    }
+
+    /// Removes the shared-memory resources of every dead node (a crashed earlier run). Returns
+    /// (cleaned, failed). Takes milliseconds: never call it from a real-time loop.
+    pub fn clean_dead_nodes(&self) -> (u64, u64) {
+        let state = self.node.try_cleanup_dead_nodes();
+        (state.cleanups, state.failed_cleanups)
+    }
+
+    fn stream<T: OnStream>(&self) -> Result<Stream<T>, BusError> {
+        services::open::<T>(&self.node, &self.system, &T::SPEC)
+    }
+
+    /// A publisher of `T` (and the notifier of its event, if the stream has one).
+    pub fn publisher<T: OnStream>(&self) -> Result<Publisher<T>, BusError> {
+        let stream = self.stream::<T>()?;
+        let name = services::service_name(&self.system, &T::SPEC);
+        let port = stream
+            .pubsub
+            .publisher_builder()
+            .create()
+            .map_err(|e| BusError::new(&name, format!("cannot create a publisher: {e:?}")))?;
+        let notifier =
+            match &stream.event {
+                Some(event) => Some(event.notifier_builder().create().map_err(|e| {
+                    BusError::new(&name, format!("cannot create a notifier: {e:?}"))
+                })?),
+                None => None,
+            };
+        Ok(Publisher {
+            port,
+            notifier,
+            _stream: stream,
+        })
+    }
+
+    /// A subscriber of `T` queueing up to `buffer` samples (older ones are overwritten: never
+    /// back-pressure), with the listener of its event if the stream has one.
+    pub fn subscriber<T: OnStream>(&self, buffer: usize) -> Result<Subscriber<T>, BusError> {
+        let stream = self.stream::<T>()?;
+        let name = services::service_name(&self.system, &T::SPEC);
+        let port = stream
+            .pubsub
+            .subscriber_builder()
+            .buffer_size(buffer.clamp(1, services::MAX_BUFFER))
+            .create()
+            .map_err(|e| BusError::new(&name, format!("cannot create a subscriber: {e:?}")))?;
+        let listener =
+            match &stream.event {
+                Some(event) => Some(event.listener_builder().create().map_err(|e| {
+                    BusError::new(&name, format!("cannot create a listener: {e:?}"))
+                })?),
+                None => None,
+            };
+        Ok(Subscriber {
+            port,
+            listener,
+            _stream: stream,
+        })
+    }
+}
+
+/// Sends `T` on its stream.
+pub struct Publisher<T: OnStream> {
+    port: IoxPublisher<ipc::Service, T, ()>,
+    notifier: Option<Notifier<ipc::Service>>,
+    _stream: Stream<T>,
+}
+
+impl<T: OnStream> Publisher<T> {
+    /// Writes `value` into a loaned shared-memory sample, sends it, and wakes the readers.
+    pub fn send(&self, value: T) -> Result<(), PortError> {
+        let sample = self.port.loan_uninit().map_err(|_| PortError::Send)?;
+        sample
+            .write_payload(value)
+            .send()
+            .map_err(|_| PortError::Send)?;
+        if let Some(n) = &self.notifier {
+            n.notify().map_err(|_| PortError::Notify)?;
+        }
+        Ok(())
+    }
+}
+
+/// Receives `T` from its stream.
+pub struct Subscriber<T: OnStream> {
+    port: IoxSubscriber<ipc::Service, T, ()>,
+    listener: Option<Listener<ipc::Service>>,
+    _stream: Stream<T>,
+}
+
+impl<T: OnStream> Subscriber<T> {
+    /// The oldest queued message, if any.
+    pub fn receive(&self) -> Result<Option<T>, PortError> {
+        match self.port.receive() {
+            Ok(Some(sample)) => Ok(Some(*sample)),
+            Ok(None) => Ok(None),
+            Err(_) => Err(PortError::Receive),
+        }
+    }
+
+    /// Sleeps until the stream's event fires or `timeout` passes, then drains every pending
+    /// notification (else the next wait would return at once). Returns whether it was woken.
+    /// A stream without an event just sleeps for `timeout`.
+    pub fn wait(&self, timeout: Duration) -> Result<bool, PortError> {
+        match &self.listener {
+            Some(l) => l
+                .timed_wait(|_| {}, timeout)
+                .map(|n| n > 0)
+                .map_err(|_| PortError::Wait),
+            None => {
+                std::thread::sleep(timeout);
+                Ok(false)
+            }
+        }
+    }
+
+    /// Drains pending notifications without blocking.
+    pub fn drain_notifications(&self) -> Result<(), PortError> {
+        if let Some(l) = &self.listener {
+            l.try_wait(|_| {}).map_err(|_| PortError::Wait)?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,267 @@
+//! What the plant does with the commands that reach it: the safe-degradation policy shared by the
+//! simulated arm and the hardware bridge.
+//!
+//! At tick k the plant applies the command computed from its sample k−1 (the loop's one-tick
+//! transport delay). If that command has not arrived, the last applied voltage is held for up to
+//! `hold_ticks` consecutive ticks; one more miss and the output goes to zero volts and a fault is
+//! latched until [`CommandGate::reset`]. A command that is not finite, exceeds the limit, or
+//! carries a tick that cannot be right is rejected, counted, and treated as missing.
+//!
+//! Pure: the caller says which tick it is and what arrived; no clock, no I/O.
+
+use nalgebra::Vector2;
+
+/// The policy's parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CommandGateConfig {
+    /// Consecutive ticks a late command may be stood in for by the last applied one.
+    pub hold_ticks: u32,
+    /// A command with |u| above this (V) on any axis is rejected.
+    pub limit_v: f64,
+}
+
+/// Why the gate latched a fault.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GateFault {
+    /// More than `hold_ticks` consecutive ticks without a usable command.
+    CommandTimeout,
+}
+
+/// How the command applied at a tick was chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Applied {
+    /// Before the first command is due (tick 0): zero volts, no miss.
+    Idle,
+    /// The command for the previous tick arrived in time and is applied.
+    OnTime,
+    /// It did not arrive (or was rejected): the last applied voltage is held.
+    Holding,
+    /// The fault is latched: zero volts.
+    Faulted,
+}
+
+/// What the gate has counted since construction (or `reset`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct GateCounters {
+    /// Commands applied on time.
+    pub on_time: u64,
+    /// Ticks whose command was not at the plant by its tick: deadline misses.
+    pub deadline_misses: u64,
+    /// Commands rejected for a non-finite value.
+    pub rejected_not_finite: u64,
+    /// Commands rejected for exceeding the limit.
+    pub rejected_out_of_range: u64,
+    /// Commands rejected for a tick from the future (garbage).
+    pub rejected_bad_tick: u64,
+    /// Ticks the last voltage was held.
+    pub held: u64,
+    /// Ticks at zero volts because of the latched fault.
+    pub faulted: u64,
+}
+
+/// The late-command and bad-command policy. See the module doc.
+#[derive(Debug, Clone)]
+pub struct CommandGate {
+    cfg: CommandGateConfig,
+    last_applied_v: Vector2<f64>,
+    consecutive_misses: u32,
+    fault: Option<GateFault>,
+    counters: GateCounters,
+}
+
+/// A command as it reached the plant: the tick of the sample it answers and its voltages.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArrivedCommand {
+    /// The tick of the joint-state sample this command answers.
+    pub tick: u64,
+    /// Voltage per axis.
+    pub u_v: [f64; 2],
+}
+
+impl CommandGate {
+    /// A gate that has applied nothing yet.
+    pub fn new(cfg: CommandGateConfig) -> Self {
+        Self {
+            cfg,
+            last_applied_v: Vector2::zeros(),
+            consecutive_misses: 0,
+            fault: None,
+            counters: GateCounters::default(),
+        }
+    }
+
+    /// The voltage to apply over tick `tick`, given the newest command that arrived since the
+    /// previous tick (`None` if none did).
+    pub fn apply(&mut self, tick: u64, arrived: Option<ArrivedCommand>) -> (Vector2<f64>, Applied) {
+        if self.fault.is_some() {
+            self.counters.faulted += 1;
+            self.last_applied_v = Vector2::zeros();
+            return (self.last_applied_v, Applied::Faulted);
+        }
+        let Some(due) = tick.checked_sub(1) else {
+            return (Vector2::zeros(), Applied::Idle);
+        };
+        if let Some(u) = arrived.and_then(|c| self.usable(due, c)) {
+            self.counters.on_time += 1;
+            self.consecutive_misses = 0;
+            self.last_applied_v = u;
+            return (u, Applied::OnTime);
+        }
+        self.counters.deadline_misses += 1;
+        self.consecutive_misses += 1;
+        if self.consecutive_misses > self.cfg.hold_ticks {
+            self.fault = Some(GateFault::CommandTimeout);
+            self.counters.faulted += 1;
+            self.last_applied_v = Vector2::zeros();
+            return (self.last_applied_v, Applied::Faulted);
+        }
+        self.counters.held += 1;
+        (self.last_applied_v, Applied::Holding)
+    }
+
+    /// The command's voltages if it answers tick `due` and is sane; counts a rejection otherwise.
+    /// An older command (late) is not a rejection: it is simply not the one due.
+    fn usable(&mut self, due: u64, c: ArrivedCommand) -> Option<Vector2<f64>> {
+        if c.u_v.iter().any(|u| !u.is_finite()) {
+            self.counters.rejected_not_finite += 1;
+            return None;
+        }
+        if c.u_v.iter().any(|u| u.abs() > self.cfg.limit_v) {
+            self.counters.rejected_out_of_range += 1;
+            return None;
+        }
+        if c.tick > due {
+            self.counters.rejected_bad_tick += 1;
+            return None;
+        }
+        (c.tick == due).then(|| Vector2::new(c.u_v[0], c.u_v[1]))
+    }
+
+    /// Whether a command would be rejected outright (not finite, out of range), whatever its tick.
+    pub fn rejects(&self, u_v: [f64; 2]) -> bool {
+        u_v.iter()
+            .any(|u| !u.is_finite() || u.abs() > self.cfg.limit_v)
+    }
+
+    /// The latched fault, if any.
+    pub fn fault(&self) -> Option<GateFault> {
+        self.fault
+    }
+
+    /// Counters since construction or the last reset.
+    pub fn counters(&self) -> GateCounters {
+        self.counters
+    }
+
+    /// Clears the fault and the counters (an explicit operator action, never automatic).
+    pub fn reset(&mut self) {
+        *self = Self::new(self.cfg);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn gate(hold_ticks: u32) -> CommandGate {
+        CommandGate::new(CommandGateConfig {
+            hold_ticks,
+            limit_v: 10.0,
+        })
+    }
+
+    fn cmd(tick: u64, u: f64) -> Option<ArrivedCommand> {
+        Some(ArrivedCommand { tick, u_v: [u, -u] })
+    }
+
+    #[test]
+    fn applies_the_command_for_the_previous_tick() {
+        let mut g = gate(3);
+        assert_eq!(g.apply(0, None), (Vector2::zeros(), Applied::Idle));
+        assert_eq!(
+            g.apply(1, cmd(0, 1.0)),
+            (Vector2::new(1.0, -1.0), Applied::OnTime)
+        );
+        assert_eq!(g.apply(2, cmd(1, 2.0)).1, Applied::OnTime);
+        assert_eq!(g.counters().on_time, 2);
+        assert_eq!(g.counters().deadline_misses, 0);
+    }
+
+    #[test]
+    fn holds_for_hold_ticks_then_zeroes_and_latches() {
+        let mut g = gate(3);
+        g.apply(1, cmd(0, 2.0));
+        for k in 2..=4 {
+            assert_eq!(
+                g.apply(k, None),
+                (Vector2::new(2.0, -2.0), Applied::Holding),
+                "tick {k}"
+            );
+        }
+        assert_eq!(g.apply(5, None), (Vector2::zeros(), Applied::Faulted));
+        assert_eq!(g.fault(), Some(GateFault::CommandTimeout));
+        // Latched: a good command afterwards does not clear it.
+        assert_eq!(
+            g.apply(6, cmd(5, 1.0)),
+            (Vector2::zeros(), Applied::Faulted)
+        );
+        assert_eq!(g.counters().deadline_misses, 4);
+        assert_eq!(g.counters().held, 3);
+        g.reset();
+        assert_eq!(g.fault(), None);
+        assert_eq!(g.apply(7, cmd(6, 1.0)).1, Applied::OnTime);
+    }
+
+    #[test]
+    fn a_late_command_that_recovers_in_time_resets_the_hold() {
+        let mut g = gate(2);
+        g.apply(1, cmd(0, 1.0));
+        assert_eq!(g.apply(2, None).1, Applied::Holding);
+        assert_eq!(
+            g.apply(3, cmd(1, 5.0)).1,
+            Applied::Holding,
+            "a stale command is not the one due"
+        );
+        assert_eq!(g.apply(4, cmd(3, 3.0)).1, Applied::OnTime);
+        assert_eq!(g.apply(5, None).1, Applied::Holding);
+        assert_eq!(g.apply(6, None).1, Applied::Holding);
+        assert_eq!(g.apply(7, None).1, Applied::Faulted);
+    }
+
+    #[test]
+    fn rejects_nan_out_of_range_and_future_ticks() {
+        let mut g = gate(10);
+        g.apply(1, cmd(0, 1.0));
+        assert_eq!(
+            g.apply(2, cmd(1, f64::NAN)),
+            (Vector2::new(1.0, -1.0), Applied::Holding)
+        );
+        assert_eq!(g.apply(3, cmd(2, 10.5)).1, Applied::Holding);
+        assert_eq!(g.apply(4, cmd(99, 1.0)).1, Applied::Holding);
+        assert_eq!(
+            g.apply(5, cmd(4, 10.0)).1,
+            Applied::OnTime,
+            "the limit itself is allowed"
+        );
+        let c = g.counters();
+        assert_eq!(
+            (
+                c.rejected_not_finite,
+                c.rejected_out_of_range,
+                c.rejected_bad_tick
+            ),
+            (1, 1, 1)
+        );
+        assert_eq!(c.deadline_misses, 3);
+        assert!(
+            g.rejects([f64::INFINITY, 0.0]) && g.rejects([0.0, -11.0]) && !g.rejects([9.0, -9.0])
+        );
+    }
+
+    #[test]
+    fn zero_hold_ticks_faults_on_the_first_miss() {
+        let mut g = gate(0);
+        g.apply(1, cmd(0, 1.0));
+        assert_eq!(g.apply(2, None).1, Applied::Faulted);
+    }
+}
