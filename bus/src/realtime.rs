@@ -82,13 +82,13 @@ pub fn apply(req: &RealtimeRequest) -> (RealtimeReport, Vec<String>) {
             std::io::Error::last_os_error()
         ));
     }
-    if req.policy == Policy::Fifo {
-        if let Err(e) = set_fifo(req.priority) {
-            warnings.push(format!(
-                "SCHED_FIFO {} not permitted ({e}); running under SCHED_OTHER",
-                req.priority
-            ));
-        }
+    if req.policy == Policy::Fifo
+        && let Err(e) = set_fifo(req.priority)
+    {
+        warnings.push(format!(
+            "SCHED_FIFO {} not permitted ({e}); running under SCHED_OTHER",
+            req.priority
+        ));
     }
     (current(), warnings)
 }
