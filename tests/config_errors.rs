@@ -140,6 +140,7 @@ fn payload_override_is_applied_and_validated() {
         &configs_dir().join("fsmc.toml"),
         &Overrides {
             payload_kg: Some(4.0),
+            ..Overrides::default()
         },
     )
     .unwrap();
@@ -148,9 +149,35 @@ fn payload_override_is_applied_and_validated() {
         &configs_dir().join("fsmc.toml"),
         &Overrides {
             payload_kg: Some(-1.0),
+            ..Overrides::default()
         },
     )
     .unwrap_err();
     assert_eq!(err.key(), Some("plant.sim.payload_kg"), "{err}");
     assert_eq!(err.file(), Path::new("--payload-kg"), "{err}");
+}
+
+#[test]
+fn system_and_mode_overrides_are_applied_and_validated() {
+    let loaded = config::load(
+        &configs_dir().join("fsmc.toml"),
+        &Overrides {
+            system_name: Some("side-b".into()),
+            mode: Some(bus::Mode::Lockstep),
+            ..Overrides::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(loaded.config.system.name, "side-b");
+    assert_eq!(loaded.config.runtime.mode, bus::Mode::Lockstep);
+    let err = config::load(
+        &configs_dir().join("fsmc.toml"),
+        &Overrides {
+            system_name: Some("no spaces/allowed".into()),
+            ..Overrides::default()
+        },
+    )
+    .unwrap_err();
+    assert_eq!(err.key(), Some("system.name"), "{err}");
+    assert_eq!(err.file(), Path::new("--system"), "{err}");
 }

@@ -17,7 +17,14 @@ fn config_path(name: &str) -> PathBuf {
 }
 
 fn run(name: &str, payload_kg: Option<f64>) -> monitor::RunMetrics {
-    let loaded = config::load(&config_path(name), &Overrides { payload_kg }).expect("config loads");
+    let loaded = config::load(
+        &config_path(name),
+        &Overrides {
+            payload_kg,
+            ..Overrides::default()
+        },
+    )
+    .expect("config loads");
     offline::simulate(&loaded.config)
         .expect("simulation runs")
         .metrics

@@ -22,8 +22,10 @@ pub struct JointState {
     pub status: u32,
     /// Tick number of the sample, from 0.
     pub tick: u64,
-    /// When the sample was taken.
+    /// When the sample was taken (the plant's wake-up for this tick).
     pub t_sample_ns: u64,
+    /// When the tick was due: `t_sample_ns − t_deadline_ns` is the plant's wake-up jitter.
+    pub t_deadline_ns: u64,
     /// Joint angles (rad).
     pub q_rad: [f64; 2],
     /// Joint velocities (rad/s).
@@ -290,7 +292,7 @@ mod tests {
 
     #[test]
     fn sizes_and_alignments_are_what_docs_messages_md_says() {
-        assert_eq!((size_of::<JointState>(), align_of::<JointState>()), (72, 8));
+        assert_eq!((size_of::<JointState>(), align_of::<JointState>()), (80, 8));
         assert_eq!((size_of::<Reference>(), align_of::<Reference>()), (88, 8));
         assert_eq!((size_of::<Command>(), align_of::<Command>()), (176, 8));
         assert_eq!((size_of::<Health>(), align_of::<Health>()), (144, 8));

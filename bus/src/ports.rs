@@ -133,11 +133,22 @@ pub struct Publisher<T: OnStream> {
 impl<T: OnStream> Publisher<T> {
     /// Writes `value` into a loaned shared-memory sample, sends it, and wakes the readers.
     pub fn send(&self, value: T) -> Result<(), PortError> {
+        self.send_quietly(value)?;
+        self.notify()
+    }
+
+    /// Sends without waking the readers (for a batch: call [`Self::notify`] once after it).
+    pub fn send_quietly(&self, value: T) -> Result<(), PortError> {
         let sample = self.port.loan_uninit().map_err(|_| PortError::Send)?;
         sample
             .write_payload(value)
             .send()
-            .map_err(|_| PortError::Send)?;
+            .map(|_| ())
+            .map_err(|_| PortError::Send)
+    }
+
+    /// Wakes the readers waiting on the stream's event (no-op for a stream without one).
+    pub fn notify(&self) -> Result<(), PortError> {
         if let Some(n) = &self.notifier {
             n.notify().map_err(|_| PortError::Notify)?;
         }

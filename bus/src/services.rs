@@ -33,11 +33,12 @@ pub const JOINT_STATE: StreamSpec = StreamSpec {
     max_publishers: 1,
     has_event: true,
 };
-/// The planner's references, read when the controller wakes.
+/// The planner's references. Read when the controller wakes on a joint state; the event lets a
+/// lockstep controller wait for a reference that is not there yet.
 pub const REFERENCE: StreamSpec = StreamSpec {
     name: "reference",
     max_publishers: 1,
-    has_event: false,
+    has_event: true,
 };
 /// The controller's commands, woken by an event (the plant waits on it in lockstep).
 pub const COMMAND: StreamSpec = StreamSpec {

@@ -40,3 +40,29 @@ impl Default for StopFlag {
         Self::new()
     }
 }
+
+/// Restores the default action of SIGPIPE (terminate quietly), as command-line tools expect:
+/// `scara check f.toml | head` ends without a panic when `head` stops reading.
+pub fn default_sigpipe() {
+    // SAFETY: resetting a signal's disposition to its default has no preconditions.
+    #[allow(unsafe_code)]
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
+/// Asks the kernel to send this process SIGTERM when its parent (the launcher) dies, so a set
+/// whose launcher was killed goes safe and stops instead of running on unsupervised.
+pub fn terminate_with_parent() {
+    // SAFETY: PR_SET_PDEATHSIG takes a signal number; no pointers involved.
+    #[allow(unsafe_code)]
+    unsafe {
+        libc::prctl(
+            libc::PR_SET_PDEATHSIG,
+            libc::SIGTERM as libc::c_ulong,
+            0,
+            0,
+            0,
+        );
+    }
+}

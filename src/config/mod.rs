@@ -23,6 +23,8 @@ pub use system::{PlantKind, PlantSection, SystemSection};
 pub struct SystemConfig {
     /// `[system]`: name and tick period.
     pub system: SystemSection,
+    /// `[runtime]`: how the process set runs.
+    pub runtime: bus::RuntimeConfig,
     /// `[arm]`: the arm's geometry, shared by planner, plant and metrics.
     pub arm: trajectory_planner::ArmConfig,
     /// `[planner]`: the continuous path.
@@ -64,17 +66,37 @@ impl LoadedConfig {
 pub struct Overrides {
     /// `--payload-kg`: payload at the tip of the simulated arm.
     pub payload_kg: Option<f64>,
+    /// `--system`: the system name (prefix of every bus service).
+    pub system_name: Option<String>,
+    /// `--mode`: `realtime` or `lockstep`.
+    pub mode: Option<bus::Mode>,
 }
 
 impl Overrides {
-    fn to_layer(&self) -> Option<(Table, &'static str)> {
-        let payload = self.payload_kg?;
-        let sim = Table::from_iter([("payload_kg".to_owned(), Value::Float(payload))]);
-        let plant = Table::from_iter([("sim".to_owned(), Value::Table(sim))]);
-        Some((
-            Table::from_iter([("plant".to_owned(), Value::Table(plant))]),
-            "--payload-kg",
-        ))
+    /// Each override as a layer (a table and the flag it came from), in order.
+    fn layers(&self) -> Vec<(Table, &'static str)> {
+        let nest = |section: &str, key: &str, value: Value| {
+            let inner = Table::from_iter([(key.to_owned(), value)]);
+            Table::from_iter([(section.to_owned(), Value::Table(inner))])
+        };
+        let mut layers = Vec::new();
+        if let Some(payload) = self.payload_kg {
+            let sim = Table::from_iter([("payload_kg".to_owned(), Value::Float(payload))]);
+            layers.push((nest("plant", "sim", Value::Table(sim)), "--payload-kg"));
+        }
+        if let Some(name) = &self.system_name {
+            layers.push((
+                nest("system", "name", Value::String(name.clone())),
+                "--system",
+            ));
+        }
+        if let Some(mode) = self.mode {
+            layers.push((
+                nest("runtime", "mode", Value::String(mode.name().to_owned())),
+                "--mode",
+            ));
+        }
+        layers
     }
 }
 
@@ -110,7 +132,7 @@ pub fn load_from(
     overrides: &Overrides,
 ) -> Result<LoadedConfig, ConfigError> {
     let mut layers = layers::load(path, source)?;
-    if let Some((table, origin)) = overrides.to_layer() {
+    for (table, origin) in overrides.layers() {
         layers.overlay(table, Path::new(origin));
     }
     let config: SystemConfig = serde_path_to_error::deserialize(Value::Table(layers.table.clone()))
@@ -157,6 +179,7 @@ fn describe_serde_error(e: &serde_path_to_error::Error<toml::de::Error>) -> (Str
 /// Every section's own rules, then the rules that span sections.
 pub fn validate(cfg: &SystemConfig) -> Result<(), config_rules::InvalidKey> {
     cfg.system.validate().map_err(|e| e.within("system"))?;
+    cfg.runtime.validate().map_err(|e| e.within("runtime"))?;
     cfg.arm.validate().map_err(|e| e.within("arm"))?;
     cfg.planner.validate().map_err(|e| e.within("planner"))?;
     cfg.plant.validate().map_err(|e| e.within("plant"))?;

@@ -51,6 +51,10 @@ pub enum PlantKind {
 pub struct PlantSection {
     /// Which plant.
     pub kind: PlantKind,
+    /// Ticks a late command is stood in for by the last one before zero volts and a fault.
+    pub late_command_hold_ticks: u32,
+    /// Commands beyond this (V), or not finite, are rejected.
+    pub command_limit_v: f64,
     /// The simulated arm; required when `kind = "sim"`.
     #[serde(default)]
     pub sim: Option<plant_sim::SimConfig>,
@@ -67,8 +71,23 @@ impl PlantSection {
         })
     }
 
+    /// The late- and bad-command policy of the plant side.
+    pub fn command_gate(&self) -> plant_sim::CommandGateConfig {
+        plant_sim::CommandGateConfig {
+            hold_ticks: self.late_command_hold_ticks,
+            limit_v: self.command_limit_v,
+        }
+    }
+
     /// Checks the section; keys relative to `[plant]`.
     pub fn validate(&self) -> Rule {
+        config_rules::count_in_range(
+            "late_command_hold_ticks",
+            self.late_command_hold_ticks,
+            0,
+            1000,
+        )?;
+        config_rules::positive("command_limit_v", self.command_limit_v)?;
         match self.kind {
             PlantKind::Sim => self.sim()?.validate().map_err(|e| e.within("sim")),
         }

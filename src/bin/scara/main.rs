@@ -5,6 +5,7 @@ mod bench;
 mod check;
 mod fuzzy_surface;
 mod plant;
+mod process;
 mod report;
 mod simulate;
 
@@ -32,11 +33,19 @@ enum Command {
     Check(check::CheckArgs),
     /// The fuzzy output surface (before K3) on a grid over [-1, 1]², as CSV.
     FuzzySurface(fuzzy_surface::FuzzySurfaceArgs),
-    /// The simulated plant on its own.
+    /// The plant process (the simulated arm, clock master of the set); or, with a subcommand,
+    /// the simulated plant on its own.
+    #[command(args_conflicts_with_subcommands = true)]
     Plant {
         #[command(subcommand)]
-        command: plant::PlantCommand,
+        command: Option<plant::PlantCommand>,
+        #[command(flatten)]
+        process: process::ProcessArgs,
     },
+    /// The controller process: the control law between joint states and commands.
+    Controller(process::ProcessArgs),
+    /// The trajectory-planner process: streams the references ahead of the plant.
+    Planner(process::PlannerArgs),
     /// Benchmarks of the project that print their figures.
     Bench {
         #[command(subcommand)]
@@ -44,7 +53,11 @@ enum Command {
     },
 }
 
+#[global_allocator]
+static ALLOCATOR: bus::alloc_counter::CountingAllocator = bus::alloc_counter::CountingAllocator;
+
 fn main() -> ExitCode {
+    bus::stop::default_sigpipe();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(a) => simulate::simulate(&a),
@@ -52,7 +65,16 @@ fn main() -> ExitCode {
         Command::Report(a) => report::report(&a),
         Command::Check(a) => check::check(&a),
         Command::FuzzySurface(a) => fuzzy_surface::fuzzy_surface(&a),
-        Command::Plant { command } => plant::run(&command),
+        Command::Plant {
+            command: Some(command),
+            ..
+        } => plant::run(&command),
+        Command::Plant {
+            command: None,
+            process: p,
+        } => process::plant(&p),
+        Command::Controller(a) => process::controller(&a),
+        Command::Planner(a) => process::planner(&a),
         Command::Bench { command } => bench::run(&command),
     };
     match result {

@@ -41,6 +41,7 @@ pub fn run(cmd: &PlantCommand) -> anyhow::Result<ExitCode> {
         &a.config,
         &Overrides {
             payload_kg: a.payload_kg,
+            ..Overrides::default()
         },
     )?;
     let period_s = loaded.config.system.tick_period_s;

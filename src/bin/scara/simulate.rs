@@ -43,6 +43,7 @@ pub struct CompareArgs {
 pub fn simulate(a: &SimulateArgs) -> anyhow::Result<ExitCode> {
     let overrides = Overrides {
         payload_kg: a.payload_kg,
+        ..Overrides::default()
     };
     let loaded = config::load_or_default(a.config.as_deref(), &overrides)?;
     let run = offline::simulate(&loaded.config)?;
@@ -69,6 +70,7 @@ pub fn simulate(a: &SimulateArgs) -> anyhow::Result<ExitCode> {
 pub fn compare(a: &CompareArgs) -> anyhow::Result<ExitCode> {
     let overrides = Overrides {
         payload_kg: a.payload_kg,
+        ..Overrides::default()
     };
     let mut cases = Vec::new();
     for file in &a.files {

@@ -1,0 +1,60 @@
+//! `scara planner|controller|plant`: one process of the set, as the launcher starts it (or as a
+//! user starts it by hand, one terminal each).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Args;
+
+use scara::process::{self, planner::RunLength};
+
+/// Arguments every process takes.
+#[derive(Args)]
+pub struct ProcessArgs {
+    /// Configuration file (default: the embedded paper fuzzy-SMC configuration).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+}
+
+/// Arguments of the planner process.
+#[derive(Args)]
+pub struct PlannerArgs {
+    #[command(flatten)]
+    common: ProcessArgs,
+    /// Run the path back and forth this many times.
+    #[arg(long)]
+    cycles: Option<u32>,
+    /// Run exactly this many ticks (holding at the end of the path).
+    #[arg(long)]
+    ticks: Option<u64>,
+}
+
+fn supervised() {
+    if std::env::var_os("SCARA_SUPERVISED").is_some() {
+        bus::stop::terminate_with_parent();
+    }
+}
+
+pub fn planner(a: &PlannerArgs) -> anyhow::Result<ExitCode> {
+    supervised();
+    process::planner::run(
+        a.common.config.as_deref(),
+        RunLength {
+            cycles: a.cycles,
+            ticks: a.ticks,
+        },
+    )?;
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn controller(a: &ProcessArgs) -> anyhow::Result<ExitCode> {
+    supervised();
+    process::controller::run(a.config.as_deref())?;
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn plant(a: &ProcessArgs) -> anyhow::Result<ExitCode> {
+    supervised();
+    process::plant::run(a.config.as_deref())?;
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,12 @@
+//! The process shells of the set: each wires one core to the bus and the clock, and nothing else.
+//! The planner streams the plan, the controller runs the law on each joint state, the plant is the
+//! clock master, and `launch` brings them up, supervises them and stops them in order.
+//!
+//! The shells live here rather than in the core crates because they need the whole system
+//! configuration (names, placement, mode) that this package owns; the cores stay free of the bus.
+
+pub mod controller;
+pub mod health;
+pub mod planner;
+pub mod plant;
+pub mod startup;

@@ -1,0 +1,300 @@
+//! The plant process: the simulated arm as the clock master. Every tick it samples the joints and
+//! publishes them, applies the command that answered the previous sample (the loop's one-tick
+//! transport delay) — or, when that command is late or bad, what the command gate decides: hold,
+//! then zero volts and a latched fault — and integrates over the tick.
+//!
+//! `realtime`: ticks on absolute deadlines of the wall clock. `lockstep`: advances a tick only when
+//! the command for the current one has arrived, as fast as the machine allows; the run then equals
+//! the offline one bit for bit.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use bus::clock::monotonic_ns;
+use bus::messages::{
+    Command, HEALTH_COUNTERS, JointState, LAYOUT_VERSION, LifeState, Role, plant_counters as pk,
+    plant_status,
+};
+use bus::ticker::DeadlineTicker;
+use bus::{Mode, PortError, Publisher, StopFlag, Subscriber};
+use plant_sim::{Applied, ArrivedCommand, CommandGate, GateCounters, ScaraPlant};
+
+use super::health::HealthReporter;
+use super::planner::{self, RunLength};
+use super::startup;
+
+/// Ticks after which the loop counts as steady (allocations are counted from there).
+const STEADY_AFTER: u64 = 100;
+
+/// Runs the plant process: waits until the controller is ready and the planner primed, runs the
+/// planner's number of ticks (or until a stop request), then goes safe.
+pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
+    let mut p = startup::join(Role::Plant, config)?;
+    let cfg = p.loaded.config.clone();
+    let sim = cfg.plant.sim().map_err(|e| e.within("plant"))?;
+    let start_q = planner::schedule(&cfg, RunLength::default())?.initial_q_rad();
+    let arm = trajectory_planner::ScaraKinematics::new(&cfg.arm).map_err(|e| e.within("arm"))?;
+    let plant = ScaraPlant::new(sim, arm.link_lengths_m(), start_q, cfg.system.tick_period_s)
+        .map_err(|e| e.within("plant.sim"))?;
+    let commands = p.bus.subscriber::<Command>(16)?;
+    let states = p.bus.publisher::<JointState>()?;
+    p.go_realtime(Role::Plant, &cfg.runtime.plant);
+    p.health.set_state(LifeState::Ready)?;
+
+    // The loop starts when it is complete: a controller listening and the planner's references out.
+    let mut run_ticks = None;
+    while !p.stop.is_raised() {
+        p.peers.update()?;
+        if p.peers.reached(Role::Controller, LifeState::Ready)
+            && p.peers.reached(Role::Planner, LifeState::Primed)
+        {
+            let ticks = p.peers.get(Role::Planner).map_or(0, |h| h.run_ticks);
+            run_ticks = Some(if ticks == 0 { u64::MAX } else { ticks });
+            break;
+        }
+        p.health.send()?;
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let Some(run_ticks) = run_ticks else {
+        p.health.set_state(LifeState::Finished)?;
+        return Ok(());
+    };
+    p.health.set_run_ticks(run_ticks);
+    p.health.set_state(LifeState::Running)?;
+
+    let mut lp = PlantLoop {
+        plant,
+        gate: CommandGate::new(cfg.plant.command_gate()),
+        commands,
+        states,
+        health: p.health,
+        stop: p.stop.clone(),
+        run_ticks,
+        overruns: 0,
+        fault_reported: false,
+    };
+    let outcome = match cfg.runtime.mode {
+        Mode::Realtime => lp.realtime(cfg.system.tick_period_s),
+        Mode::Lockstep => lp.lockstep(Duration::from_secs_f64(cfg.runtime.lockstep_timeout_s)),
+    }?;
+    lp.finish(outcome)
+}
+
+/// How the loop ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Outcome {
+    /// Every tick of the run was done; the last sample went out with `FINAL`.
+    Completed { last_tick: u64 },
+    /// A stop request, or (lockstep) a silent controller, ended it early.
+    Stopped { next_tick: u64 },
+}
+
+struct PlantLoop {
+    plant: ScaraPlant,
+    gate: CommandGate,
+    commands: Subscriber<Command>,
+    states: Publisher<JointState>,
+    health: HealthReporter,
+    stop: StopFlag,
+    run_ticks: u64,
+    overruns: u64,
+    fault_reported: bool,
+}
+
+impl PlantLoop {
+    fn realtime(&mut self, period_s: f64) -> Result<Outcome, PortError> {
+        let period_ns = (period_s * 1e9).round() as u64;
+        let mut ticker = DeadlineTicker::new(monotonic_ns() + 2 * period_ns, period_ns);
+        let mut k = 0;
+        while k < self.run_ticks {
+            let Some(tick) = ticker.wait() else {
+                if self.stop.is_raised() {
+                    return Ok(Outcome::Stopped { next_tick: k });
+                }
+                continue;
+            };
+            if self.stop.is_raised() {
+                return Ok(Outcome::Stopped { next_tick: k });
+            }
+            k = tick.index;
+            let arrived = self.arrived_for(k)?;
+            let (u, applied) = self.gate.apply(k, arrived);
+            self.overruns = ticker.overruns();
+            let m = self.plant.measurement();
+            self.publish(k, tick.woke_ns, tick.deadline_ns, m, u, applied)?;
+            self.plant.advance(u);
+            self.after_tick(k)?;
+            k += 1;
+        }
+        // The answer to the last sample is not applied, but wait for it so every tick of the run
+        // has its command on the bus for whoever records it.
+        let _ = ticker.wait();
+        Ok(Outcome::Completed {
+            last_tick: k.saturating_sub(1),
+        })
+    }
+
+    fn lockstep(&mut self, timeout: Duration) -> Result<Outcome, PortError> {
+        let mut previous: Option<ArrivedCommand> = None;
+        for k in 0..self.run_ticks {
+            if self.stop.is_raised() {
+                return Ok(Outcome::Stopped { next_tick: k });
+            }
+            let (u, applied) = self.gate.apply(k, previous);
+            let m = self.plant.measurement();
+            let now = monotonic_ns();
+            self.publish(k, now, now, m, u, applied)?;
+            // Advance only once the command answering this sample is here.
+            let deadline = Instant::now() + timeout;
+            previous = loop {
+                if let Some(c) = self.drain_commands(k)? {
+                    break Some(c);
+                }
+                if Instant::now() >= deadline || self.stop.is_raised() {
+                    tracing::error!(
+                        "plant: no command for tick {k} in {timeout:?}: the controller is gone; going safe"
+                    );
+                    return Ok(Outcome::Stopped { next_tick: k + 1 });
+                }
+                self.commands.wait(Duration::from_millis(10))?;
+            };
+            self.plant.advance(u);
+            self.after_tick(k)?;
+        }
+        Ok(Outcome::Completed {
+            last_tick: self.run_ticks.saturating_sub(1),
+        })
+    }
+
+    fn publish(
+        &mut self,
+        k: u64,
+        t_sample_ns: u64,
+        t_deadline_ns: u64,
+        m: plant_sim::JointMeasurement,
+        u: nalgebra::Vector2<f64>,
+        applied: Applied,
+    ) -> Result<(), PortError> {
+        let mut status = match applied {
+            Applied::Holding => plant_status::HOLDING,
+            Applied::Faulted => plant_status::FAULT,
+            Applied::Idle | Applied::OnTime => 0,
+        };
+        if k + 1 == self.run_ticks {
+            status |= plant_status::FINAL;
+        }
+        self.states.send(JointState {
+            layout_version: LAYOUT_VERSION,
+            status,
+            tick: k,
+            t_sample_ns,
+            t_deadline_ns,
+            q_rad: [m.q_rad.x, m.q_rad.y],
+            qd_rad_s: [m.qd_rad_s.x, m.qd_rad_s.y],
+            applied_u_v: [u.x, u.y],
+        })
+    }
+
+    fn after_tick(&mut self, k: u64) -> Result<(), PortError> {
+        if k == STEADY_AFTER {
+            self.health.steady();
+        }
+        if self.gate.fault().is_some() && !self.fault_reported {
+            self.fault_reported = true;
+            self.health
+                .tick(k, counters(&self.gate.counters(), self.overruns))?;
+            self.health.set_state(LifeState::Faulted)?;
+            tracing::error!(
+                "plant: no usable command for more than the hold ticks at tick {k}: zero volts, fault latched"
+            );
+        }
+        self.health
+            .tick(k, counters(&self.gate.counters(), self.overruns))
+    }
+
+    /// The command due at tick `k` (the one answering sample k−1) among those that arrived, else
+    /// the newest, for the gate to count as late, stale or bad.
+    fn arrived_for(&mut self, k: u64) -> Result<Option<ArrivedCommand>, PortError> {
+        let due = k.checked_sub(1);
+        let mut pick: Option<ArrivedCommand> = None;
+        while let Some(c) = self.commands.receive()? {
+            let a = ArrivedCommand {
+                tick: if c.layout_version == LAYOUT_VERSION {
+                    c.tick
+                } else {
+                    u64::MAX
+                },
+                u_v: c.u_v,
+            };
+            let pick_is_due = pick.is_some_and(|p| Some(p.tick) == due);
+            if !pick_is_due && (Some(a.tick) == due || pick.is_none_or(|p| a.tick >= p.tick)) {
+                pick = Some(a);
+            }
+        }
+        Ok(pick)
+    }
+
+    /// Lockstep: the command answering sample `k`, if it has arrived.
+    fn drain_commands(&mut self, k: u64) -> Result<Option<ArrivedCommand>, PortError> {
+        let mut found = None;
+        while let Some(c) = self.commands.receive()? {
+            if c.layout_version == LAYOUT_VERSION && c.tick == k {
+                found = Some(ArrivedCommand {
+                    tick: c.tick,
+                    u_v: c.u_v,
+                });
+            }
+        }
+        Ok(found)
+    }
+
+    /// Goes safe: zero volts, a last sample marked `FINAL` if the run did not end with one, and a
+    /// last heartbeat.
+    fn finish(mut self, outcome: Outcome) -> anyhow::Result<()> {
+        let counters = counters(&self.gate.counters(), self.overruns);
+        if let Outcome::Stopped { next_tick } = outcome {
+            let m = self.plant.measurement();
+            let now = monotonic_ns();
+            self.states.send(JointState {
+                layout_version: LAYOUT_VERSION,
+                status: plant_status::FINAL | plant_status::FAULT,
+                tick: next_tick,
+                t_sample_ns: now,
+                t_deadline_ns: now,
+                q_rad: [m.q_rad.x, m.q_rad.y],
+                qd_rad_s: [m.qd_rad_s.x, m.qd_rad_s.y],
+                applied_u_v: [0.0; 2],
+            })?;
+        }
+        let last_tick = match outcome {
+            Outcome::Completed { last_tick } => last_tick,
+            Outcome::Stopped { next_tick } => next_tick,
+        };
+        self.health.tick(last_tick, counters)?;
+        self.health.set_state(LifeState::Finished)?;
+        tracing::info!(
+            "plant: {outcome:?}; {} on time, {} deadline misses, {} held, {} rejected, fault {:?}",
+            counters[pk::ON_TIME],
+            counters[pk::DEADLINE_MISSES],
+            counters[pk::HELD],
+            counters[pk::REJECTED_NOT_FINITE]
+                + counters[pk::REJECTED_OUT_OF_RANGE]
+                + counters[pk::REJECTED_BAD_TICK],
+            self.gate.fault()
+        );
+        Ok(())
+    }
+}
+
+fn counters(g: &GateCounters, overruns: u64) -> [u64; HEALTH_COUNTERS] {
+    let mut c = [0; HEALTH_COUNTERS];
+    c[pk::DEADLINE_MISSES] = g.deadline_misses;
+    c[pk::ON_TIME] = g.on_time;
+    c[pk::REJECTED_NOT_FINITE] = g.rejected_not_finite;
+    c[pk::REJECTED_OUT_OF_RANGE] = g.rejected_out_of_range;
+    c[pk::REJECTED_BAD_TICK] = g.rejected_bad_tick;
+    c[pk::HELD] = g.held;
+    c[pk::FAULTED] = g.faulted;
+    c[pk::TICK_OVERRUNS] = overruns;
+    c
+}

@@ -1,0 +1,85 @@
+//! What every process of the set does before its loop: read the configuration, install the stop
+//! handler, join the bus, and go real-time as its placement says. Nothing here runs in a loop.
+
+use std::path::Path;
+
+use anyhow::Context;
+use bus::messages::{Health, Role};
+use bus::realtime::{self, Policy, RealtimeReport};
+use bus::{Bus, Mode, Placement, StopFlag};
+
+use super::health::{HealthReporter, Peers};
+use crate::config::{self, LoadedConfig, Overrides};
+
+/// A process joined to its set, not yet real-time.
+pub struct Joined {
+    /// The validated configuration.
+    pub loaded: LoadedConfig,
+    /// Its node on the bus.
+    pub bus: Bus,
+    /// Raised by SIGINT/SIGTERM.
+    pub stop: StopFlag,
+    /// Its heartbeat.
+    pub health: HealthReporter,
+    /// Everyone else's heartbeats.
+    pub peers: Peers,
+}
+
+/// Logs to standard error (the launcher prefixes each child's lines with its name).
+pub fn init_logging() {
+    let filter = tracing_subscriber::EnvFilter::try_from_env("SCARA_LOG")
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .try_init();
+}
+
+/// Reads the configuration (the embedded default without a path), installs the stop handler and
+/// joins the bus as `role`.
+pub fn join(role: Role, config: Option<&Path>) -> anyhow::Result<Joined> {
+    init_logging();
+    let loaded = config::load_or_default(config, &Overrides::default())?;
+    let stop = StopFlag::install().context("installing the SIGINT/SIGTERM handler")?;
+    let bus = Bus::join(&loaded.config.system.name, role.name())?;
+    let health = HealthReporter::new(bus.publisher::<Health>()?, role, &realtime::current());
+    let peers = Peers::new(bus.subscriber::<Health>(64)?);
+    Ok(Joined {
+        loaded,
+        bus,
+        stop,
+        health,
+        peers,
+    })
+}
+
+impl Joined {
+    /// Pins, schedules and locks the calling thread as `placement` says (SCHED_OTHER in lockstep,
+    /// where priority buys nothing and a spinning set must not starve the machine). Each refusal
+    /// is said once, as a warning; the process runs on.
+    pub fn go_realtime(&mut self, role: Role, placement: &Placement) -> RealtimeReport {
+        let runtime = &self.loaded.config.runtime;
+        let mut request = runtime.request(placement);
+        if runtime.mode == Mode::Lockstep {
+            request.policy = Policy::Other;
+        }
+        let (report, warnings) = realtime::apply(&request);
+        for w in &warnings {
+            tracing::warn!("{}: {w}", role.name());
+        }
+        tracing::info!(
+            "{}: core {}, {}, memory {}",
+            role.name(),
+            report.core,
+            report.policy_name(),
+            if report.memory_locked {
+                "locked"
+            } else {
+                "not locked"
+            }
+        );
+        self.health.set_realtime(&report);
+        report
+    }
+}
