@@ -237,6 +237,9 @@ pub struct Health {
     pub memory_locked: u32,
     /// Heap allocations made by the loop thread since it reached steady state.
     pub loop_allocations: u64,
+    /// Small blocks the loop thread had served by its pre-allocated pool since steady state (see
+    /// `bus::alloc_counter`): not heap allocations, counted to be seen.
+    pub loop_pooled_blocks: u64,
     /// CPU time used by the process so far (ns).
     pub cpu_time_ns: u64,
     /// Role-specific counters: [`plant_counters`], [`controller_counters`], [`planner_counters`].
@@ -295,7 +298,7 @@ mod tests {
         assert_eq!((size_of::<JointState>(), align_of::<JointState>()), (80, 8));
         assert_eq!((size_of::<Reference>(), align_of::<Reference>()), (88, 8));
         assert_eq!((size_of::<Command>(), align_of::<Command>()), (176, 8));
-        assert_eq!((size_of::<Health>(), align_of::<Health>()), (144, 8));
+        assert_eq!((size_of::<Health>(), align_of::<Health>()), (152, 8));
     }
 
     #[test]

@@ -61,16 +61,13 @@ impl RealtimeReport {
 pub fn apply(req: &RealtimeRequest) -> (RealtimeReport, Vec<String>) {
     let mut warnings = Vec::new();
     if let Some(core) = req.core {
-        let available = core_affinity::get_core_ids().unwrap_or_default();
-        if !available.iter().any(|c| c.id == core) {
+        let cores = online_cores();
+        if core >= cores {
             warnings.push(format!(
-                "core {core} does not exist on this machine ({} cores): not pinned",
-                available.len()
+                "core {core} does not exist on this machine ({cores} cores): not pinned"
             ));
         } else if !core_affinity::set_for_current(core_affinity::CoreId { id: core }) {
-            warnings.push(format!(
-                "cannot pin to core {core}: not permitted; running unpinned"
-            ));
+            warnings.push(format!("cannot pin to core {core}: not permitted; running unpinned"));
         }
     }
     if req.timer_slack_ns > 0 && !set_timer_slack(req.timer_slack_ns) {
@@ -91,6 +88,14 @@ pub fn apply(req: &RealtimeRequest) -> (RealtimeReport, Vec<String>) {
         ));
     }
     (current(), warnings)
+}
+
+/// Cores the machine has online (not just those this thread may use).
+pub fn online_cores() -> usize {
+    // SAFETY: sysconf has no pointer arguments.
+    #[allow(unsafe_code)]
+    let n = unsafe { libc::sysconf(libc::_SC_NPROCESSORS_ONLN) };
+    usize::try_from(n).unwrap_or(1).max(1)
 }
 
 /// What the calling thread holds now.

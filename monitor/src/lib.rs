@@ -12,6 +12,7 @@
 //! `serde` and the `sci-rs` signal-processing routines (Butterworth design and `sosfiltfilt`).
 
 pub mod metrics;
+pub mod timing;
 pub mod trace;
 
 pub use metrics::chattering::{
@@ -27,4 +28,5 @@ pub use metrics::tracking::{
 pub use metrics::{
     AxisColumns, AxisMetrics, AxisSeries, RunMetrics, axis_metrics, run_metrics, try_run_metrics,
 };
+pub use timing::{Durations, Percentiles};
 pub use trace::{TickRecord, Trace};

@@ -15,7 +15,7 @@ pub const HEARTBEAT_TICKS: u64 = 100;
 pub struct HealthReporter {
     publisher: Publisher<Health>,
     msg: Health,
-    allocation_baseline: Option<u64>,
+    allocation_baseline: Option<(u64, u64)>,
     last_sent_tick: Option<u64>,
 }
 
@@ -61,7 +61,10 @@ impl HealthReporter {
 
     /// The loop has reached steady state: allocations are counted from here on.
     pub fn steady(&mut self) {
-        self.allocation_baseline = Some(alloc_counter::thread_allocations());
+        self.allocation_baseline = Some((
+            alloc_counter::thread_allocations(),
+            alloc_counter::thread_pooled(),
+        ));
     }
 
     /// Called every tick of the loop; publishes every [`HEARTBEAT_TICKS`].
@@ -82,9 +85,10 @@ impl HealthReporter {
     pub fn send(&mut self) -> Result<(), PortError> {
         self.msg.t_ns = monotonic_ns();
         self.msg.cpu_time_ns = process_cpu_ns();
-        self.msg.loop_allocations = self
-            .allocation_baseline
-            .map_or(0, |b| alloc_counter::thread_allocations().saturating_sub(b));
+        if let Some((heap, pooled)) = self.allocation_baseline {
+            self.msg.loop_allocations = alloc_counter::thread_allocations().saturating_sub(heap);
+            self.msg.loop_pooled_blocks = alloc_counter::thread_pooled().saturating_sub(pooled);
+        }
         self.publisher.send(self.msg)?;
         self.msg.seq += 1;
         Ok(())

@@ -7,6 +7,7 @@
 
 pub mod controller;
 pub mod health;
+pub mod launch;
 pub mod planner;
 pub mod plant;
 pub mod startup;

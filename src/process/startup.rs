@@ -64,6 +64,9 @@ impl Joined {
         if runtime.mode == Mode::Lockstep {
             request.policy = Policy::Other;
         }
+        if !bus::alloc_counter::enable_pool() {
+            tracing::warn!("{}: no allocation pool for the loop thread: its sends will reach the heap", role.name());
+        }
         let (report, warnings) = realtime::apply(&request);
         for w in &warnings {
             tracing::warn!("{}: {w}", role.name());

@@ -4,6 +4,7 @@
 mod bench;
 mod check;
 mod fuzzy_surface;
+mod launch;
 mod plant;
 mod process;
 mod report;
@@ -23,6 +24,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Bring up the process set (planner, controller, plant) and run the path.
+    Launch(launch::LaunchArgs),
     /// Run the path offline (planner, controller and simulated arm in one process).
     Simulate(simulate::SimulateArgs),
     /// Run several configurations offline and show their metrics side by side.
@@ -60,6 +63,7 @@ fn main() -> ExitCode {
     bus::stop::default_sigpipe();
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Launch(a) => launch::launch(&a),
         Command::Simulate(a) => simulate::simulate(&a),
         Command::Compare(a) => simulate::compare(&a),
         Command::Report(a) => report::report(&a),

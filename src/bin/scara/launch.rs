@@ -1,0 +1,83 @@
+//! `scara launch`: the process set on the configured cores, supervised, with its summary.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Args;
+
+use scara::config::{self, Overrides};
+use scara::process::launch::{self, LaunchOptions};
+
+/// Arguments of `scara launch`.
+#[derive(Args)]
+pub struct LaunchArgs {
+    /// Configuration file (default: the embedded paper fuzzy-SMC configuration on the simulated arm).
+    #[arg(value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// `realtime` (wall clock, the default of the configuration) or `lockstep` (deterministic).
+    #[arg(long, value_parser = parse_mode)]
+    mode: Option<bus::Mode>,
+    /// Run this long (s): the path, then held at its end.
+    #[arg(long, value_name = "S")]
+    duration: Option<f64>,
+    /// Run the path back and forth N times.
+    #[arg(long, value_name = "N")]
+    cycles: Option<u32>,
+    /// System name (prefix of every bus service), to run beside another set.
+    #[arg(long, value_name = "NAME")]
+    system: Option<String>,
+    /// Write the per-tick trace, metrics, loop timing and summary into DIR.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+fn parse_mode(s: &str) -> Result<bus::Mode, String> {
+    match s {
+        "realtime" => Ok(bus::Mode::Realtime),
+        "lockstep" => Ok(bus::Mode::Lockstep),
+        other => Err(format!("`{other}` is not a mode: use realtime or lockstep")),
+    }
+}
+
+pub fn launch(a: &LaunchArgs) -> anyhow::Result<ExitCode> {
+    if let Some(d) = a.duration
+        && !(d.is_finite() && d > 0.0)
+    {
+        anyhow::bail!("--duration must be a positive number of seconds (got {d})");
+    }
+    if a.cycles == Some(0) {
+        anyhow::bail!("--cycles must be at least 1");
+    }
+    let overrides = Overrides {
+        system_name: a.system.clone(),
+        mode: a.mode,
+        ..Overrides::default()
+    };
+    let loaded = config::load_or_default(a.config.as_deref(), &overrides)?;
+    let outcome = launch::launch(
+        loaded,
+        &LaunchOptions {
+            cycles: a.cycles,
+            duration_s: a.duration,
+        },
+    )?;
+    if let Some(dir) = &a.out {
+        launch::write_run(dir, &outcome)?;
+    }
+    if a.json {
+        println!("{}", serde_json::to_string(&outcome.summary)?);
+    } else {
+        print!("{}", outcome.summary.render());
+        if let Some(dir) = &a.out {
+            println!("wrote {}", dir.display());
+        }
+    }
+    if let Some(f) = &outcome.summary.failure {
+        eprintln!("error: {f}");
+        return Ok(ExitCode::FAILURE);
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,220 @@
+//! What `scara launch` reports at the end: ticks, deadline misses, lost messages, latency and
+//! jitter percentiles beside the machine's floor, each process's core and scheduling as actually
+//! held, and the tracking and chattering metrics — as a table, or as one JSON object whose metric
+//! keys are those of `scara simulate --json`.
+
+use std::fmt::Write;
+
+use monitor::{Percentiles, RunMetrics};
+use serde::Serialize;
+
+/// The summary of one launch.
+#[derive(Debug, Clone, Serialize)]
+pub struct LaunchSummary {
+    /// Tracking and chattering metrics of the recorded trace (absent if nothing was recorded).
+    #[serde(flatten)]
+    pub metrics: Option<RunMetrics>,
+    /// `completed`, `stopped` (by the user) or `failed`.
+    pub outcome: String,
+    /// What failed, naming the process.
+    pub failure: Option<String>,
+    /// The system name.
+    pub system: String,
+    /// `realtime` or `lockstep`.
+    pub mode: String,
+    /// The control law.
+    pub law: String,
+    /// The configuration.
+    pub config: String,
+    /// Ticks in the run as planned.
+    pub ticks_planned: u64,
+    /// Ticks recorded with both a joint state and a command.
+    pub ticks: u64,
+    /// Ticks whose command was not at the plant by its tick.
+    pub deadline_misses: u64,
+    /// What the plant did with the commands.
+    pub commands: CommandCounts,
+    /// Messages lost or out of order, by where it was seen.
+    pub lost: LostCounts,
+    /// Sample → command sent (µs).
+    pub latency_us: Percentiles,
+    /// Sample → the controller has it (µs).
+    pub controller_wake_us: Percentiles,
+    /// The plant's wake-up lateness per tick (µs).
+    pub jitter_us: Percentiles,
+    /// Plant ticks that woke a full period or more late.
+    pub tick_overruns: u64,
+    /// The bare timer loop's figures over the same run (realtime only).
+    pub floor: Option<FloorSummary>,
+    /// Each process.
+    pub processes: Vec<ProcessSummary>,
+    /// Whether allocations were counted (the counting allocator is in the binary).
+    pub allocation_counting: bool,
+}
+
+/// The plant's command counters.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct CommandCounts {
+    /// Applied on time.
+    pub on_time: u64,
+    /// Ticks a late command was stood in for by the last one.
+    pub held: u64,
+    /// Rejected: not finite.
+    pub rejected_not_finite: u64,
+    /// Rejected: beyond the limit.
+    pub rejected_out_of_range: u64,
+    /// Rejected: impossible tick.
+    pub rejected_bad_tick: u64,
+    /// Ticks at zero volts under a latched fault.
+    pub faulted_ticks: u64,
+    /// Whether the plant latched a fault.
+    pub plant_fault: bool,
+}
+
+/// Losses and disorder.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct LostCounts {
+    /// Joint states the controller never saw or saw out of order (a loop loss).
+    pub controller_states_missed: u64,
+    /// Ticks the controller ran on a held reference (planner late or gone).
+    pub reference_held_ticks: u64,
+    /// Joint states with no command at all.
+    pub unanswered_states: u64,
+    /// Commands that arrived older than one already seen.
+    pub out_of_order_commands: u64,
+    /// Joint states the recorder could not drain in time (overwritten in its buffer).
+    pub recorder_states_lost: u64,
+    /// Commands whose joint state the recorder never saw.
+    pub recorder_orphan_commands: u64,
+}
+
+/// The floor loop's figures.
+#[derive(Debug, Clone, Serialize)]
+pub struct FloorSummary {
+    /// Ticks it ran.
+    pub ticks: u64,
+    /// Ticks that woke a full period or more late.
+    pub overruns: u64,
+    /// Wake-up lateness (µs).
+    pub jitter_us: Percentiles,
+    /// Core it ran on.
+    pub core: i32,
+    /// Scheduling it held.
+    pub policy: String,
+}
+
+/// One process as it ran.
+#[derive(Debug, Clone, Serialize)]
+pub struct ProcessSummary {
+    /// `plant`, `controller`, ...
+    pub name: String,
+    /// OS process id.
+    pub pid: u32,
+    /// Core it was pinned to (−1: not pinned).
+    pub core: i32,
+    /// Scheduling it held ("SCHED_FIFO 80").
+    pub policy: String,
+    /// Whether its memory was locked.
+    pub memory_locked: bool,
+    /// Heap allocations of its loop thread after steady state.
+    pub loop_allocations: u64,
+    /// Small blocks its loop thread had from its pre-allocated pool (not heap allocations).
+    pub loop_pooled_blocks: u64,
+    /// CPU use over the run, percent of one core.
+    pub cpu_percent: f64,
+    /// How it ended.
+    pub exit: String,
+}
+
+fn p(label: &str, x: &Percentiles) -> String {
+    let f = |us: f64| {
+        if us >= 1000.0 {
+            format!("{:.2} ms", us / 1e3)
+        } else {
+            format!("{us:.0} µs")
+        }
+    };
+    format!(
+        "  {label:<28} p50 {:>9}  p99 {:>9}  p99.9 {:>9}  max {:>9}  ({} samples)\n",
+        f(x.p50_us),
+        f(x.p99_us),
+        f(x.p999_us),
+        f(x.max_us),
+        x.count
+    )
+}
+
+impl LaunchSummary {
+    /// The summary as text.
+    pub fn render(&self) -> String {
+        let mut o = String::new();
+        let _ = writeln!(
+            o,
+            "scara launch: system {}, {}, law {}, {} of {} ticks, {}",
+            self.system, self.mode, self.law, self.ticks, self.ticks_planned, self.outcome
+        );
+        if let Some(f) = &self.failure {
+            let _ = writeln!(o, "  FAILURE: {f}");
+        }
+        o.push_str("processes:\n");
+        for pr in &self.processes {
+            let _ = writeln!(
+                o,
+                "  {:<11} pid {:<7} core {:>2}  {:<14} memory {:<10} loop heap allocations {:<3} (pooled {:<6}) CPU {:>5.1} %  {}",
+                pr.name,
+                pr.pid,
+                pr.core,
+                pr.policy,
+                if pr.memory_locked { "locked" } else { "not locked" },
+                pr.loop_allocations,
+                pr.loop_pooled_blocks,
+                pr.cpu_percent,
+                pr.exit
+            );
+        }
+        o.push_str("timing:\n");
+        let c = &self.commands;
+        let _ = writeln!(
+            o,
+            "  deadline misses {} (command not at the plant by its tick); held {}; rejected {} (not finite {}, out of range {}, bad tick {}); plant fault {}",
+            self.deadline_misses,
+            c.held,
+            c.rejected_not_finite + c.rejected_out_of_range + c.rejected_bad_tick,
+            c.rejected_not_finite,
+            c.rejected_out_of_range,
+            c.rejected_bad_tick,
+            if c.plant_fault { "LATCHED" } else { "none" }
+        );
+        let l = &self.lost;
+        let _ = writeln!(
+            o,
+            "  lost: controller missed {} states, {} unanswered, {} out of order; {} ticks on a held reference; recorder lost {} states, {} orphan commands",
+            l.controller_states_missed,
+            l.unanswered_states,
+            l.out_of_order_commands,
+            l.reference_held_ticks,
+            l.recorder_states_lost,
+            l.recorder_orphan_commands
+        );
+        o.push_str(&p("sample → command sent", &self.latency_us));
+        o.push_str(&p("sample → controller awake", &self.controller_wake_us));
+        o.push_str(&p("plant tick jitter", &self.jitter_us));
+        let _ = writeln!(o, "  plant tick overruns (≥ 1 period late): {}", self.tick_overruns);
+        if let Some(f) = &self.floor {
+            o.push_str(&p(
+                &format!("floor jitter (core {}, {})", f.core, f.policy),
+                &f.jitter_us,
+            ));
+            let _ = writeln!(
+                o,
+                "  floor overruns (bare timer loop, same core, same run): {} in {} ticks",
+                f.overruns, f.ticks
+            );
+        }
+        if let Some(m) = &self.metrics {
+            o.push_str("tracking and chattering:\n");
+            o.push_str(&crate::table::metrics_table(&[(self.law.as_str(), m)]));
+        }
+        o
+    }
+}
