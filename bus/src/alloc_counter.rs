@@ -122,9 +122,9 @@ unsafe impl GlobalAlloc for CountingAllocator {
 
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
         let addr = ptr as usize;
-        let in_pool = POOL_BASE
-            .iter()
-            .any(|b| b.load(Ordering::Acquire) == addr & !(POOL_BYTES - 1) && addr & !(POOL_BYTES - 1) != 0);
+        let in_pool = POOL_BASE.iter().any(|b| {
+            b.load(Ordering::Acquire) == addr & !(POOL_BYTES - 1) && addr & !(POOL_BYTES - 1) != 0
+        });
         if in_pool {
             if new_size <= BLOCK_BYTES {
                 return ptr;

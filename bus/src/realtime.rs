@@ -67,7 +67,9 @@ pub fn apply(req: &RealtimeRequest) -> (RealtimeReport, Vec<String>) {
                 "core {core} does not exist on this machine ({cores} cores): not pinned"
             ));
         } else if !core_affinity::set_for_current(core_affinity::CoreId { id: core }) {
-            warnings.push(format!("cannot pin to core {core}: not permitted; running unpinned"));
+            warnings.push(format!(
+                "cannot pin to core {core}: not permitted; running unpinned"
+            ));
         }
     }
     if req.timer_slack_ns > 0 && !set_timer_slack(req.timer_slack_ns) {

@@ -43,7 +43,9 @@ fn the_pool_serves_small_blocks_and_takes_them_back_from_any_thread() {
         // Freed on another thread: the block returns to this thread's pool.
         std::thread::spawn(move || drop(b)).join().unwrap();
         // Sixty-four blocks in use at once, then the heap.
-        let held: Vec<Box<[u8; 32]>> = std::iter::repeat_with(|| Box::new([1u8; 32])).take(64).collect();
+        let held: Vec<Box<[u8; 32]>> = std::iter::repeat_with(|| Box::new([1u8; 32]))
+            .take(64)
+            .collect();
         let (extra, heap) = count(|| Box::new([2u8; 32]));
         assert_eq!(heap, 1, "a dry pool falls back to the heap, counted");
         assert!(held.iter().all(|b| b[0] == 1) && extra[0] == 2);

@@ -65,7 +65,10 @@ impl Joined {
             request.policy = Policy::Other;
         }
         if !bus::alloc_counter::enable_pool() {
-            tracing::warn!("{}: no allocation pool for the loop thread: its sends will reach the heap", role.name());
+            tracing::warn!(
+                "{}: no allocation pool for the loop thread: its sends will reach the heap",
+                role.name()
+            );
         }
         let (report, warnings) = realtime::apply(&request);
         for w in &warnings {

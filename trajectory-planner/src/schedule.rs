@@ -74,16 +74,17 @@ impl RunSchedule {
         if leg_ticks == 0 {
             return self.forward.sample(tick);
         }
-        let leg = tick / leg_ticks;
+        let (leg, local) = (tick / leg_ticks, tick % leg_ticks);
         if leg >= self.legs {
-            let last = if !self.legs.is_multiple_of(2) {
-                &self.forward
-            } else {
+            let last = if self.legs.is_multiple_of(2) {
                 &self.backward
+            } else {
+                &self.forward
             };
-            return last.sample(u64::MAX);
+            // The last leg's own final sample, then the hold.
+            let at_end = leg == self.legs && local == 0;
+            return last.sample(if at_end { leg_ticks } else { u64::MAX });
         }
-        let local = tick % leg_ticks;
         if leg.is_multiple_of(2) {
             self.forward.sample(local)
         } else {
@@ -102,8 +103,12 @@ mod tests {
         let plan = paper_plan();
         let s = RunSchedule::once(plan.clone());
         assert_eq!(s.ticks(), 3001);
-        for tick in [0, 1, 1000, 2000, 3000] {
-            assert_eq!(s.sample(tick), plan.sample(tick));
+        for tick in [0, 1, 1000, 2000, 2999, 3000] {
+            // Bit for bit (a lockstep run must equal the offline one): `==` would take −0 for 0.
+            let bits = |r: JointReference| {
+                [r.q_rad, r.qd_rad_s, r.qdd_rad_s2, r.xy_m].map(|v| [v.x.to_bits(), v.y.to_bits()])
+            };
+            assert_eq!(bits(s.sample(tick)), bits(plan.sample(tick)), "tick {tick}");
         }
         assert_eq!(s.sample(5000).q_rad, plan.sample(3000).q_rad);
         assert_eq!(s.sample(5000).qd_rad_s, nalgebra::Vector2::zeros());

@@ -88,7 +88,10 @@ impl SetMember {
             }
             std::thread::sleep(Duration::from_millis(5));
         }
-        tracing::warn!("{} did not stop within {grace:?}: killing it", self.role.name());
+        tracing::warn!(
+            "{} did not stop within {grace:?}: killing it",
+            self.role.name()
+        );
         let _ = self.child.kill();
         self.exit = self.child.wait().ok();
         self.exit
@@ -96,7 +99,10 @@ impl SetMember {
 
     /// Its last lines of standard error.
     pub fn tail(&self) -> Vec<String> {
-        self.tail.lock().map(|t| t.iter().cloned().collect()).unwrap_or_default()
+        self.tail
+            .lock()
+            .map(|t| t.iter().cloned().collect())
+            .unwrap_or_default()
     }
 }
 

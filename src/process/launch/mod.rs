@@ -68,7 +68,9 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
     refuse_if_running(&cfg.system.name)?;
     let (cleaned, failed) = bus.clean_dead_nodes();
     if cleaned + failed > 0 {
-        tracing::info!("launcher: removed what {cleaned} dead nodes of an earlier run left ({failed} could not be removed)");
+        tracing::info!(
+            "launcher: removed what {cleaned} dead nodes of an earlier run left ({failed} could not be removed)"
+        );
     }
     let (_, warnings) = bus::realtime::apply(&cfg.runtime.request(&cfg.runtime.launcher));
     for w in warnings {
@@ -98,7 +100,14 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
         )
     });
 
-    let failure = supervise(&cfg, &stop, &mut set, &mut peers, &mut recorder, &mut first_running);
+    let failure = supervise(
+        &cfg,
+        &stop,
+        &mut set,
+        &mut peers,
+        &mut recorder,
+        &mut first_running,
+    );
     let user_stop = stop.is_raised() && failure.is_none();
     for role in STOP_ORDER {
         if let Some(m) = set.iter_mut().find(|m| m.role == role) {
@@ -108,6 +117,7 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
     // What the processes sent while stopping.
     std::thread::sleep(Duration::from_millis(20));
     recorder.drain()?;
+    recorder.close();
     peers.update()?;
     let floor = floor.and_then(floor::Floor::finish);
     let summary = summarise(
@@ -177,9 +187,19 @@ fn spawn_set(exe: &Path, config: &Path, length: RunLength) -> anyhow::Result<Vec
     }
     let mut set = Vec::new();
     for (role, args) in [
-        (Role::Controller, vec!["controller".to_owned(), "--config".to_owned(), config.clone()]),
+        (
+            Role::Controller,
+            vec![
+                "controller".to_owned(),
+                "--config".to_owned(),
+                config.clone(),
+            ],
+        ),
         (Role::Planner, planner_args),
-        (Role::Plant, vec!["plant".to_owned(), "--config".to_owned(), config.clone()]),
+        (
+            Role::Plant,
+            vec!["plant".to_owned(), "--config".to_owned(), config.clone()],
+        ),
     ] {
         let member = SetMember::spawn(role, exe, &args)
             .with_context(|| format!("starting the {}", role.name()))?;
@@ -227,7 +247,12 @@ fn supervise(
                     continue;
                 }
                 let when = if started { "" } else { " during start-up" };
-                let mut msg = format!("{} (pid {}) {}{when}", m.role.name(), m.pid(), describe(&status));
+                let mut msg = format!(
+                    "{} (pid {}) {}{when}",
+                    m.role.name(),
+                    m.pid(),
+                    describe(&status)
+                );
                 if let Some(last) = recorder.last_state {
                     msg.push_str(&format!(" at tick {}", last.tick));
                 }
@@ -251,12 +276,20 @@ fn supervise(
                 return Some(format!(
                     "the set did not come up within {} s (not ready: {})",
                     cfg.runtime.startup_timeout_s,
-                    if slow.is_empty() { "none; the plant never started".to_owned() } else { slow.join(", ") }
+                    if slow.is_empty() {
+                        "none; the plant never started".to_owned()
+                    } else {
+                        slow.join(", ")
+                    }
                 ));
             }
             continue;
         }
-        if plant_done && set.iter_mut().all(|m| m.poll().is_some() || m.role == Role::Plant) {
+        if plant_done
+            && set
+                .iter_mut()
+                .all(|m| m.poll().is_some() || m.role == Role::Plant)
+        {
             return None;
         }
         if plant_done {
@@ -299,7 +332,7 @@ fn summarise(
     let mut latency = monitor::Durations::new();
     let mut wake = monitor::Durations::new();
     let mut jitter = monitor::Durations::new();
-    for r in &recorder.loop_rows {
+    for r in recorder.loop_rows.iter().filter(|r| r.answered) {
         latency.record_ns(r.t_sent_ns.saturating_sub(r.t_sample_ns));
         wake.record_ns(r.t_woke_ns.saturating_sub(r.t_sample_ns));
         if cfg.runtime.mode == Mode::Realtime {
@@ -308,7 +341,8 @@ fn summarise(
     }
     let trace = monitor::Trace {
         period_s: cfg.system.tick_period_s,
-        move_end_tick: planner::schedule(cfg, RunLength::default()).map_or(0, |s| s.move_end_tick()),
+        move_end_tick: planner::schedule(cfg, RunLength::default())
+            .map_or(0, |s| s.move_end_tick()),
         records: recorder.records.clone(),
     };
     let metrics = (!trace.records.is_empty()).then(|| monitor::run_metrics(&trace, &cfg.metrics));
@@ -319,7 +353,8 @@ fn summarise(
             let first = first_running[m.role as usize];
             let cpu_percent = match (first, h) {
                 (Some(a), Some(b)) if b.t_ns > a.t_ns => {
-                    (b.cpu_time_ns.saturating_sub(a.cpu_time_ns)) as f64 / (b.t_ns - a.t_ns) as f64 * 100.0
+                    (b.cpu_time_ns.saturating_sub(a.cpu_time_ns)) as f64 / (b.t_ns - a.t_ns) as f64
+                        * 100.0
                 }
                 _ => 0.0,
             };
@@ -339,7 +374,10 @@ fn summarise(
                 loop_allocations: h.map_or(0, |h| h.loop_allocations),
                 loop_pooled_blocks: h.map_or(0, |h| h.loop_pooled_blocks),
                 cpu_percent,
-                exit: m.exit.as_ref().map_or_else(|| "running".to_owned(), describe),
+                exit: m
+                    .exit
+                    .as_ref()
+                    .map_or_else(|| "running".to_owned(), describe),
             }
         })
         .collect();
@@ -369,7 +407,9 @@ fn summarise(
             rejected_bad_tick: plant[pk::REJECTED_BAD_TICK],
             faulted_ticks: plant[pk::FAULTED],
             plant_fault: plant[pk::FAULTED] > 0
-                || recorder.last_state.is_some_and(|s| s.status & bus::messages::plant_status::FAULT != 0),
+                || recorder
+                    .last_state
+                    .is_some_and(|s| s.status & bus::messages::plant_status::FAULT != 0),
         },
         lost: LostCounts {
             controller_states_missed: ctl[cc::STATES_MISSED],
@@ -409,16 +449,19 @@ pub fn write_run(dir: &PathBuf, outcome: &LaunchOutcome) -> anyhow::Result<()> {
         .clone()
         .context("nothing was recorded: no run to write")?;
     crate::run_dir::write(dir, &outcome.loaded, &info, &trace, &metrics)?;
-    let mut text = String::from("tick,status,applied_u1_v,applied_u2_v,t_deadline_ns,t_sample_ns,t_woke_ns,t_sent_ns,command_flags\n");
+    let mut text = String::from(
+        "tick,status,applied_u1_v,applied_u2_v,t_deadline_ns,t_sample_ns,answered,t_woke_ns,t_sent_ns,command_flags\n",
+    );
     for r in &outcome.recorder.loop_rows {
         text.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{}\n",
             r.tick,
             r.status,
             r.applied_u_v[0],
             r.applied_u_v[1],
             r.t_deadline_ns,
             r.t_sample_ns,
+            u8::from(r.answered),
             r.t_woke_ns,
             r.t_sent_ns,
             r.command_flags

@@ -31,6 +31,8 @@ pub struct LoopRow {
     pub t_sent_ns: u64,
     /// Command flag bits.
     pub command_flags: u32,
+    /// Whether a command answered this state (else the command fields are 0).
+    pub answered: bool,
 }
 
 /// Most ticks kept (10 minutes at 1 kHz); later ticks are counted but not stored.
@@ -42,12 +44,15 @@ pub struct Recorder {
     commands: Subscriber<Command>,
     kinematics: ScaraKinematics,
     period_s: f64,
-    pending: VecDeque<JointState>,
+    /// States waiting for their command: (state, index of its loop row).
+    pending: VecDeque<(JointState, Option<usize>)>,
+    /// Commands waiting for their state (drained before it, in a race with the plant).
+    pending_commands: VecDeque<Command>,
     /// Trace rows, one per tick with both a state and a command.
     pub records: Vec<TickRecord>,
-    /// Loop rows, beside `records`.
+    /// One loop row per joint state seen (answered or not), in order.
     pub loop_rows: Vec<LoopRow>,
-    /// Every joint state seen, answered or not.
+    /// The newest joint state seen.
     pub last_state: Option<JointState>,
     /// States seen.
     pub states_seen: u64,
@@ -70,13 +75,18 @@ pub struct Recorder {
 
 impl Recorder {
     /// Subscribes to the states and commands of `bus`'s system.
-    pub fn new(bus: &Bus, kinematics: ScaraKinematics, period_s: f64) -> Result<Self, bus::BusError> {
+    pub fn new(
+        bus: &Bus,
+        kinematics: ScaraKinematics,
+        period_s: f64,
+    ) -> Result<Self, bus::BusError> {
         Ok(Self {
             states: bus.subscriber::<JointState>(bus::services::MAX_BUFFER)?,
             commands: bus.subscriber::<Command>(bus::services::MAX_BUFFER)?,
             kinematics,
             period_s,
             pending: VecDeque::new(),
+            pending_commands: VecDeque::new(),
             records: Vec::new(),
             loop_rows: Vec::new(),
             last_state: None,
@@ -112,7 +122,21 @@ impl Recorder {
             }
             self.states_seen += 1;
             self.last_state = Some(s);
-            self.pending.push_back(s);
+            let row = (self.loop_rows.len() < MAX_RECORDED_TICKS).then(|| {
+                self.loop_rows.push(LoopRow {
+                    tick: s.tick,
+                    status: s.status,
+                    applied_u_v: s.applied_u_v,
+                    t_deadline_ns: s.t_deadline_ns,
+                    t_sample_ns: s.t_sample_ns,
+                    t_woke_ns: 0,
+                    t_sent_ns: 0,
+                    command_flags: 0,
+                    answered: false,
+                });
+                self.loop_rows.len() - 1
+            });
+            self.pending.push_back((s, row));
         }
         while let Some(c) = self.commands.receive()? {
             if c.layout_version != LAYOUT_VERSION {
@@ -125,42 +149,51 @@ impl Recorder {
                 continue;
             }
             self.last_command_tick = Some(c.tick);
-            self.join(&c);
+            self.pending_commands.push_back(c);
         }
+        self.join();
         Ok(())
     }
 
-    fn join(&mut self, c: &Command) {
-        while self.pending.front().is_some_and(|s| s.tick < c.tick) {
-            self.pending.pop_front();
-            self.unanswered_states += 1;
-        }
-        match self.pending.front() {
-            Some(s) if s.tick == c.tick => {
-                let s = *s;
+    /// Pairs the queued states and commands by tick, both queues being in tick order.
+    fn join(&mut self) {
+        while let (Some(&(s, row)), Some(&c)) =
+            (self.pending.front(), self.pending_commands.front())
+        {
+            if s.tick < c.tick {
                 self.pending.pop_front();
-                self.store(&s, c);
+                self.unanswered_states += 1;
+                continue;
             }
-            _ => self.orphan_commands += 1,
+            if c.tick < s.tick {
+                self.pending_commands.pop_front();
+                self.orphan_commands += 1;
+                continue;
+            }
+            self.pending.pop_front();
+            self.pending_commands.pop_front();
+            if let Some(r) = row.and_then(|i| self.loop_rows.get_mut(i)) {
+                r.t_woke_ns = c.t_woke_ns;
+                r.t_sent_ns = c.t_sent_ns;
+                r.command_flags = c.flags;
+                r.answered = true;
+            }
+            if self.records.len() < MAX_RECORDED_TICKS {
+                self.records
+                    .push(record(&s, &c, self.period_s, &self.kinematics));
+            } else {
+                self.not_stored += 1;
+            }
         }
     }
 
-    fn store(&mut self, s: &JointState, c: &Command) {
-        if self.records.len() >= MAX_RECORDED_TICKS {
-            self.not_stored += 1;
-            return;
-        }
-        self.records.push(record(s, c, self.period_s, &self.kinematics));
-        self.loop_rows.push(LoopRow {
-            tick: s.tick,
-            status: s.status,
-            applied_u_v: s.applied_u_v,
-            t_deadline_ns: s.t_deadline_ns,
-            t_sample_ns: s.t_sample_ns,
-            t_woke_ns: c.t_woke_ns,
-            t_sent_ns: c.t_sent_ns,
-            command_flags: c.flags,
-        });
+    /// What is still unpaired when the run has ended: states without a command are unanswered,
+    /// commands without a state are orphans.
+    pub fn close(&mut self) {
+        self.unanswered_states += self.pending.len() as u64;
+        self.orphan_commands += self.pending_commands.len() as u64;
+        self.pending.clear();
+        self.pending_commands.clear();
     }
 }
 

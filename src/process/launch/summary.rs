@@ -165,7 +165,11 @@ impl LaunchSummary {
                 pr.pid,
                 pr.core,
                 pr.policy,
-                if pr.memory_locked { "locked" } else { "not locked" },
+                if pr.memory_locked {
+                    "locked"
+                } else {
+                    "not locked"
+                },
                 pr.loop_allocations,
                 pr.loop_pooled_blocks,
                 pr.cpu_percent,
@@ -199,7 +203,11 @@ impl LaunchSummary {
         o.push_str(&p("sample → command sent", &self.latency_us));
         o.push_str(&p("sample → controller awake", &self.controller_wake_us));
         o.push_str(&p("plant tick jitter", &self.jitter_us));
-        let _ = writeln!(o, "  plant tick overruns (≥ 1 period late): {}", self.tick_overruns);
+        let _ = writeln!(
+            o,
+            "  plant tick overruns (≥ 1 period late): {}",
+            self.tick_overruns
+        );
         if let Some(f) = &self.floor {
             o.push_str(&p(
                 &format!("floor jitter (core {}, {})", f.core, f.policy),
