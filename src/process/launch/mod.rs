@@ -9,7 +9,7 @@ mod floor;
 mod recorder;
 mod summary;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
@@ -436,7 +436,7 @@ fn summarise(
 }
 
 /// Where `--out` puts the run: the files of `scara simulate --out`, plus `loop.csv`.
-pub fn write_run(dir: &PathBuf, outcome: &LaunchOutcome) -> anyhow::Result<()> {
+pub fn write_run(dir: &Path, outcome: &LaunchOutcome) -> anyhow::Result<()> {
     let trace = monitor::Trace {
         period_s: outcome.loaded.config.system.tick_period_s,
         move_end_tick: outcome.move_end_tick,
