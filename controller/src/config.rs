@@ -53,6 +53,10 @@ pub struct ControllerConfig {
     pub law: Law,
     /// The output is clamped to ±`u_limit_v` volts. Positive.
     pub u_limit_v: f64,
+    /// When the references stop, the controller brings the reference to rest at this
+    /// deceleration per axis (rad/s²), then holds that position ([`crate::ReferenceFeed`]).
+    /// Positive.
+    pub hold_deceleration_rad_s2: f64,
     /// `[controller.identified]`: the linear model the gains were designed on (Eq. 1, Table 4).
     pub identified: IdentifiedModel,
     /// `[controller.hierarchy]`: the hybrid hierarchy (Section 2.1).
@@ -200,6 +204,7 @@ impl ControllerConfig {
     /// Checks every rule of the section; the error names the key relative to `[controller]`.
     pub fn validate(&self) -> Result<(), InvalidKey> {
         positive("u_limit_v", self.u_limit_v)?;
+        positive("hold_deceleration_rad_s2", self.hold_deceleration_rad_s2)?;
         self.identified
             .validate()
             .map_err(|e| e.within("identified"))?;

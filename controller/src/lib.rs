@@ -47,7 +47,7 @@ pub use config::{
 pub use controller::{ControlOutput, Controller};
 pub use fuzzy::{FuzzyEngine, RuleBaseConfig};
 pub use joint::{JointReference, JointState};
-pub use reference_feed::{ReferenceFeed, ReferenceSource};
+pub use reference_feed::{Planned, ReferenceFeed, ReferenceSource};
 pub use region::Region;
 
 #[cfg(test)]

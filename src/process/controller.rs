@@ -22,14 +22,27 @@ use super::startup;
 /// How long one wait for a joint state lasts before the loop looks at its stop flag.
 const WAIT: Duration = Duration::from_millis(50);
 
-/// The reference as it travels with its tip position.
-type Planned = Reference;
+/// The reference as it travels, with its tip position.
+#[derive(Debug, Clone, Copy, Default)]
+struct Planned(Reference);
 
-fn at_rest(r: &Planned) -> Planned {
-    Planned {
-        qd_rad_s: [0.0; 2],
-        qdd_rad_s2: [0.0; 2],
-        ..*r
+impl controller::Planned for Planned {
+    fn joint(&self) -> JointReference {
+        JointReference {
+            q_rad: v(self.0.q_rad),
+            qd_rad_s: v(self.0.qd_rad_s),
+            qdd_rad_s2: v(self.0.qdd_rad_s2),
+        }
+    }
+
+    // The tip position of a stopping reference stays the last planned one.
+    fn with_joint(self, j: JointReference) -> Self {
+        Self(Reference {
+            q_rad: arr(j.q_rad),
+            qd_rad_s: arr(j.qd_rad_s),
+            qdd_rad_s2: arr(j.qdd_rad_s2),
+            ..self.0
+        })
     }
 }
 
@@ -52,7 +65,11 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
     let lead = cfg.runtime.reference_lead_ticks as usize;
     let references = p.bus.subscriber::<Reference>(2 * lead + 16)?;
     let commands = p.bus.publisher::<Command>()?;
-    let mut feed = ReferenceFeed::new(4 * lead + 64, at_rest);
+    let mut feed = ReferenceFeed::new(
+        4 * lead + 64,
+        cfg.controller.hold_deceleration_rad_s2,
+        cfg.system.tick_period_s,
+    );
     let lockstep_timeout = Duration::from_secs_f64(cfg.runtime.lockstep_timeout_s);
 
     p.go_realtime(Role::Controller, &cfg.runtime.controller);
@@ -153,7 +170,7 @@ fn drain_references(
             .chain(&r.qdd_rad_s2)
             .all(|x| x.is_finite());
         if r.layout_version == LAYOUT_VERSION && finite {
-            feed.push(r.tick, r);
+            feed.push(r.tick, Planned(r));
             counters[cc::REFERENCES] += 1;
         }
     }
@@ -182,14 +199,13 @@ fn answer(
         .chain(&state.qd_rad_s)
         .all(|x| x.is_finite());
     // With no reference ever received there is nothing to follow: hold where the arm is.
-    let planned = feed.take(state.tick).unwrap_or((
-        Planned {
+    let (Planned(reference), source) = feed.take(state.tick).unwrap_or((
+        Planned(Reference {
             q_rad: state.q_rad,
-            ..Planned::default()
-        },
+            ..Reference::default()
+        }),
         ReferenceSource::Holding,
     ));
-    let (reference, source) = planned;
     if source == ReferenceSource::Holding {
         command.flags |= command_flags::REFERENCE_HELD;
         counters[cc::REFERENCE_HELD] += 1;

@@ -154,13 +154,22 @@ fn refuse_if_running(system: &str) -> anyhow::Result<()> {
     use iceoryx2::node::NodeView;
     use iceoryx2::prelude::*;
     let mut alive = Vec::new();
-    let prefix = format!("{system}-");
+    let members: Vec<String> = [
+        Role::Plant,
+        Role::Controller,
+        Role::Planner,
+        Role::Monitor,
+        Role::Bridge,
+    ]
+    .iter()
+    .map(|r| format!("{system}-{}", r.name()))
+    .collect();
     let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
         if let NodeState::Alive(view) = &state
             && let Some(d) = view.details()
         {
             let name = d.name().as_str().to_owned();
-            if name.starts_with(&prefix) && !name.ends_with("-launcher") {
+            if members.contains(&name) {
                 alive.push(name);
             }
         }

@@ -1,0 +1,131 @@
+//! Helpers for the tests that start process sets: unique system names (so tests can run side by
+//! side), running `scara`, finding a set's processes, and the offline reference.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::{Mutex, MutexGuard};
+use std::time::{Duration, Instant};
+
+/// One process set at a time per test binary, unless a test means to run two.
+static SERIAL: Mutex<()> = Mutex::new(());
+
+/// Holds the serial lock for a test that starts a process set.
+pub fn serial() -> MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// A system name no other test (or test run) uses.
+pub fn system(tag: &str) -> String {
+    static N: AtomicU32 = AtomicU32::new(0);
+    format!(
+        "t{}-{}-{tag}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    )
+}
+
+/// The repository's root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A shipped configuration file.
+pub fn config(name: &str) -> PathBuf {
+    root().join("configs").join(name)
+}
+
+/// The `scara` command.
+pub fn scara() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_scara"));
+    c.current_dir(root());
+    c
+}
+
+/// Runs `scara args` to the end.
+pub fn run(args: &[&str]) -> Output {
+    scara().args(args).output().expect("scara runs")
+}
+
+/// Standard output and error as text.
+pub fn text(o: &Output) -> (String, String) {
+    (
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+/// The JSON object a `--json` command printed.
+pub fn json(o: &Output) -> serde_json::Value {
+    let (out, err) = text(o);
+    serde_json::from_str(out.trim())
+        .unwrap_or_else(|e| panic!("not JSON ({e}): {out}\nstderr: {err}"))
+}
+
+/// The pid of `role` in `system`, from the bus's node registry, once it is up.
+pub fn pid_of(system: &str, role: &str, timeout: Duration) -> Option<u32> {
+    use iceoryx2::node::NodeView;
+    use iceoryx2::prelude::*;
+    let name = format!("{system}-{role}");
+    let deadline = Instant::now() + timeout;
+    while Instant::now() < deadline {
+        let mut found = None;
+        let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+            if let NodeState::Alive(view) = &state
+                && let Some(d) = view.details()
+                && d.name().as_str() == name
+            {
+                found = Some(d.process_id().value() as u32);
+            }
+            CallbackProgression::Continue
+        });
+        if found.is_some() {
+            return found;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    None
+}
+
+/// Sends `signal` to `pid`.
+pub fn kill(pid: u32, signal: i32) {
+    // SAFETY: kill(2) on a pid the test found; the worst case is ESRCH.
+    #[allow(unsafe_code)]
+    unsafe {
+        libc::kill(pid as libc::pid_t, signal);
+    }
+}
+
+/// The offline run of `config_file` written to `dir` (for comparisons).
+pub fn simulate_to(config_file: &Path, dir: &Path) {
+    let o = run(&[
+        "simulate",
+        "--config",
+        config_file.to_str().expect("utf-8 path"),
+        "--out",
+        dir.to_str().expect("utf-8 path"),
+    ]);
+    assert!(o.status.success(), "{}", text(&o).1);
+}
+
+/// Parses a CSV file with a header into rows of named fields.
+pub fn csv_rows(path: &Path) -> Vec<std::collections::HashMap<String, String>> {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .unwrap_or_default()
+        .split(',')
+        .map(str::to_owned)
+        .collect();
+    lines
+        .map(|l| {
+            header
+                .iter()
+                .cloned()
+                .zip(l.split(',').map(str::to_owned))
+                .collect()
+        })
+        .collect()
+}

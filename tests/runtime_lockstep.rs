@@ -1,0 +1,103 @@
+//! The process set in lockstep: its per-tick trace equals `scara simulate`'s bit for bit, for each
+//! law; the loops of controller and plant make no heap allocation in steady state; two sets with
+//! different system names run side by side without interfering.
+
+mod common;
+
+use common::*;
+
+fn lockstep_equals_simulate(law: &str) -> serde_json::Value {
+    let dir = tempfile::tempdir().unwrap();
+    let (ls, sim) = (dir.path().join("lockstep"), dir.path().join("simulate"));
+    let system = system(&format!("ls-{law}"));
+    let cfg = config(&format!("{law}.toml"));
+    let o = run(&[
+        "launch",
+        cfg.to_str().unwrap(),
+        "--mode",
+        "lockstep",
+        "--system",
+        &system,
+        "--out",
+        ls.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", text(&o).1);
+    let summary = json(&o);
+    simulate_to(&cfg, &sim);
+    let a = std::fs::read(ls.join("trace.csv")).unwrap();
+    let b = std::fs::read(sim.join("trace.csv")).unwrap();
+    assert_eq!(a.len(), b.len(), "{law}: traces differ in length");
+    if a != b {
+        let (ta, tb) = (String::from_utf8_lossy(&a), String::from_utf8_lossy(&b));
+        let first = ta.lines().zip(tb.lines()).position(|(x, y)| x != y);
+        panic!("{law}: traces differ from line {first:?}");
+    }
+    assert_eq!(summary["ticks"], 3001);
+    assert_eq!(summary["mode"], "lockstep");
+    summary
+}
+
+#[test]
+fn lockstep_fsmc_equals_simulate_bit_for_bit_and_allocates_nothing() {
+    let _s = serial();
+    let summary = lockstep_equals_simulate("fsmc");
+    assert_eq!(summary["allocation_counting"], true);
+    for p in summary["processes"].as_array().unwrap() {
+        let name = p["name"].as_str().unwrap();
+        assert_eq!(
+            p["loop_allocations"], 0,
+            "{name} allocated in its loop: {p}"
+        );
+        assert_eq!(p["exit"], "exited normally", "{p}");
+        if name == "controller" || name == "plant" {
+            // The loops did run past steady state and publish every tick through the pool.
+            assert!(p["loop_pooled_blocks"].as_u64().unwrap() > 2000, "{p}");
+        }
+    }
+}
+
+#[test]
+fn lockstep_smc_two_dead_zones_equals_simulate_bit_for_bit() {
+    let _s = serial();
+    lockstep_equals_simulate("smc-two-dead-zones");
+}
+
+#[test]
+fn two_sets_side_by_side_do_not_interfere() {
+    let _s = serial();
+    let a = std::thread::spawn(|| lockstep_equals_simulate("fsmc"));
+    let b = std::thread::spawn(|| lockstep_equals_simulate("pd"));
+    let (a, b) = (a.join().unwrap(), b.join().unwrap());
+    assert_ne!(a["system"], b["system"]);
+    assert_eq!(
+        (a["law"].as_str(), b["law"].as_str()),
+        (Some("fsmc"), Some("pd"))
+    );
+    for s in [&a, &b] {
+        assert_eq!(s["lost"]["recorder_orphan_commands"], 0, "{s}");
+        assert_eq!(s["lost"]["unanswered_states"], 0, "{s}");
+    }
+}
+
+#[test]
+fn a_second_launch_with_a_running_system_name_is_refused() {
+    let _s = serial();
+    let system = system("dup");
+    let mut first = scara()
+        .args(["launch", "--system", &system, "--duration", "4", "--json"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    assert!(pid_of(&system, "plant", std::time::Duration::from_secs(10)).is_some());
+    let o = run(&["launch", "--system", &system, "--mode", "lockstep"]);
+    assert!(!o.status.success());
+    assert!(text(&o).1.contains("already running"), "{}", text(&o).1);
+    kill(first.id(), libc::SIGTERM);
+    let status = first.wait().unwrap();
+    assert!(
+        status.success(),
+        "a user stop (SIGTERM) is a clean exit: {status}"
+    );
+}
