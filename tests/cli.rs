@@ -1,4 +1,5 @@
 //! The `scara` command's offline subcommands, run as a user runs them.
+#![allow(clippy::unwrap_used)] // tests: a failed unwrap is a failed test
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

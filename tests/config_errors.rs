@@ -1,4 +1,5 @@
 //! Bad input gets a clear error naming the file, the key and the rule broken.
+#![allow(clippy::unwrap_used)] // tests: a failed unwrap is a failed test
 
 use std::path::{Path, PathBuf};
 

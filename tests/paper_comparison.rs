@@ -4,6 +4,7 @@
 //! two-dead-zone SMC's on each axis, its RMS tracking error at most 2× the SMC's and below 2 mrad,
 //! and both laws end within 0.1 mm. With a 4 kg payload and the same gains both still track
 //! (RMS below 2 mrad) and the fuzzy-SMC keeps its high-pass u at least 5× below the SMC's.
+#![allow(clippy::unwrap_used)] // tests: a failed unwrap is a failed test
 
 use std::path::{Path, PathBuf};
 

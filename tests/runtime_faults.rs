@@ -5,6 +5,7 @@
 //!   the launcher: a non-zero exit naming the planner, then a clean next launch);
 //! - a NaN command is rejected and counted, and a controller that falls silent is stood in for
 //!   `late_command_hold_ticks` ticks, then zero volts and a latched fault.
+#![allow(clippy::unwrap_used)] // tests: a failed unwrap is a failed test
 
 mod common;
 

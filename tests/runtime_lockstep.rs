@@ -1,6 +1,7 @@
 //! The process set in lockstep: its per-tick trace equals `scara simulate`'s bit for bit, for each
 //! law; the loops of controller and plant make no heap allocation in steady state; two sets with
 //! different system names run side by side without interfering.
+#![allow(clippy::unwrap_used)] // tests: a failed unwrap is a failed test
 
 mod common;
 
