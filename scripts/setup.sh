@@ -31,3 +31,10 @@ if [ ${#missing[@]} -gt 0 ]; then
     $SUDO apt-get update -qq
     DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}"
 fi
+
+# Python: the iceoryx2 bindings for the example client (examples/python/), in the project's venv.
+if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import iceoryx2" 2>/dev/null; then
+    say "creating .venv with the iceoryx2 Python bindings"
+    python3 -m venv .venv
+    .venv/bin/pip install --quiet "iceoryx2==0.10.0"
+fi

@@ -18,6 +18,28 @@ use scara::offline::{self, OfflineSet};
 pub enum BenchCommand {
     /// The offline run, the controller step per law and the fuzzy inference.
     Offline(OfflineArgs),
+    /// The process set in realtime for a long run, beside the machine's floor, against the targets.
+    Realtime(RealtimeArgs),
+}
+
+/// Arguments of `scara bench realtime`.
+#[derive(Args)]
+pub struct RealtimeArgs {
+    /// Back-and-forth cycles of the path (one cycle: 6 s).
+    #[arg(long, default_value_t = 10)]
+    cycles: u32,
+    /// Configuration file (default: the embedded paper fuzzy-SMC configuration).
+    #[arg(long)]
+    config: Option<std::path::PathBuf>,
+    /// Target: sample→command latency p50 below this (µs).
+    #[arg(long, default_value_t = 100.0)]
+    max_latency_p50_us: f64,
+    /// Target: deadline misses at most this many times the floor's overruns.
+    #[arg(long, default_value_t = 2.0)]
+    max_misses_per_floor_overrun: f64,
+    /// Print the summary as JSON too.
+    #[arg(long)]
+    json: bool,
 }
 
 /// Arguments of `scara bench offline`.
@@ -69,7 +91,58 @@ fn ns_per(d: Duration, n: usize) -> f64 {
 }
 
 pub fn run(cmd: &BenchCommand) -> anyhow::Result<ExitCode> {
-    let BenchCommand::Offline(a) = cmd;
+    match cmd {
+        BenchCommand::Offline(a) => offline_bench(a),
+        BenchCommand::Realtime(a) => realtime_bench(a),
+    }
+}
+
+fn realtime_bench(a: &RealtimeArgs) -> anyhow::Result<ExitCode> {
+    use scara::process::launch::{self, LaunchOptions};
+    let overrides = Overrides {
+        mode: Some(bus::Mode::Realtime),
+        system_name: Some(format!("bench-{}", std::process::id())),
+        ..Overrides::default()
+    };
+    let loaded = config::load_or_default(a.config.as_deref(), &overrides)?;
+    let outcome = launch::launch(
+        loaded,
+        &LaunchOptions {
+            cycles: Some(a.cycles),
+            duration_s: None,
+        },
+    )?;
+    let s = &outcome.summary;
+    print!("{}", s.render());
+    if a.json {
+        println!("{}", serde_json::to_string(s)?);
+    }
+    if let Some(f) = &s.failure {
+        eprintln!("error: {f}");
+        return Ok(ExitCode::FAILURE);
+    }
+    let floor_overruns = s.floor.as_ref().map_or(0, |f| f.overruns);
+    let allowed = (a.max_misses_per_floor_overrun * floor_overruns as f64).floor() as u64;
+    let latency_ok = s.latency_us.p50_us < a.max_latency_p50_us;
+    let misses_ok = s.deadline_misses <= allowed;
+    println!(
+        "\ntargets: sample→command p50 {:.1} µs < {} µs: {}; deadline misses {} ≤ {}× floor overruns ({} → {allowed}): {}",
+        s.latency_us.p50_us,
+        a.max_latency_p50_us,
+        if latency_ok { "met" } else { "MISSED" },
+        s.deadline_misses,
+        a.max_misses_per_floor_overrun,
+        floor_overruns,
+        if misses_ok { "met" } else { "MISSED" },
+    );
+    Ok(if latency_ok && misses_ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}
+
+fn offline_bench(a: &OfflineArgs) -> anyhow::Result<ExitCode> {
     let mut fsmc_factor = f64::INFINITY;
     println!(
         "offline run (build + run + metrics), {} repetitions each",
