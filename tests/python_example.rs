@@ -25,7 +25,10 @@ fn the_python_example_sees_joint_states_at_1_khz() {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    assert!(pid_of(&system, "plant", Duration::from_secs(10)).is_some(), "the set came up");
+    assert!(
+        pid_of(&system, "plant", Duration::from_secs(10)).is_some(),
+        "the set came up"
+    );
     let o = std::process::Command::new(&python)
         .arg(root().join("examples/python/joint_state_rate.py"))
         .args(["--system", &system, "--seconds", "3", "--json"])

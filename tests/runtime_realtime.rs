@@ -18,14 +18,21 @@ fn the_default_set_runs_in_realtime_and_tracks_like_the_offline_run() {
     let sim = json(&run(&["simulate", "--json"]));
     assert_eq!(live["outcome"], "completed");
     assert_eq!(live["mode"], "realtime");
-    assert_eq!(live["ticks"], 3001, "every tick recorded with its state and command");
+    assert_eq!(
+        live["ticks"], 3001,
+        "every tick recorded with its state and command"
+    );
     for axis in 0..2 {
         for key in ["rms_e_mrad", "max_e_mrad"] {
             let (l, s) = (
                 live["axes"][axis][key].as_f64().unwrap(),
                 sim["axes"][axis][key].as_f64().unwrap(),
             );
-            assert!((l - s).abs() <= 0.10 * s, "axis {} {key}: live {l} vs offline {s}", axis + 1);
+            assert!(
+                (l - s).abs() <= 0.10 * s,
+                "axis {} {key}: live {l} vs offline {s}",
+                axis + 1
+            );
         }
     }
     // Timing is reported, beside the floor measured in the same run.
@@ -33,8 +40,16 @@ fn the_default_set_runs_in_realtime_and_tracks_like_the_offline_run() {
     assert!(live["latency_us"]["p50_us"].as_f64().unwrap() > 0.0);
     assert_eq!(live["latency_us"]["count"], 3001);
     assert!(live["jitter_us"]["count"].as_u64().unwrap() > 0);
-    assert!(live["floor"]["ticks"].as_u64().unwrap() > 2000, "{}", live["floor"]);
-    for key in ["controller_states_missed", "unanswered_states", "recorder_states_lost"] {
+    assert!(
+        live["floor"]["ticks"].as_u64().unwrap() > 2000,
+        "{}",
+        live["floor"]
+    );
+    for key in [
+        "controller_states_missed",
+        "unanswered_states",
+        "recorder_states_lost",
+    ] {
         assert!(live["lost"][key].is_u64(), "{key}");
     }
     // Each process on the core the configuration gives it (where the machine has that core).
@@ -42,7 +57,11 @@ fn the_default_set_runs_in_realtime_and_tracks_like_the_offline_run() {
     let expected = [("controller", 1), ("plant", 1), ("planner", 0)];
     for p in live["processes"].as_array().unwrap() {
         let name = p["name"].as_str().unwrap();
-        let core = expected.iter().find(|(n, _)| *n == name).map(|(_, c)| *c).unwrap();
+        let core = expected
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, c)| *c)
+            .unwrap();
         if core < cores {
             assert_eq!(p["core"], core, "{p}");
         }
@@ -56,21 +75,48 @@ fn launch_out_writes_the_files_of_simulate_out_plus_loop_timing() {
     let _s = serial();
     let dir = tempfile::tempdir().unwrap();
     let system = system("rt-out");
-    let o = run(&["launch", "--system", &system, "--duration", "1", "--out", dir.path().to_str().unwrap()]);
+    let o = run(&[
+        "launch",
+        "--system",
+        &system,
+        "--duration",
+        "1",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", text(&o).1);
-    for f in ["trace.csv", "metrics.json", "run.json", "config.toml", "loop.csv", "summary.json"] {
+    for f in [
+        "trace.csv",
+        "metrics.json",
+        "run.json",
+        "config.toml",
+        "loop.csv",
+        "summary.json",
+    ] {
         assert!(dir.path().join(f).is_file(), "{f}");
     }
     let rows = csv_rows(&dir.path().join("trace.csv"));
     assert_eq!(rows.len(), 1001, "one second at 1 kHz, both ends");
     // And `report` plots it like an offline run.
     let plots = dir.path().join("plots");
-    let o = run(&["report", dir.path().to_str().unwrap(), "--out", plots.to_str().unwrap()]);
+    let o = run(&[
+        "report",
+        dir.path().to_str().unwrap(),
+        "--out",
+        plots.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", text(&o).1);
     assert!(plots.join("phase-plane.png").is_file());
     // The summary table names the processes and the floor.
     let (out, _) = text(&run(&["launch", "--system", &system, "--duration", "0.5"]));
-    for needle in ["controller", "plant", "planner", "deadline misses", "floor overruns", "sample → command sent"] {
+    for needle in [
+        "controller",
+        "plant",
+        "planner",
+        "deadline misses",
+        "floor overruns",
+        "sample → command sent",
+    ] {
         assert!(out.contains(needle), "{needle} missing from:\n{out}");
     }
 }

@@ -302,6 +302,25 @@ mod tests {
     }
 
     #[test]
+    fn offsets_are_what_docs_messages_md_says() {
+        use std::mem::offset_of;
+        assert_eq!(offset_of!(JointState, tick), 8);
+        assert_eq!(offset_of!(JointState, t_deadline_ns), 24);
+        assert_eq!(offset_of!(JointState, q_rad), 32);
+        assert_eq!(offset_of!(JointState, applied_u_v), 64);
+        assert_eq!(offset_of!(Reference, q_rad), 24);
+        assert_eq!(offset_of!(Reference, xy_m), 72);
+        assert_eq!(offset_of!(Command, t_sent_ns), 32);
+        assert_eq!(offset_of!(Command, u_v), 40);
+        assert_eq!(offset_of!(Command, xy_ref_m), 152);
+        assert_eq!(offset_of!(Command, region), 168);
+        assert_eq!(offset_of!(Health, core), 48);
+        assert_eq!(offset_of!(Health, loop_allocations), 64);
+        assert_eq!(offset_of!(Health, loop_pooled_blocks), 72);
+        assert_eq!(offset_of!(Health, counters), 88);
+    }
+
+    #[test]
     fn codes_round_trip() {
         for r in [
             Role::Planner,
