@@ -120,3 +120,44 @@ fn launch_out_writes_the_files_of_simulate_out_plus_loop_timing() {
         assert!(out.contains(needle), "{needle} missing from:\n{out}");
     }
 }
+
+#[test]
+fn without_real_time_privileges_each_process_says_so_once_and_runs_on() {
+    let _s = serial();
+    // Root without CAP_SYS_NICE and CAP_IPC_LOCK: SCHED_FIFO and mlockall are refused.
+    let system = system("noperm");
+    let o = std::process::Command::new("setpriv")
+        .args([
+            "--bounding-set=-sys_nice,-ipc_lock",
+            env!("CARGO_BIN_EXE_scara"),
+        ])
+        .args(["launch", "--system", &system, "--duration", "0.5", "--json"])
+        .current_dir(root())
+        .output()
+        .expect("setpriv (util-linux) runs");
+    let (_, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    let summary = json(&o);
+    assert_eq!(summary["ticks"], 501);
+    for p in summary["processes"].as_array().unwrap() {
+        assert_eq!(p["policy"], "SCHED_OTHER", "{p}");
+        assert_eq!(p["memory_locked"], false, "{p}");
+    }
+    for (who, what) in [
+        ("controller", "SCHED_FIFO 81 not permitted"),
+        ("plant", "SCHED_FIFO 80 not permitted"),
+    ] {
+        let lines = err
+            .lines()
+            .filter(|l| l.contains(&format!("{who}: {what}")))
+            .count();
+        assert_eq!(lines, 1, "{who} says it once:\n{err}");
+    }
+    assert_eq!(
+        err.lines()
+            .filter(|l| l.contains("plant: mlockall not permitted"))
+            .count(),
+        1,
+        "{err}"
+    );
+}
