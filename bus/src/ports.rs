@@ -4,7 +4,7 @@
 
 use core::time::Duration;
 
-use iceoryx2::port::listener::Listener;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher as IoxPublisher;
 use iceoryx2::port::subscriber::Subscriber as IoxSubscriber;
@@ -175,13 +175,15 @@ impl<T: OnStream> Subscriber<T> {
 
     /// Sleeps until the stream's event fires or `timeout` passes, then drains every pending
     /// notification (else the next wait would return at once). Returns whether it was woken.
-    /// A stream without an event just sleeps for `timeout`.
+    /// A signal (SIGTERM, SIGINT) ends the sleep early, as a wake-up without an event: the caller
+    /// then sees its stop flag. A stream without an event just sleeps for `timeout`.
     pub fn wait(&self, timeout: Duration) -> Result<bool, PortError> {
         match &self.listener {
-            Some(l) => l
-                .timed_wait(|_| {}, timeout)
-                .map(|n| n > 0)
-                .map_err(|_| PortError::Wait),
+            Some(l) => match l.timed_wait(|_| {}, timeout) {
+                Ok(n) => Ok(n > 0),
+                Err(ListenerWaitError::InterruptSignal) => Ok(false),
+                Err(_) => Err(PortError::Wait),
+            },
             None => {
                 std::thread::sleep(timeout);
                 Ok(false)
@@ -192,7 +194,10 @@ impl<T: OnStream> Subscriber<T> {
     /// Drains pending notifications without blocking.
     pub fn drain_notifications(&self) -> Result<(), PortError> {
         if let Some(l) = &self.listener {
-            l.try_wait(|_| {}).map_err(|_| PortError::Wait)?;
+            match l.try_wait(|_| {}) {
+                Ok(_) | Err(ListenerWaitError::InterruptSignal) => {}
+                Err(_) => return Err(PortError::Wait),
+            }
         }
         Ok(())
     }

@@ -1,5 +1,7 @@
-//! Monitor of the SCARA control stack: for now, the one place where every tracking and chattering
-//! metric of a run is defined (model.md, "Metrics"); later also the live monitor process.
+//! Monitor of the SCARA control stack: the one place where every tracking and chattering metric of
+//! a run is defined (model.md, "Metrics"), the loop's timing figures, and the live monitor's core
+//! (sliding windows, region times, alarms: [`live`]). The monitor process (`scara monitor`) is a
+//! shell around [`LiveMonitor`].
 //!
 //! The offline simulation, the live monitor (over sliding windows of the same slices) and the
 //! reports all compute their figures with this crate, so that they agree by construction:
@@ -11,6 +13,7 @@
 //! feed it records and publish its results. Its only non-std dependencies are `config-rules`,
 //! `serde` and the `sci-rs` signal-processing routines (Butterworth design and `sosfiltfilt`).
 
+pub mod live;
 pub mod metrics;
 pub mod timing;
 pub mod trace;
@@ -28,5 +31,6 @@ pub use metrics::tracking::{
 pub use metrics::{
     AxisColumns, AxisMetrics, AxisSeries, RunMetrics, axis_metrics, run_metrics, try_run_metrics,
 };
+pub use live::{LiveMonitor, MonitorConfig, TickTiming};
 pub use timing::{Durations, Percentiles};
 pub use trace::{TickRecord, Trace};

@@ -33,6 +33,8 @@ pub struct SystemConfig {
     pub plant: PlantSection,
     /// `[controller]`: law and gains.
     pub controller: controller::ControllerConfig,
+    /// `[monitor]`: the live monitor's windows and alarms.
+    pub monitor: monitor::MonitorConfig,
     /// `[metrics]`: the chattering metrics' filter.
     pub metrics: monitor::MetricsConfig,
 }
@@ -186,6 +188,7 @@ pub fn validate(cfg: &SystemConfig) -> Result<(), config_rules::InvalidKey> {
     cfg.controller
         .validate()
         .map_err(|e| e.within("controller"))?;
+    cfg.monitor.validate().map_err(|e| e.within("monitor"))?;
     cfg.metrics.validate().map_err(|e| e.within("metrics"))?;
     cfg.metrics
         .validate_for_period(cfg.system.tick_period_s)

@@ -8,6 +8,8 @@
 pub mod controller;
 pub mod health;
 pub mod launch;
+pub mod monitor;
+pub mod pairing;
 pub mod planner;
 pub mod plant;
 pub mod startup;

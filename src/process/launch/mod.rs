@@ -25,6 +25,7 @@ use super::planner::{self, RunLength};
 use crate::config::{LoadedConfig, SystemConfig};
 use children::{SetMember, describe};
 pub use recorder::{LoopRow, Recorder};
+pub use recorder::record;
 pub use summary::LaunchSummary;
 use summary::{CommandCounts, FloorSummary, LostCounts, ProcessSummary};
 
@@ -262,7 +263,7 @@ fn supervise(
                     m.pid(),
                     describe(&status)
                 );
-                if let Some(last) = recorder.last_state {
+                if let Some(last) = recorder.last_state() {
                     msg.push_str(&format!(" at tick {}", last.tick));
                 }
                 let tail = m.tail();
@@ -417,16 +418,16 @@ fn summarise(
             faulted_ticks: plant[pk::FAULTED],
             plant_fault: plant[pk::FAULTED] > 0
                 || recorder
-                    .last_state
+                    .last_state()
                     .is_some_and(|s| s.status & bus::messages::plant_status::FAULT != 0),
         },
         lost: LostCounts {
             controller_states_missed: ctl[cc::STATES_MISSED],
             reference_held_ticks: ctl[cc::REFERENCE_HELD],
-            unanswered_states: recorder.unanswered_states,
-            out_of_order_commands: recorder.out_of_order_commands,
-            recorder_states_lost: recorder.states_lost,
-            recorder_orphan_commands: recorder.orphan_commands,
+            unanswered_states: recorder.counts().unanswered_states,
+            out_of_order_commands: recorder.counts().out_of_order_commands,
+            recorder_states_lost: recorder.counts().states_lost,
+            recorder_orphan_commands: recorder.counts().orphan_commands,
         },
         latency_us: latency.percentiles(),
         controller_wake_us: wake.percentiles(),

@@ -1,13 +1,13 @@
-//! The launcher's recorder: every joint state and every command of the run, joined by tick into
-//! the same per-tick trace `scara simulate` writes, plus what each tick's timestamps say about the
-//! loop. It subscribes with large buffers and never back-pressures the loop: what it fails to
-//! drain in time is overwritten and counted.
+//! The launcher's recorder: every joint state and every command of the run, paired by tick
+//! ([`TickStreams`]) into the same per-tick trace `scara simulate` writes, plus what each tick's
+//! timestamps say about the loop.
 
-use std::collections::VecDeque;
 use std::time::Duration;
 
-use bus::messages::{Command, JointState, LAYOUT_VERSION};
-use bus::{Bus, PortError, Subscriber};
+use bus::messages::{Command, JointState};
+use bus::{Bus, PortError};
+
+use crate::process::pairing::{Paired, StreamCounts, TickStreams};
 use monitor::TickRecord;
 use nalgebra::Vector2;
 use trajectory_planner::ScaraKinematics;
@@ -38,162 +38,88 @@ pub struct LoopRow {
 /// Most ticks kept (10 minutes at 1 kHz); later ticks are counted but not stored.
 pub const MAX_RECORDED_TICKS: usize = 600_000;
 
-/// Joins states and commands into trace rows.
+/// Joins states and commands into trace rows and loop rows.
 pub struct Recorder {
-    states: Subscriber<JointState>,
-    commands: Subscriber<Command>,
+    streams: TickStreams,
     kinematics: ScaraKinematics,
     period_s: f64,
-    /// States waiting for their command: (state, index of its loop row).
-    pending: VecDeque<(JointState, Option<usize>)>,
-    /// Commands waiting for their state (drained before it, in a race with the plant).
-    pending_commands: VecDeque<Command>,
+    scratch: Vec<Paired>,
     /// Trace rows, one per tick with both a state and a command.
     pub records: Vec<TickRecord>,
     /// One loop row per joint state seen (answered or not), in order.
     pub loop_rows: Vec<LoopRow>,
-    /// The newest joint state seen.
-    pub last_state: Option<JointState>,
-    /// States seen.
-    pub states_seen: u64,
-    /// Commands seen.
-    pub commands_seen: u64,
-    /// States with no command (the controller missed them, or the recorder lost the command).
-    pub unanswered_states: u64,
-    /// Ticks missing from the state stream as the recorder saw it (lost to its buffer).
-    pub states_lost: u64,
-    /// Commands whose state the recorder never saw.
-    pub orphan_commands: u64,
-    /// Commands that came with a tick older than one already seen.
-    pub out_of_order_commands: u64,
-    /// Messages with a different layout version.
-    pub foreign_layout: u64,
     /// Rows not stored because the run outgrew [`MAX_RECORDED_TICKS`].
     pub not_stored: u64,
-    last_command_tick: Option<u64>,
 }
 
 impl Recorder {
     /// Subscribes to the states and commands of `bus`'s system.
-    pub fn new(
-        bus: &Bus,
-        kinematics: ScaraKinematics,
-        period_s: f64,
-    ) -> Result<Self, bus::BusError> {
+    pub fn new(bus: &Bus, kinematics: ScaraKinematics, period_s: f64) -> Result<Self, bus::BusError> {
         Ok(Self {
-            states: bus.subscriber::<JointState>(bus::services::MAX_BUFFER)?,
-            commands: bus.subscriber::<Command>(bus::services::MAX_BUFFER)?,
+            streams: TickStreams::new(bus, bus::services::MAX_BUFFER)?,
             kinematics,
             period_s,
-            pending: VecDeque::new(),
-            pending_commands: VecDeque::new(),
+            scratch: Vec::new(),
             records: Vec::new(),
             loop_rows: Vec::new(),
-            last_state: None,
-            states_seen: 0,
-            commands_seen: 0,
-            unanswered_states: 0,
-            states_lost: 0,
-            orphan_commands: 0,
-            out_of_order_commands: 0,
-            foreign_layout: 0,
             not_stored: 0,
-            last_command_tick: None,
         })
     }
 
     /// Sleeps until a command arrives (or `timeout`), then takes in everything queued.
     pub fn wait_and_drain(&mut self, timeout: Duration) -> Result<(), PortError> {
-        self.commands.wait(timeout)?;
+        self.streams.wait(timeout)?;
         self.drain()
     }
 
-    /// Takes in every queued state, then every queued command (a command always follows its state).
+    /// Takes in every queued state and command.
     pub fn drain(&mut self) -> Result<(), PortError> {
-        while let Some(s) = self.states.receive()? {
-            if s.layout_version != LAYOUT_VERSION {
-                self.foreign_layout += 1;
-                continue;
-            }
-            if let Some(last) = self.last_state
-                && s.tick > last.tick + 1
-            {
-                self.states_lost += s.tick - last.tick - 1;
-            }
-            self.states_seen += 1;
-            self.last_state = Some(s);
-            let row = (self.loop_rows.len() < MAX_RECORDED_TICKS).then(|| {
-                self.loop_rows.push(LoopRow {
-                    tick: s.tick,
-                    status: s.status,
-                    applied_u_v: s.applied_u_v,
-                    t_deadline_ns: s.t_deadline_ns,
-                    t_sample_ns: s.t_sample_ns,
-                    t_woke_ns: 0,
-                    t_sent_ns: 0,
-                    command_flags: 0,
-                    answered: false,
-                });
-                self.loop_rows.len() - 1
-            });
-            self.pending.push_back((s, row));
-        }
-        while let Some(c) = self.commands.receive()? {
-            if c.layout_version != LAYOUT_VERSION {
-                self.foreign_layout += 1;
-                continue;
-            }
-            self.commands_seen += 1;
-            if self.last_command_tick.is_some_and(|t| c.tick <= t) {
-                self.out_of_order_commands += 1;
-                continue;
-            }
-            self.last_command_tick = Some(c.tick);
-            self.pending_commands.push_back(c);
-        }
-        self.join();
+        let mut paired = std::mem::take(&mut self.scratch);
+        self.streams.drain(|_| {}, &mut paired)?;
+        self.store(&mut paired);
+        self.scratch = paired;
         Ok(())
     }
 
-    /// Pairs the queued states and commands by tick, both queues being in tick order.
-    fn join(&mut self) {
-        while let (Some(&(s, row)), Some(&c)) =
-            (self.pending.front(), self.pending_commands.front())
-        {
-            if s.tick < c.tick {
-                self.pending.pop_front();
-                self.unanswered_states += 1;
-                continue;
-            }
-            if c.tick < s.tick {
-                self.pending_commands.pop_front();
-                self.orphan_commands += 1;
-                continue;
-            }
-            self.pending.pop_front();
-            self.pending_commands.pop_front();
-            if let Some(r) = row.and_then(|i| self.loop_rows.get_mut(i)) {
-                r.t_woke_ns = c.t_woke_ns;
-                r.t_sent_ns = c.t_sent_ns;
-                r.command_flags = c.flags;
-                r.answered = true;
-            }
-            if self.records.len() < MAX_RECORDED_TICKS {
-                self.records
-                    .push(record(&s, &c, self.period_s, &self.kinematics));
-            } else {
-                self.not_stored += 1;
-            }
-        }
+    /// The run has ended: what is still unpaired is stored as unanswered.
+    pub fn close(&mut self) {
+        let mut paired = Vec::new();
+        self.streams.close(&mut paired);
+        self.store(&mut paired);
     }
 
-    /// What is still unpaired when the run has ended: states without a command are unanswered,
-    /// commands without a state are orphans.
-    pub fn close(&mut self) {
-        self.unanswered_states += self.pending.len() as u64;
-        self.orphan_commands += self.pending_commands.len() as u64;
-        self.pending.clear();
-        self.pending_commands.clear();
+    /// The newest joint state seen.
+    pub fn last_state(&self) -> Option<JointState> {
+        self.streams.last_state()
+    }
+
+    /// What the streams counted.
+    pub fn counts(&self) -> StreamCounts {
+        self.streams.counts
+    }
+
+    fn store(&mut self, paired: &mut Vec<Paired>) {
+        for p in paired.drain(..) {
+            if self.loop_rows.len() >= MAX_RECORDED_TICKS {
+                self.not_stored += 1;
+                continue;
+            }
+            let s = &p.state;
+            self.loop_rows.push(LoopRow {
+                tick: s.tick,
+                status: s.status,
+                applied_u_v: s.applied_u_v,
+                t_deadline_ns: s.t_deadline_ns,
+                t_sample_ns: s.t_sample_ns,
+                t_woke_ns: p.command.map_or(0, |c| c.t_woke_ns),
+                t_sent_ns: p.command.map_or(0, |c| c.t_sent_ns),
+                command_flags: p.command.map_or(0, |c| c.flags),
+                answered: p.command.is_some(),
+            });
+            if let Some(c) = &p.command {
+                self.records.push(record(s, c, self.period_s, &self.kinematics));
+            }
+        }
     }
 }
 

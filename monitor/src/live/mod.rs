@@ -1,0 +1,406 @@
+//! The live monitor's core: per-tick records in, sliding-window figures out. The same metric
+//! functions as the offline run (`crate::metrics`), applied to the last `window_s` seconds, so a
+//! live figure and an offline one agree by construction; plus the loop's timing over the window,
+//! the time spent in each law region, the history the plots draw, and the alarms.
+//!
+//! Pure: the shell feeds it what arrived on the bus (as plain records) and calls [`LiveMonitor::refresh`]
+//! a few times a second; no clock, no I/O.
+
+mod alarms;
+mod config;
+
+use std::collections::VecDeque;
+
+use serde::{Deserialize, Serialize};
+
+pub use alarms::{AlarmEvent, AlarmKind, Alarms};
+pub use config::MonitorConfig;
+
+use crate::metrics::{AxisColumns, AxisMetrics, RunMetrics, axis_metrics, config::MetricsConfig, highpass::HighPass};
+use crate::timing::{Durations, Percentiles};
+use crate::trace::{TickRecord, Trace};
+
+/// Region codes the monitor keeps time for (controller region codes are below this).
+pub const REGION_SLOTS: usize = 8;
+
+/// Most ticks kept for the whole-run figures (10 minutes at 1 kHz).
+pub const MAX_RUN_TICKS: usize = 600_000;
+
+/// The timestamps and plant status that travel with one tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct TickTiming {
+    /// When the tick was due (ns).
+    pub t_deadline_ns: u64,
+    /// When the plant sampled (ns).
+    pub t_sample_ns: u64,
+    /// When the controller took the sample (ns).
+    pub t_woke_ns: u64,
+    /// When the controller sent the command (ns).
+    pub t_sent_ns: u64,
+    /// The plant's status bits of this tick's joint state.
+    pub plant_status: u32,
+    /// Whether the plant held the previous command at this tick (a deadline miss).
+    pub deadline_missed: bool,
+}
+
+/// The chattering of one axis over the window.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct WindowAxis {
+    /// The metrics of the window (same definitions as the run's).
+    pub metrics: Option<AxisMetrics>,
+    /// Whether the high-pass RMS of u rose by half or more since the previous window.
+    pub chattering_rising: bool,
+    /// The region of the latest tick (controller code).
+    pub region: u8,
+}
+
+/// The figures of the latest window.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct WindowFigures {
+    /// Ticks in the window.
+    pub ticks: usize,
+    /// Axis 1, axis 2.
+    pub axes: [WindowAxis; 2],
+    /// Sample→command sent over the window.
+    pub latency_us: Percentiles,
+    /// Plant wake-up lateness over the window.
+    pub jitter_us: Percentiles,
+    /// Deadline misses per second over the window.
+    pub deadline_misses_per_s: f64,
+}
+
+/// What the monitor has counted since it started.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Totals {
+    /// Ticks seen.
+    pub ticks: u64,
+    /// The newest tick seen.
+    pub last_tick: Option<u64>,
+    /// Ticks never seen between the first and the newest (dropped by the monitor's buffers, or
+    /// never answered).
+    pub missing_ticks: u64,
+    /// Ticks the plant held the previous command.
+    pub deadline_misses: u64,
+}
+
+/// The live monitor. See the module doc.
+#[derive(Debug, Clone)]
+pub struct LiveMonitor {
+    cfg: MonitorConfig,
+    metrics_cfg: MetricsConfig,
+    period_s: f64,
+    move_end_tick: u64,
+    highpass: Option<HighPass>,
+    history: VecDeque<(TickRecord, TickTiming)>,
+    history_len: usize,
+    window_len: usize,
+    run: Vec<TickRecord>,
+    region_ticks: [[u64; REGION_SLOTS]; 2],
+    totals: Totals,
+    latency_total: Durations,
+    jitter_total: Durations,
+    window: WindowFigures,
+    previous_hp_rms_u_mv: [Option<f64>; 2],
+    alarms: Alarms,
+}
+
+impl LiveMonitor {
+    /// A monitor for a loop of `period_s`, whose move ends at `move_end_tick`.
+    pub fn new(cfg: &MonitorConfig, metrics: &MetricsConfig, period_s: f64, move_end_tick: u64) -> Self {
+        let ticks = |s: f64| ((s / period_s).round() as usize).max(1);
+        Self {
+            cfg: cfg.clone(),
+            metrics_cfg: metrics.clone(),
+            period_s,
+            move_end_tick,
+            highpass: HighPass::new(metrics, period_s).ok(),
+            history: VecDeque::with_capacity(ticks(cfg.history_s) + 1),
+            history_len: ticks(cfg.history_s),
+            window_len: ticks(cfg.window_s),
+            run: Vec::new(),
+            region_ticks: [[0; REGION_SLOTS]; 2],
+            totals: Totals::default(),
+            latency_total: Durations::new(),
+            jitter_total: Durations::new(),
+            window: WindowFigures::default(),
+            previous_hp_rms_u_mv: [None; 2],
+            alarms: Alarms::default(),
+        }
+    }
+
+    /// Takes in one tick (a joint state and the command that answered it).
+    pub fn push(&mut self, record: TickRecord, timing: TickTiming) {
+        if let Some(last) = self.totals.last_tick {
+            if record.tick > last + 1 {
+                self.totals.missing_ticks += record.tick - last - 1;
+            } else if record.tick <= last {
+                // A new run under the same system name (or a restart): start over.
+                self.reset();
+            }
+        }
+        self.totals.ticks += 1;
+        self.totals.last_tick = Some(record.tick);
+        if timing.deadline_missed {
+            self.totals.deadline_misses += 1;
+        }
+        for axis in 0..2 {
+            let slot = usize::from(record.region[axis]).min(REGION_SLOTS - 1);
+            self.region_ticks[axis][slot] += 1;
+        }
+        if timing.t_sent_ns > 0 {
+            self.latency_total.record_ns(timing.t_sent_ns.saturating_sub(timing.t_sample_ns));
+        }
+        if timing.t_deadline_ns > 0 && timing.t_sample_ns != timing.t_deadline_ns {
+            self.jitter_total.record_ns(timing.t_sample_ns.saturating_sub(timing.t_deadline_ns));
+        }
+        if self.run.len() < MAX_RUN_TICKS {
+            self.run.push(record);
+        }
+        if self.history.len() == self.history_len {
+            self.history.pop_front();
+        }
+        self.history.push_back((record, timing));
+    }
+
+    fn reset(&mut self) {
+        let (cfg, metrics, period_s, move_end) =
+            (self.cfg.clone(), self.metrics_cfg.clone(), self.period_s, self.move_end_tick);
+        *self = Self::new(&cfg, &metrics, period_s, move_end);
+    }
+
+    /// Recomputes the window's figures and checks the alarms; returns the alarms that changed.
+    pub fn refresh(&mut self) -> Vec<AlarmEvent> {
+        let n = self.history.len().min(self.window_len);
+        let start = self.history.len() - n;
+        let window: Vec<TickRecord> = self.history.iter().skip(start).map(|(r, _)| *r).collect();
+        let mut latency = Durations::new();
+        let mut jitter = Durations::new();
+        let mut misses = 0u64;
+        for (_, t) in self.history.iter().skip(start) {
+            if t.t_sent_ns > 0 {
+                latency.record_ns(t.t_sent_ns.saturating_sub(t.t_sample_ns));
+            }
+            if t.t_deadline_ns > 0 && t.t_sample_ns != t.t_deadline_ns {
+                jitter.record_ns(t.t_sample_ns.saturating_sub(t.t_deadline_ns));
+            }
+            misses += u64::from(t.deadline_missed);
+        }
+        let columns = AxisColumns::from_records(&window);
+        let mut axes = [WindowAxis::default(); 2];
+        for axis in 0..2 {
+            let metrics = self
+                .highpass
+                .as_ref()
+                .filter(|_| n > 0)
+                .map(|hp| axis_metrics(&columns[axis].series(), self.period_s, hp));
+            let rising = match (metrics, self.previous_hp_rms_u_mv[axis]) {
+                (Some(m), Some(prev)) => m.hp_rms_u_mv > 1.5 * prev && m.hp_rms_u_mv > 1e-3,
+                _ => false,
+            };
+            if let Some(m) = metrics
+                && n >= self.window_len
+            {
+                self.previous_hp_rms_u_mv[axis] = Some(m.hp_rms_u_mv);
+            }
+            axes[axis] = WindowAxis {
+                metrics,
+                chattering_rising: rising,
+                region: window.last().map_or(0, |r| r.region[axis]),
+            };
+        }
+        let seconds = n as f64 * self.period_s;
+        self.window = WindowFigures {
+            ticks: n,
+            axes,
+            latency_us: latency.percentiles(),
+            jitter_us: jitter.percentiles(),
+            deadline_misses_per_s: if seconds > 0.0 { misses as f64 / seconds } else { 0.0 },
+        };
+        let mut events = Vec::new();
+        if n == 0 {
+            return events;
+        }
+        for (axis, kind) in [(0, AlarmKind::ChatteringAxis1), (1, AlarmKind::ChatteringAxis2)] {
+            if let Some(m) = axes[axis].metrics {
+                events.extend(self.alarms.check(kind, m.hp_rms_u_mv, self.cfg.alarm_hp_rms_u_mv));
+            }
+        }
+        events.extend(self.alarms.check(
+            AlarmKind::Latency,
+            self.window.latency_us.p99_us,
+            self.cfg.alarm_latency_p99_us,
+        ));
+        events.extend(self.alarms.check(
+            AlarmKind::DeadlineMisses,
+            self.window.deadline_misses_per_s,
+            self.cfg.alarm_deadline_misses_per_s,
+        ));
+        events
+    }
+
+    /// The latest window's figures (as of the last [`Self::refresh`]).
+    pub fn window(&self) -> &WindowFigures {
+        &self.window
+    }
+
+    /// The ticks the plots show, oldest first.
+    pub fn history(&self) -> impl Iterator<Item = &(TickRecord, TickTiming)> {
+        self.history.iter()
+    }
+
+    /// Time spent in each region code so far, per axis (s), for the codes visited.
+    pub fn region_time_s(&self, axis: usize) -> Vec<(u8, f64)> {
+        self.region_ticks[axis.min(1)]
+            .iter()
+            .enumerate()
+            .filter(|(_, n)| **n > 0)
+            .map(|(code, n)| (code as u8, *n as f64 * self.period_s))
+            .collect()
+    }
+
+    /// The whole run so far as a trace (the first [`MAX_RUN_TICKS`] ticks).
+    pub fn trace(&self) -> Trace {
+        Trace {
+            period_s: self.period_s,
+            move_end_tick: self.move_end_tick,
+            records: self.run.clone(),
+        }
+    }
+
+    /// The metrics of the whole run so far — the same function as `scara simulate`'s.
+    pub fn run_metrics(&self) -> Option<RunMetrics> {
+        (!self.run.is_empty()).then(|| crate::metrics::run_metrics(&self.trace(), &self.metrics_cfg))
+    }
+
+    /// Sample→command latency since the monitor started.
+    pub fn latency_total(&self) -> &Durations {
+        &self.latency_total
+    }
+
+    /// Plant wake-up lateness since the monitor started.
+    pub fn jitter_total(&self) -> &Durations {
+        &self.jitter_total
+    }
+
+    /// What has been counted.
+    pub fn totals(&self) -> Totals {
+        self.totals
+    }
+
+    /// The alarms.
+    pub fn alarms(&self) -> &Alarms {
+        &self.alarms
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &MonitorConfig {
+        &self.cfg
+    }
+
+    /// The tick period (s).
+    pub fn period_s(&self) -> f64 {
+        self.period_s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(tick: u64, u: f64, region: u8) -> TickRecord {
+        TickRecord {
+            tick,
+            t_s: tick as f64 * 1e-3,
+            e_rad: [1e-3, -1e-3],
+            s: [if tick % 2 == 0 { 1e-3 } else { -1e-3 }, 1e-3],
+            u_v: [u, 0.0],
+            region: [region, 0],
+            ..TickRecord::default()
+        }
+    }
+
+    fn timing(tick: u64, latency_ns: u64, missed: bool) -> TickTiming {
+        let t = 1_000_000_000 + tick * 1_000_000;
+        TickTiming {
+            t_deadline_ns: t,
+            t_sample_ns: t + 20_000,
+            t_woke_ns: t + 30_000,
+            t_sent_ns: t + 20_000 + latency_ns,
+            plant_status: 0,
+            deadline_missed: missed,
+        }
+    }
+
+    fn monitor() -> LiveMonitor {
+        LiveMonitor::new(&MonitorConfig::default(), &MetricsConfig::default(), 1e-3, 2000)
+    }
+
+    #[test]
+    fn window_figures_are_the_offline_metrics_of_the_last_second() {
+        let mut m = monitor();
+        let records: Vec<TickRecord> = (0..3000)
+            .map(|k| record(k, if k % 2 == 0 { 0.1 } else { -0.1 }, 3))
+            .collect();
+        for r in &records {
+            m.push(*r, timing(r.tick, 40_000, false));
+        }
+        m.refresh();
+        let w = m.window();
+        assert_eq!(w.ticks, 1000);
+        let last_second = AxisColumns::from_records(&records[2000..]);
+        let hp = HighPass::new(&MetricsConfig::default(), 1e-3).unwrap();
+        let expected = axis_metrics(&last_second[0].series(), 1e-3, &hp);
+        assert_eq!(w.axes[0].metrics, Some(expected), "the same function on the same slice");
+        assert!((w.axes[0].metrics.unwrap().tv_u_v_per_s - 0.2 * 999.0).abs() < 1e-9);
+        assert!((w.latency_us.p50_us - 40.0).abs() < 0.1);
+        assert!((w.jitter_us.p50_us - 20.0).abs() < 0.1);
+        // The whole run: exactly the offline metrics of the same trace.
+        let trace = Trace { period_s: 1e-3, move_end_tick: 2000, records };
+        assert_eq!(m.run_metrics(), Some(crate::metrics::run_metrics(&trace, &MetricsConfig::default())));
+        assert_eq!(m.region_time_s(0), vec![(3, 3.0)]);
+    }
+
+    #[test]
+    fn gaps_misses_and_alarms_are_counted() {
+        let mut m = monitor();
+        for k in (0..1000).filter(|k| k % 100 != 99) {
+            m.push(record(k, 0.0, 0), timing(k, 600_000, k % 10 == 0));
+        }
+        let events = m.refresh();
+        assert_eq!(m.totals().missing_ticks, 9);
+        assert_eq!(m.totals().deadline_misses, 100);
+        assert!(events.iter().any(|e| e.kind == AlarmKind::Latency && e.raised), "{events:?}");
+        assert!(events.iter().any(|e| e.kind == AlarmKind::DeadlineMisses && e.raised));
+        assert!(m.alarms().is_active(AlarmKind::Latency));
+        assert!(m.refresh().is_empty(), "still raised: no new event");
+    }
+
+    #[test]
+    fn chattering_that_rises_is_flagged_and_trips_its_alarm() {
+        let mut m = monitor();
+        for k in 0..1000 {
+            m.push(record(k, 0.0001 * (k % 2) as f64, 3), timing(k, 30_000, false));
+        }
+        m.refresh();
+        assert!(!m.window().axes[0].chattering_rising);
+        assert!(!m.alarms().is_active(AlarmKind::ChatteringAxis1));
+        for k in 1000..2000 {
+            m.push(record(k, 0.1 * (k % 2) as f64, 1), timing(k, 30_000, false));
+        }
+        let events = m.refresh();
+        assert!(m.window().axes[0].chattering_rising);
+        assert!(events.iter().any(|e| e.kind == AlarmKind::ChatteringAxis1 && e.raised));
+        assert_eq!(m.window().axes[0].region, 1);
+    }
+
+    #[test]
+    fn a_tick_going_back_starts_a_new_run() {
+        let mut m = monitor();
+        for k in 0..500 {
+            m.push(record(k, 0.0, 0), timing(k, 30_000, false));
+        }
+        m.push(record(0, 0.0, 0), timing(0, 30_000, false));
+        assert_eq!(m.totals().ticks, 1);
+        assert_eq!(m.trace().records.len(), 1);
+    }
+}
