@@ -48,6 +48,11 @@ pub struct PhasePlaneLines {
 impl RunInfo {
     /// The information of a run of `loaded` that produced `trace`, made by `source`.
     pub fn new(loaded: &LoadedConfig, source: &str, trace: &Trace) -> Self {
+        Self::for_config(loaded, source, trace.period_s, trace.move_end_tick)
+    }
+
+    /// The information of a run of `loaded` before it has a trace (a recording's header).
+    pub fn for_config(loaded: &LoadedConfig, source: &str, period_s: f64, move_end_tick: u64) -> Self {
         let cfg = &loaded.config;
         let payload_kg = cfg.plant.sim.as_ref().map_or(0.0, |s| s.payload_kg);
         let stem = loaded
@@ -59,31 +64,35 @@ impl RunInfo {
         } else {
             format!("{stem} +{payload_kg} kg")
         };
-        let law = cfg.controller.law;
-        let phase_plane = [0, 1].map(|i| {
-            let axis = cfg.controller.axis(i);
-            PhasePlaneLines {
-                c_per_s: axis.sliding.c_per_s,
-                dead_zone_d: match law {
-                    controller::Law::SmcTwoDeadZones => {
-                        vec![axis.dead_zones.eps1, axis.dead_zones.eps2]
-                    }
-                    controller::Law::Fsmc => vec![axis.fuzzy.zone_d(axis.sliding.c_per_s)],
-                    controller::Law::Pd => Vec::new(),
-                },
-            }
-        });
         Self {
             label,
             config: loaded.path().display().to_string(),
-            law: law.name().to_owned(),
+            law: cfg.controller.law.name().to_owned(),
             source: source.to_owned(),
             payload_kg,
-            period_s: trace.period_s,
-            move_end_tick: trace.move_end_tick,
-            phase_plane,
+            period_s,
+            move_end_tick,
+            phase_plane: phase_plane_lines(&cfg.controller),
         }
     }
+}
+
+/// Per axis, the phase-plane lines of the law `cfg` configures: the switching line's slope and
+/// the dead zones it uses.
+pub fn phase_plane_lines(cfg: &controller::ControllerConfig) -> [PhasePlaneLines; 2] {
+    [0, 1].map(|i| {
+        let axis = cfg.axis(i);
+        PhasePlaneLines {
+            c_per_s: axis.sliding.c_per_s,
+            dead_zone_d: match cfg.law {
+                controller::Law::SmcTwoDeadZones => {
+                    vec![axis.dead_zones.eps1, axis.dead_zones.eps2]
+                }
+                controller::Law::Fsmc => vec![axis.fuzzy.zone_d(axis.sliding.c_per_s)],
+                controller::Law::Pd => Vec::new(),
+            },
+        }
+    })
 }
 
 /// A run read back from disk.

@@ -110,6 +110,9 @@ fn realtime_bench(a: &RealtimeArgs) -> anyhow::Result<ExitCode> {
         &LaunchOptions {
             cycles: Some(a.cycles),
             duration_s: None,
+            // The monitor runs too, headless: its cost is part of the figures.
+            monitor: launch::MonitorMode::Headless,
+            record: None,
         },
     )?;
     let s = &outcome.summary;

@@ -6,7 +6,9 @@ use std::process::ExitCode;
 use clap::Args;
 
 use scara::config::{self, Overrides};
-use scara::process::launch::{self, LaunchOptions};
+use std::io::IsTerminal;
+
+use scara::process::launch::{self, LaunchOptions, MonitorMode};
 
 /// Arguments of `scara launch`.
 #[derive(Args)]
@@ -32,6 +34,12 @@ pub struct LaunchArgs {
     /// Print the summary as one JSON object.
     #[arg(long)]
     json: bool,
+    /// Do not start the monitor.
+    #[arg(long)]
+    no_monitor: bool,
+    /// Have the monitor record every channel to an MCAP file.
+    #[arg(long, value_name = "FILE", conflicts_with = "no_monitor")]
+    record: Option<PathBuf>,
 }
 
 fn parse_mode(s: &str) -> Result<bus::Mode, String> {
@@ -62,6 +70,14 @@ pub fn launch(a: &LaunchArgs) -> anyhow::Result<ExitCode> {
         &LaunchOptions {
             cycles: a.cycles,
             duration_s: a.duration,
+            monitor: if a.no_monitor {
+                MonitorMode::Off
+            } else if std::io::stdout().is_terminal() && !a.json {
+                MonitorMode::Terminal
+            } else {
+                MonitorMode::Headless
+            },
+            record: a.record.clone(),
         },
     )?;
     if let Some(dir) = &a.out {

@@ -5,6 +5,7 @@ mod bench;
 mod check;
 mod fuzzy_surface;
 mod launch;
+mod monitor;
 mod plant;
 mod process;
 mod report;
@@ -26,6 +27,8 @@ struct Cli {
 enum Command {
     /// Bring up the process set (planner, controller, plant) and run the path.
     Launch(launch::LaunchArgs),
+    /// Watch a running set live: terminal UI, or headless lines; record it to MCAP.
+    Monitor(monitor::MonitorArgs),
     /// Run the path offline (planner, controller and simulated arm in one process).
     Simulate(simulate::SimulateArgs),
     /// Run several configurations offline and show their metrics side by side.
@@ -64,6 +67,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Launch(a) => launch::launch(&a),
+        Command::Monitor(a) => monitor::monitor(&a),
         Command::Simulate(a) => simulate::simulate(&a),
         Command::Compare(a) => simulate::compare(&a),
         Command::Report(a) => report::report(&a),

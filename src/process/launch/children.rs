@@ -3,7 +3,7 @@
 //! their name in front, and stopped with SIGTERM, then SIGKILL if they do not go.
 
 use std::collections::VecDeque;
-use std::io::{BufRead, BufReader};
+use std::io::{BufRead, BufReader, Write};
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::Path;
 use std::process::{Child, Command, ExitStatus, Stdio};
@@ -14,6 +14,26 @@ use bus::messages::Role;
 
 /// Lines of a child's standard error kept to explain its death.
 const TAIL_LINES: usize = 20;
+
+/// Where relayed lines of the children go: the launcher's standard error, or a log file while
+/// a terminal UI owns the screen.
+pub type LogSink = Arc<Mutex<Box<dyn std::io::Write + Send>>>;
+
+/// A sink on the launcher's standard error.
+pub fn stderr_sink() -> LogSink {
+    Arc::new(Mutex::new(Box::new(std::io::stderr())))
+}
+
+/// How a child's standard streams are wired.
+#[derive(Clone)]
+pub struct ChildIo {
+    /// Its standard error, line by line, prefixed with its name.
+    pub log: LogSink,
+    /// Its standard output is relayed like its standard error (a headless monitor's lines).
+    pub relay_stdout: bool,
+    /// It gets the launcher's terminal (stdin and stdout): the monitor's terminal UI.
+    pub terminal: bool,
+}
 
 /// One process of the set.
 pub struct SetMember {
@@ -27,23 +47,33 @@ pub struct SetMember {
 
 impl SetMember {
     /// Starts `scara <args>` as `role`.
-    pub fn spawn(role: Role, exe: &Path, args: &[String]) -> std::io::Result<Self> {
-        let mut child = Command::new(exe)
+    pub fn spawn(role: Role, exe: &Path, args: &[String], io: &ChildIo) -> std::io::Result<Self> {
+        let mut command = Command::new(exe);
+        command
             .args(args)
             .env("SCARA_SUPERVISED", "1")
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .process_group(0)
-            .spawn()?;
+            .stderr(Stdio::piped());
+        if io.terminal {
+            // The UI needs the terminal's foreground group to read keys: stay in ours.
+            command.stdin(Stdio::inherit()).stdout(Stdio::inherit());
+        } else {
+            command
+                .stdin(Stdio::null())
+                .stdout(if io.relay_stdout { Stdio::piped() } else { Stdio::null() })
+                .process_group(0);
+        }
+        let mut child = command.spawn()?;
         let tail = Arc::new(Mutex::new(VecDeque::with_capacity(TAIL_LINES)));
-        if let Some(stderr) = child.stderr.take() {
+        let relay = |stream: Box<dyn std::io::Read + Send>, keep: bool| {
             let tail = Arc::clone(&tail);
+            let log = Arc::clone(&io.log);
             let name = role.name();
             std::thread::spawn(move || {
-                for line in BufReader::new(stderr).lines().map_while(Result::ok) {
-                    eprintln!("[{name}] {line}");
-                    if let Ok(mut t) = tail.lock() {
+                for line in BufReader::new(stream).lines().map_while(Result::ok) {
+                    if let Ok(mut sink) = log.lock() {
+                        let _ = writeln!(sink, "[{name}] {line}");
+                    }
+                    if keep && let Ok(mut t) = tail.lock() {
                         if t.len() == TAIL_LINES {
                             t.pop_front();
                         }
@@ -51,6 +81,12 @@ impl SetMember {
                     }
                 }
             });
+        };
+        if let Some(stderr) = child.stderr.take() {
+            relay(Box::new(stderr), true);
+        }
+        if let Some(stdout) = child.stdout.take() {
+            relay(Box::new(stdout), false);
         }
         Ok(Self {
             role,

@@ -29,6 +29,18 @@ pub use recorder::record;
 pub use summary::LaunchSummary;
 use summary::{CommandCounts, FloorSummary, LostCounts, ProcessSummary};
 
+/// Whether and how the launcher starts the monitor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MonitorMode {
+    /// No monitor.
+    #[default]
+    Off,
+    /// The monitor's terminal UI on the launcher's terminal.
+    Terminal,
+    /// A headless monitor, its lines relayed to the launcher's standard error.
+    Headless,
+}
+
 /// What to run.
 #[derive(Debug, Clone, Default)]
 pub struct LaunchOptions {
@@ -36,6 +48,10 @@ pub struct LaunchOptions {
     pub cycles: Option<u32>,
     /// Run this long (s): the path, then held at its end.
     pub duration_s: Option<f64>,
+    /// The monitor.
+    pub monitor: MonitorMode,
+    /// Have the monitor record every channel to this MCAP file.
+    pub record: Option<std::path::PathBuf>,
 }
 
 /// How a launch ended, with everything recorded.
@@ -57,13 +73,32 @@ impl LaunchOutcome {
     }
 }
 
-/// The order the set is stopped in: the plant goes safe first.
-const STOP_ORDER: [Role; 3] = [Role::Plant, Role::Controller, Role::Planner];
+/// The order the set is stopped in: the plant goes safe first, the monitor (a reader) last.
+const STOP_ORDER: [Role; 4] = [Role::Plant, Role::Controller, Role::Planner, Role::Monitor];
 
 /// Runs the set described by `loaded` to its end.
 pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<LaunchOutcome> {
-    super::startup::init_logging();
     let cfg = loaded.config.clone();
+    // While a terminal UI owns the screen, every log line goes to a file instead.
+    let (log, log_path) = if options.monitor == MonitorMode::Terminal {
+        let path = std::env::temp_dir().join(format!(
+            "scara-launch-{}-{}.log",
+            cfg.system.name,
+            std::process::id()
+        ));
+        let file = std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
+        let for_tracing = file.try_clone()?;
+        let _ = tracing_subscriber::fmt()
+            .with_writer(std::sync::Mutex::new(for_tracing))
+            .with_ansi(false)
+            .with_target(false)
+            .try_init();
+        let sink: children::LogSink = std::sync::Arc::new(std::sync::Mutex::new(Box::new(file)));
+        (sink, Some(path))
+    } else {
+        super::startup::init_logging();
+        (children::stderr_sink(), None)
+    };
     let stop = StopFlag::install().context("installing the SIGINT/SIGTERM handler")?;
     let bus = Bus::join(&cfg.system.name, "launcher")?;
     refuse_if_running(&cfg.system.name)?;
@@ -89,7 +124,28 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
     let config_path = dir.path().join("config.toml");
     std::fs::write(&config_path, loaded.effective_toml())?;
     let exe = std::env::current_exe().context("locating the scara binary")?;
-    let mut set = spawn_set(&exe, &config_path, length)?;
+    let io = children::ChildIo {
+        log: log.clone(),
+        relay_stdout: false,
+        terminal: false,
+    };
+    let mut set = Vec::new();
+    if options.monitor != MonitorMode::Off {
+        set.push(spawn_monitor(&exe, &config_path, options, &log)?);
+        // The monitor subscribes before the set starts, so it sees every tick.
+        let deadline = Instant::now() + Duration::from_secs(5);
+        while !peers.reached(Role::Monitor, LifeState::Ready) && Instant::now() < deadline {
+            peers.update()?;
+            if set[0].poll().is_some() {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        if !peers.reached(Role::Monitor, LifeState::Ready) {
+            tracing::warn!("launcher: the monitor is not up; the set runs without it");
+        }
+    }
+    set.extend(spawn_set(&exe, &config_path, length, &io)?);
 
     let floor = (cfg.runtime.mode == Mode::Realtime && cfg.runtime.measure_floor).then(|| {
         let p = &cfg.runtime.plant;
@@ -112,8 +168,18 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
     let user_stop = stop.is_raised() && failure.is_none();
     for role in STOP_ORDER {
         if let Some(m) = set.iter_mut().find(|m| m.role == role) {
+            if role == Role::Monitor && failure.is_none() && !user_stop {
+                // It ends by itself at the run's final sample, after its last lines.
+                let deadline = Instant::now() + Duration::from_secs(3);
+                while m.poll().is_none() && Instant::now() < deadline {
+                    std::thread::sleep(Duration::from_millis(10));
+                }
+            }
             m.stop(Duration::from_secs(2));
         }
+    }
+    if let Some(path) = &log_path {
+        eprintln!("logs of this run: {}", path.display());
     }
     // What the processes sent while stopping.
     std::thread::sleep(Duration::from_millis(20));
@@ -155,13 +221,8 @@ fn refuse_if_running(system: &str) -> anyhow::Result<()> {
     use iceoryx2::node::NodeView;
     use iceoryx2::prelude::*;
     let mut alive = Vec::new();
-    let members: Vec<String> = [
-        Role::Plant,
-        Role::Controller,
-        Role::Planner,
-        Role::Monitor,
-        Role::Bridge,
-    ]
+    // A monitor may be waiting for the set: it is a reader, not a member.
+    let members: Vec<String> = [Role::Plant, Role::Controller, Role::Planner, Role::Bridge]
     .iter()
     .map(|r| format!("{system}-{}", r.name()))
     .collect();
@@ -186,7 +247,37 @@ fn refuse_if_running(system: &str) -> anyhow::Result<()> {
     }
 }
 
-fn spawn_set(exe: &Path, config: &Path, length: RunLength) -> anyhow::Result<Vec<SetMember>> {
+fn spawn_monitor(
+    exe: &Path,
+    config: &Path,
+    options: &LaunchOptions,
+    log: &children::LogSink,
+) -> anyhow::Result<SetMember> {
+    let mut args = vec![
+        "monitor".to_owned(),
+        "--config".to_owned(),
+        config.display().to_string(),
+    ];
+    if options.monitor == MonitorMode::Headless {
+        args.push("--headless".to_owned());
+    }
+    if let Some(r) = &options.record {
+        args.extend(["--record".to_owned(), r.display().to_string()]);
+    }
+    let io = children::ChildIo {
+        log: log.clone(),
+        relay_stdout: options.monitor == MonitorMode::Headless,
+        terminal: options.monitor == MonitorMode::Terminal,
+    };
+    SetMember::spawn(Role::Monitor, exe, &args, &io).context("starting the monitor")
+}
+
+fn spawn_set(
+    exe: &Path,
+    config: &Path,
+    length: RunLength,
+    io: &children::ChildIo,
+) -> anyhow::Result<Vec<SetMember>> {
     let config = config.display().to_string();
     let mut planner_args = vec!["planner".to_owned(), "--config".to_owned(), config.clone()];
     if let Some(c) = length.cycles {
@@ -211,7 +302,7 @@ fn spawn_set(exe: &Path, config: &Path, length: RunLength) -> anyhow::Result<Vec
             vec!["plant".to_owned(), "--config".to_owned(), config.clone()],
         ),
     ] {
-        let member = SetMember::spawn(role, exe, &args)
+        let member = SetMember::spawn(role, exe, &args, io)
             .with_context(|| format!("starting the {}", role.name()))?;
         set.push(member);
     }
@@ -251,6 +342,16 @@ fn supervise(
         }
         let plant_done = peers.reached(Role::Plant, LifeState::Finished);
         for m in set.iter_mut() {
+            if m.role == Role::Monitor {
+                // A reader: its death never touches the loop. Said once.
+                if m.exit.is_none()
+                    && let Some(status) = m.poll()
+                    && !plant_done
+                {
+                    tracing::warn!("launcher: the monitor {}; the set runs on", describe(&status));
+                }
+                continue;
+            }
             if let Some(status) = m.poll() {
                 let finished = peers.reached(m.role, LifeState::Finished);
                 if status.success() && (finished || plant_done) {
@@ -307,7 +408,7 @@ fn supervise(
             continue;
         }
         let now = monotonic_ns();
-        for m in set.iter() {
+        for m in set.iter().filter(|m| m.role != Role::Monitor) {
             if let Some(h) = peers.get(m.role)
                 && LifeState::from_code(h.state).is_some_and(|s| s < LifeState::Finished)
                 && now.saturating_sub(h.t_ns) > heartbeat_timeout_ns
