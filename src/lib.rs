@@ -9,6 +9,7 @@ pub mod config;
 pub mod offline;
 pub mod open_loop;
 pub mod process;
+pub mod recording;
 pub mod report;
 pub mod run_dir;
 pub mod table;

@@ -52,7 +52,12 @@ impl RunInfo {
     }
 
     /// The information of a run of `loaded` before it has a trace (a recording's header).
-    pub fn for_config(loaded: &LoadedConfig, source: &str, period_s: f64, move_end_tick: u64) -> Self {
+    pub fn for_config(
+        loaded: &LoadedConfig,
+        source: &str,
+        period_s: f64,
+        move_end_tick: u64,
+    ) -> Self {
         let cfg = &loaded.config;
         let payload_kg = cfg.plant.sim.as_ref().map_or(0.0, |s| s.payload_kg);
         let stem = loaded

@@ -46,6 +46,11 @@ fn lockstep_fsmc_equals_simulate_bit_for_bit_and_allocates_nothing() {
     assert_eq!(summary["allocation_counting"], true);
     for p in summary["processes"].as_array().unwrap() {
         let name = p["name"].as_str().unwrap();
+        if name == "monitor" {
+            // Not a real-time process: not counted.
+            assert!(p["loop_allocations"].is_null(), "{p}");
+            continue;
+        }
         assert_eq!(
             p["loop_allocations"], 0,
             "{name} allocated in its loop: {p}"

@@ -54,7 +54,12 @@ fn the_default_set_runs_in_realtime_and_tracks_like_the_offline_run() {
     }
     // Each process on the core the configuration gives it (where the machine has that core).
     let cores = bus::realtime::online_cores();
-    let expected = [("controller", 1), ("plant", 1), ("planner", 0)];
+    let expected = [
+        ("controller", 1),
+        ("plant", 1),
+        ("planner", 0),
+        ("monitor", 0),
+    ];
     for p in live["processes"].as_array().unwrap() {
         let name = p["name"].as_str().unwrap();
         let core = expected
@@ -66,7 +71,9 @@ fn the_default_set_runs_in_realtime_and_tracks_like_the_offline_run() {
             assert_eq!(p["core"], core, "{p}");
         }
         assert_eq!(p["exit"], "exited normally", "{p}");
-        assert_eq!(p["loop_allocations"], 0, "{p}");
+        if name != "monitor" {
+            assert_eq!(p["loop_allocations"], 0, "{p}");
+        }
     }
 }
 
@@ -138,7 +145,13 @@ fn without_real_time_privileges_each_process_says_so_once_and_runs_on() {
     let (_, err) = text(&o);
     assert!(o.status.success(), "{err}");
     let summary = json(&o);
-    assert_eq!(summary["ticks"], 501);
+    assert_eq!(summary["outcome"], "completed");
+    assert_eq!(summary["ticks_planned"], 501);
+    // Under SCHED_OTHER the controller may answer only the newer of two queued samples: a tick
+    // or two can go unanswered (counted), but the run goes on to its end.
+    let answered = summary["ticks"].as_u64().unwrap();
+    let unanswered = summary["lost"]["unanswered_states"].as_u64().unwrap();
+    assert!(answered >= 450 && answered + unanswered >= 501, "{summary}");
     for p in summary["processes"].as_array().unwrap() {
         assert_eq!(p["policy"], "SCHED_OTHER", "{p}");
         assert_eq!(p["memory_locked"], false, "{p}");

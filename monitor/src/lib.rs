@@ -18,6 +18,7 @@ pub mod metrics;
 pub mod timing;
 pub mod trace;
 
+pub use live::{LiveMonitor, MonitorConfig, TickTiming};
 pub use metrics::chattering::{
     RegionShare, dead_zone_share, mean_in_dead_zone, region_shares, sign_changes,
     sign_changes_per_s, total_variation_per_s,
@@ -31,6 +32,5 @@ pub use metrics::tracking::{
 pub use metrics::{
     AxisColumns, AxisMetrics, AxisSeries, RunMetrics, axis_metrics, run_metrics, try_run_metrics,
 };
-pub use live::{LiveMonitor, MonitorConfig, TickTiming};
 pub use timing::{Durations, Percentiles};
 pub use trace::{TickRecord, Trace};

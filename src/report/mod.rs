@@ -1,10 +1,11 @@
 //! PNG plots of one or several runs, like the paper's Figs. 2-3 and 7-11: joint angles, joint
 //! velocities, control input, tracking error, and the phase plane with the switching line and
-//! the dead-zone lines.
+//! the dead-zone lines. The runs come from run directories or MCAP recordings ([`read_run`]).
 //!
 //! The font is compiled in (Hack, via `epaint_default_fonts`), so plotting needs no system font
 //! libraries.
 
+mod input;
 mod phase_plane;
 mod style;
 mod time_series;
@@ -12,6 +13,7 @@ mod time_series;
 use std::path::{Path, PathBuf};
 
 use crate::run_dir::RunOnDisk;
+pub use input::{InputError, read_run};
 
 /// Why plotting failed.
 #[derive(Debug, thiserror::Error)]
@@ -35,6 +37,12 @@ pub enum ReportError {
     /// Nothing to plot.
     #[error("no runs to plot")]
     NoRuns,
+    /// A run without a single tick (a recording of a set that never ran, say).
+    #[error("{path}: no ticks (no joint state with its command): nothing to plot")]
+    EmptyRun {
+        /// Where the run was read from.
+        path: PathBuf,
+    },
 }
 
 pub(crate) fn draw_error(path: &Path) -> impl Fn(String) -> ReportError + '_ {
@@ -48,6 +56,11 @@ pub(crate) fn draw_error(path: &Path) -> impl Fn(String) -> ReportError + '_ {
 pub fn write_plots(runs: &[RunOnDisk], out_dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
     if runs.is_empty() {
         return Err(ReportError::NoRuns);
+    }
+    if let Some(empty) = runs.iter().find(|r| r.trace.records.is_empty()) {
+        return Err(ReportError::EmptyRun {
+            path: empty.dir.clone(),
+        });
     }
     std::fs::create_dir_all(out_dir).map_err(|source| ReportError::Io {
         path: out_dir.to_owned(),

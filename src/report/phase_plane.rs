@@ -30,22 +30,19 @@ pub fn draw(path: &Path, runs: &[RunOnDisk]) -> Result<(), ReportError> {
                 (r.e_rad[axis] * 1e3, ed * 1e3)
             })
             .collect();
-        let (e_lo, e_hi, ed_lo, ed_hi) = points.iter().fold(
-            (
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-            ),
-            |(a, b, c, d), &(e, ed)| (a.min(e), b.max(e), c.min(ed), d.max(ed)),
-        );
+        // Spans over the finite points only: one infinite or NaN sample (a recording may hold
+        // them) must not make the axis range infinite.
+        let abs_max = |f: fn(&(f64, f64)) -> f64| {
+            points
+                .iter()
+                .map(f)
+                .filter(|v| v.is_finite())
+                .fold(0.0, |m: f64, v| m.max(v.abs()))
+        };
+        let (e_abs, ed_abs) = (abs_max(|p| p.0), abs_max(|p| p.1));
         let widest = lines.dead_zone_d.iter().cloned().fold(0.0, f64::max) * 1e3;
-        let ed_span = (ed_hi
-            .abs()
-            .max(ed_lo.abs())
-            .max(1.3 * widest * (1.0 + lines.c_per_s)))
-        .max(1e-6);
-        let e_span = (e_hi.abs().max(e_lo.abs())).max(1e-6) * 1.1;
+        let ed_span = ed_abs.max(1.3 * widest * (1.0 + lines.c_per_s)).max(1e-6);
+        let e_span = e_abs.max(1e-6) * 1.1;
         let ed_span = ed_span * 1.1;
         let mut chart = ChartBuilder::on(panel)
             .caption(
@@ -104,7 +101,10 @@ pub fn draw(path: &Path, runs: &[RunOnDisk]) -> Result<(), ReportError> {
         let colour = run_colour(n / 2);
         chart
             .draw_series(LineSeries::new(
-                points.iter().copied(),
+                points
+                    .iter()
+                    .copied()
+                    .filter(|(e, ed)| e.is_finite() && ed.is_finite()),
                 colour.stroke_width(1),
             ))
             .map_err(|e| err(e.to_string()))?

@@ -107,7 +107,11 @@ mod tests {
         assert_eq!(a.check(AlarmKind::Latency, 100.0, 500.0), None);
         let e = a.check(AlarmKind::Latency, 600.0, 500.0).unwrap();
         assert!(e.raised && e.value == 600.0);
-        assert_eq!(a.check(AlarmKind::Latency, 700.0, 500.0), None, "raised once, not every refresh");
+        assert_eq!(
+            a.check(AlarmKind::Latency, 700.0, 500.0),
+            None,
+            "raised once, not every refresh"
+        );
         assert!(a.is_active(AlarmKind::Latency));
         assert!(!a.check(AlarmKind::Latency, 400.0, 500.0).unwrap().raised);
         a.check(AlarmKind::Latency, 900.0, 500.0);

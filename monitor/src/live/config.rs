@@ -42,7 +42,10 @@ impl MonitorConfig {
         in_range("refresh_hz", self.refresh_hz, 0.2, 60.0)?;
         positive("alarm_hp_rms_u_mv", self.alarm_hp_rms_u_mv)?;
         positive("alarm_latency_p99_us", self.alarm_latency_p99_us)?;
-        positive("alarm_deadline_misses_per_s", self.alarm_deadline_misses_per_s)?;
+        positive(
+            "alarm_deadline_misses_per_s",
+            self.alarm_deadline_misses_per_s,
+        )?;
         if self.history_s < self.window_s {
             return Err(InvalidKey::new(
                 "history_s",

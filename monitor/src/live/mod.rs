@@ -16,7 +16,9 @@ use serde::{Deserialize, Serialize};
 pub use alarms::{AlarmEvent, AlarmKind, Alarms};
 pub use config::MonitorConfig;
 
-use crate::metrics::{AxisColumns, AxisMetrics, RunMetrics, axis_metrics, config::MetricsConfig, highpass::HighPass};
+use crate::metrics::{
+    AxisColumns, AxisMetrics, RunMetrics, axis_metrics, config::MetricsConfig, highpass::HighPass,
+};
 use crate::timing::{Durations, Percentiles};
 use crate::trace::{TickRecord, Trace};
 
@@ -106,11 +108,16 @@ pub struct LiveMonitor {
 
 impl LiveMonitor {
     /// A monitor for a loop of `period_s`, whose move ends at `move_end_tick`.
-    pub fn new(cfg: &MonitorConfig, metrics: &MetricsConfig, period_s: f64, move_end_tick: u64) -> Self {
+    pub fn new(
+        cfg: &MonitorConfig,
+        metrics: &MetricsConfig,
+        period_s: f64,
+        move_end_tick: u64,
+    ) -> Self {
         let ticks = |s: f64| ((s / period_s).round() as usize).max(1);
         Self {
             cfg: cfg.clone(),
-            metrics_cfg: metrics.clone(),
+            metrics_cfg: *metrics,
             period_s,
             move_end_tick,
             highpass: HighPass::new(metrics, period_s).ok(),
@@ -148,10 +155,12 @@ impl LiveMonitor {
             self.region_ticks[axis][slot] += 1;
         }
         if timing.t_sent_ns > 0 {
-            self.latency_total.record_ns(timing.t_sent_ns.saturating_sub(timing.t_sample_ns));
+            self.latency_total
+                .record_ns(timing.t_sent_ns.saturating_sub(timing.t_sample_ns));
         }
         if timing.t_deadline_ns > 0 && timing.t_sample_ns != timing.t_deadline_ns {
-            self.jitter_total.record_ns(timing.t_sample_ns.saturating_sub(timing.t_deadline_ns));
+            self.jitter_total
+                .record_ns(timing.t_sample_ns.saturating_sub(timing.t_deadline_ns));
         }
         if self.run.len() < MAX_RUN_TICKS {
             self.run.push(record);
@@ -163,8 +172,12 @@ impl LiveMonitor {
     }
 
     fn reset(&mut self) {
-        let (cfg, metrics, period_s, move_end) =
-            (self.cfg.clone(), self.metrics_cfg.clone(), self.period_s, self.move_end_tick);
+        let (cfg, metrics, period_s, move_end) = (
+            self.cfg.clone(),
+            self.metrics_cfg,
+            self.period_s,
+            self.move_end_tick,
+        );
         *self = Self::new(&cfg, &metrics, period_s, move_end);
     }
 
@@ -214,15 +227,25 @@ impl LiveMonitor {
             axes,
             latency_us: latency.percentiles(),
             jitter_us: jitter.percentiles(),
-            deadline_misses_per_s: if seconds > 0.0 { misses as f64 / seconds } else { 0.0 },
+            deadline_misses_per_s: if seconds > 0.0 {
+                misses as f64 / seconds
+            } else {
+                0.0
+            },
         };
         let mut events = Vec::new();
         if n == 0 {
             return events;
         }
-        for (axis, kind) in [(0, AlarmKind::ChatteringAxis1), (1, AlarmKind::ChatteringAxis2)] {
+        for (axis, kind) in [
+            (0, AlarmKind::ChatteringAxis1),
+            (1, AlarmKind::ChatteringAxis2),
+        ] {
             if let Some(m) = axes[axis].metrics {
-                events.extend(self.alarms.check(kind, m.hp_rms_u_mv, self.cfg.alarm_hp_rms_u_mv));
+                events.extend(
+                    self.alarms
+                        .check(kind, m.hp_rms_u_mv, self.cfg.alarm_hp_rms_u_mv),
+                );
             }
         }
         events.extend(self.alarms.check(
@@ -269,7 +292,8 @@ impl LiveMonitor {
 
     /// The metrics of the whole run so far — the same function as `scara simulate`'s.
     pub fn run_metrics(&self) -> Option<RunMetrics> {
-        (!self.run.is_empty()).then(|| crate::metrics::run_metrics(&self.trace(), &self.metrics_cfg))
+        (!self.run.is_empty())
+            .then(|| crate::metrics::run_metrics(&self.trace(), &self.metrics_cfg))
     }
 
     /// Sample→command latency since the monitor started.
@@ -312,7 +336,7 @@ mod tests {
             tick,
             t_s: tick as f64 * 1e-3,
             e_rad: [1e-3, -1e-3],
-            s: [if tick % 2 == 0 { 1e-3 } else { -1e-3 }, 1e-3],
+            s: [if tick.is_multiple_of(2) { 1e-3 } else { -1e-3 }, 1e-3],
             u_v: [u, 0.0],
             region: [region, 0],
             ..TickRecord::default()
@@ -332,7 +356,12 @@ mod tests {
     }
 
     fn monitor() -> LiveMonitor {
-        LiveMonitor::new(&MonitorConfig::default(), &MetricsConfig::default(), 1e-3, 2000)
+        LiveMonitor::new(
+            &MonitorConfig::default(),
+            &MetricsConfig::default(),
+            1e-3,
+            2000,
+        )
     }
 
     #[test]
@@ -350,13 +379,27 @@ mod tests {
         let last_second = AxisColumns::from_records(&records[2000..]);
         let hp = HighPass::new(&MetricsConfig::default(), 1e-3).unwrap();
         let expected = axis_metrics(&last_second[0].series(), 1e-3, &hp);
-        assert_eq!(w.axes[0].metrics, Some(expected), "the same function on the same slice");
+        assert_eq!(
+            w.axes[0].metrics,
+            Some(expected),
+            "the same function on the same slice"
+        );
         assert!((w.axes[0].metrics.unwrap().tv_u_v_per_s - 0.2 * 999.0).abs() < 1e-9);
         assert!((w.latency_us.p50_us - 40.0).abs() < 0.1);
         assert!((w.jitter_us.p50_us - 20.0).abs() < 0.1);
         // The whole run: exactly the offline metrics of the same trace.
-        let trace = Trace { period_s: 1e-3, move_end_tick: 2000, records };
-        assert_eq!(m.run_metrics(), Some(crate::metrics::run_metrics(&trace, &MetricsConfig::default())));
+        let trace = Trace {
+            period_s: 1e-3,
+            move_end_tick: 2000,
+            records,
+        };
+        assert_eq!(
+            m.run_metrics(),
+            Some(crate::metrics::run_metrics(
+                &trace,
+                &MetricsConfig::default()
+            ))
+        );
         assert_eq!(m.region_time_s(0), vec![(3, 3.0)]);
     }
 
@@ -369,8 +412,17 @@ mod tests {
         let events = m.refresh();
         assert_eq!(m.totals().missing_ticks, 9);
         assert_eq!(m.totals().deadline_misses, 100);
-        assert!(events.iter().any(|e| e.kind == AlarmKind::Latency && e.raised), "{events:?}");
-        assert!(events.iter().any(|e| e.kind == AlarmKind::DeadlineMisses && e.raised));
+        assert!(
+            events
+                .iter()
+                .any(|e| e.kind == AlarmKind::Latency && e.raised),
+            "{events:?}"
+        );
+        assert!(
+            events
+                .iter()
+                .any(|e| e.kind == AlarmKind::DeadlineMisses && e.raised)
+        );
         assert!(m.alarms().is_active(AlarmKind::Latency));
         assert!(m.refresh().is_empty(), "still raised: no new event");
     }
@@ -379,7 +431,10 @@ mod tests {
     fn chattering_that_rises_is_flagged_and_trips_its_alarm() {
         let mut m = monitor();
         for k in 0..1000 {
-            m.push(record(k, 0.0001 * (k % 2) as f64, 3), timing(k, 30_000, false));
+            m.push(
+                record(k, 0.0001 * (k % 2) as f64, 3),
+                timing(k, 30_000, false),
+            );
         }
         m.refresh();
         assert!(!m.window().axes[0].chattering_rising);
@@ -389,7 +444,11 @@ mod tests {
         }
         let events = m.refresh();
         assert!(m.window().axes[0].chattering_rising);
-        assert!(events.iter().any(|e| e.kind == AlarmKind::ChatteringAxis1 && e.raised));
+        assert!(
+            events
+                .iter()
+                .any(|e| e.kind == AlarmKind::ChatteringAxis1 && e.raised)
+        );
         assert_eq!(m.window().axes[0].region, 1);
     }
 

@@ -33,7 +33,7 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// Run several configurations offline and show their metrics side by side.
     Compare(simulate::CompareArgs),
-    /// Plot one or several runs (directories written by `simulate --out`).
+    /// Plot one or several runs: directories written by `simulate --out` or `launch --out`, or MCAP recordings.
     Report(report::ReportArgs),
     /// Validate a configuration and evaluate the sliding-mode existence conditions (Eqs. 6-9).
     Check(check::CheckArgs),

@@ -5,13 +5,14 @@ use std::process::ExitCode;
 
 use clap::Args;
 
-use scara::{report, run_dir};
+use scara::{recording, report};
 
 /// Arguments of `scara report`.
 #[derive(Args)]
 pub struct ReportArgs {
-    /// Run directories (written by `simulate --out`).
-    #[arg(required = true, value_name = "DIR")]
+    /// Run directories (written by `simulate --out` or `launch --out`) or MCAP recordings (written
+    /// by the monitor), in any mix.
+    #[arg(required = true, value_name = "DIR_OR_FILE")]
     runs: Vec<PathBuf>,
     /// Where to write the PNG plots.
     #[arg(long, value_name = "DIR")]
@@ -19,11 +20,24 @@ pub struct ReportArgs {
 }
 
 pub fn report(a: &ReportArgs) -> anyhow::Result<ExitCode> {
-    let runs = a
-        .runs
-        .iter()
-        .map(|dir| run_dir::read(dir))
-        .collect::<Result<Vec<_>, _>>()?;
+    let mut runs = Vec::with_capacity(a.runs.len());
+    for path in &a.runs {
+        runs.push(report::read_run(path)?);
+        if recording::is_recording(path)
+            && let Some(stats) = recording::read_stats(path)?
+        {
+            for channel in recording::Channel::ALL {
+                let missed = stats.of(channel).missed;
+                if missed > 0 {
+                    eprintln!(
+                        "note: {}: the recorder missed {missed} messages on {}",
+                        path.display(),
+                        channel.topic()
+                    );
+                }
+            }
+        }
+    }
     for path in report::write_plots(&runs, &a.out)? {
         println!("wrote {}", path.display());
     }

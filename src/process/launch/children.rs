@@ -59,7 +59,11 @@ impl SetMember {
         } else {
             command
                 .stdin(Stdio::null())
-                .stdout(if io.relay_stdout { Stdio::piped() } else { Stdio::null() })
+                .stdout(if io.relay_stdout {
+                    Stdio::piped()
+                } else {
+                    Stdio::null()
+                })
                 .process_group(0);
         }
         let mut child = command.spawn()?;

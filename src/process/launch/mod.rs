@@ -24,8 +24,8 @@ use super::health::Peers;
 use super::planner::{self, RunLength};
 use crate::config::{LoadedConfig, SystemConfig};
 use children::{SetMember, describe};
-pub use recorder::{LoopRow, Recorder};
 pub use recorder::record;
+pub use recorder::{LoopRow, Recorder};
 pub use summary::LaunchSummary;
 use summary::{CommandCounts, FloorSummary, LostCounts, ProcessSummary};
 
@@ -86,7 +86,8 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
             cfg.system.name,
             std::process::id()
         ));
-        let file = std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
+        let file =
+            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
         let for_tracing = file.try_clone()?;
         let _ = tracing_subscriber::fmt()
             .with_writer(std::sync::Mutex::new(for_tracing))
@@ -223,9 +224,9 @@ fn refuse_if_running(system: &str) -> anyhow::Result<()> {
     let mut alive = Vec::new();
     // A monitor may be waiting for the set: it is a reader, not a member.
     let members: Vec<String> = [Role::Plant, Role::Controller, Role::Planner, Role::Bridge]
-    .iter()
-    .map(|r| format!("{system}-{}", r.name()))
-    .collect();
+        .iter()
+        .map(|r| format!("{system}-{}", r.name()))
+        .collect();
     let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
         if let NodeState::Alive(view) = &state
             && let Some(d) = view.details()
@@ -348,7 +349,10 @@ fn supervise(
                     && let Some(status) = m.poll()
                     && !plant_done
                 {
-                    tracing::warn!("launcher: the monitor {}; the set runs on", describe(&status));
+                    tracing::warn!(
+                        "launcher: the monitor {}; the set runs on",
+                        describe(&status)
+                    );
                 }
                 continue;
             }
@@ -482,8 +486,10 @@ fn summarise(
                 core: rt.map_or(-1, |r| r.core),
                 policy: rt.map_or_else(|| "unknown".to_owned(), |r| r.policy_name()),
                 memory_locked: rt.is_some_and(|r| r.memory_locked),
-                loop_allocations: h.map_or(0, |h| h.loop_allocations),
-                loop_pooled_blocks: h.map_or(0, |h| h.loop_pooled_blocks),
+                loop_allocations: (m.role != Role::Monitor)
+                    .then(|| h.map_or(0, |h| h.loop_allocations)),
+                loop_pooled_blocks: (m.role != Role::Monitor)
+                    .then(|| h.map_or(0, |h| h.loop_pooled_blocks)),
                 cpu_percent,
                 exit: m
                     .exit

@@ -54,7 +54,11 @@ pub struct Recorder {
 
 impl Recorder {
     /// Subscribes to the states and commands of `bus`'s system.
-    pub fn new(bus: &Bus, kinematics: ScaraKinematics, period_s: f64) -> Result<Self, bus::BusError> {
+    pub fn new(
+        bus: &Bus,
+        kinematics: ScaraKinematics,
+        period_s: f64,
+    ) -> Result<Self, bus::BusError> {
         Ok(Self {
             streams: TickStreams::new(bus, bus::services::MAX_BUFFER)?,
             kinematics,
@@ -117,7 +121,8 @@ impl Recorder {
                 answered: p.command.is_some(),
             });
             if let Some(c) = &p.command {
-                self.records.push(record(s, c, self.period_s, &self.kinematics));
+                self.records
+                    .push(record(s, c, self.period_s, &self.kinematics));
             }
         }
     }

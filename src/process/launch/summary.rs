@@ -116,10 +116,11 @@ pub struct ProcessSummary {
     pub policy: String,
     /// Whether its memory was locked.
     pub memory_locked: bool,
-    /// Heap allocations of its loop thread after steady state.
-    pub loop_allocations: u64,
+    /// Heap allocations of its loop thread after steady state (`None` for the monitor, which is
+    /// not a real-time process and is not counted).
+    pub loop_allocations: Option<u64>,
     /// Small blocks its loop thread had from its pre-allocated pool (not heap allocations).
-    pub loop_pooled_blocks: u64,
+    pub loop_pooled_blocks: Option<u64>,
     /// CPU use over the run, percent of one core.
     pub cpu_percent: f64,
     /// How it ended.
@@ -170,8 +171,10 @@ impl LaunchSummary {
                 } else {
                     "not locked"
                 },
-                pr.loop_allocations,
-                pr.loop_pooled_blocks,
+                pr.loop_allocations
+                    .map_or_else(|| "-".to_owned(), |n| n.to_string()),
+                pr.loop_pooled_blocks
+                    .map_or_else(|| "-".to_owned(), |n| n.to_string()),
                 pr.cpu_percent,
                 pr.exit
             );

@@ -25,15 +25,17 @@ pub fn pid_of(system: &str, process: &str) -> Option<u32> {
 
 /// The `--config` file a running process of `system` was started with, if any.
 pub fn running_config(system: &str) -> Option<PathBuf> {
-    ["controller", "plant", "planner"].iter().find_map(|process| {
-        let pid = pid_of(system, process)?;
-        let cmdline = std::fs::read(format!("/proc/{pid}/cmdline")).ok()?;
-        let args: Vec<String> = cmdline
-            .split(|b| *b == 0)
-            .map(|a| String::from_utf8_lossy(a).into_owned())
-            .collect();
-        let at = args.iter().position(|a| a == "--config")?;
-        let path = PathBuf::from(args.get(at + 1)?);
-        path.is_file().then_some(path)
-    })
+    ["controller", "plant", "planner"]
+        .iter()
+        .find_map(|process| {
+            let pid = pid_of(system, process)?;
+            let cmdline = std::fs::read(format!("/proc/{pid}/cmdline")).ok()?;
+            let args: Vec<String> = cmdline
+                .split(|b| *b == 0)
+                .map(|a| String::from_utf8_lossy(a).into_owned())
+                .collect();
+            let at = args.iter().position(|a| a == "--config")?;
+            let path = PathBuf::from(args.get(at + 1)?);
+            path.is_file().then_some(path)
+        })
 }

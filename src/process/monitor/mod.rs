@@ -104,13 +104,22 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
     let system = match (&o.system, &o.config) {
         (Some(s), _) => s.clone(),
         (None, Some(_)) => configuration(o)?.config.system.name,
-        (None, None) => config::load_embedded_default(&Overrides::default())?.config.system.name,
+        (None, None) => {
+            config::load_embedded_default(&Overrides::default())?
+                .config
+                .system
+                .name
+        }
     };
     let bus = Bus::join(&system, Role::Monitor.name())?;
     let health_in = bus.subscriber::<Health>(256)?;
     let references = bus.subscriber::<Reference>(bus::services::MAX_BUFFER)?;
     let mut streams = TickStreams::new(&bus, bus::services::MAX_BUFFER)?;
-    let mut health = HealthReporter::new(bus.publisher::<Health>()?, Role::Monitor, &bus::realtime::current());
+    let mut health = HealthReporter::new(
+        bus.publisher::<Health>()?,
+        Role::Monitor,
+        &bus::realtime::current(),
+    );
     let loaded = configuration(o)?;
     let cfg = loaded.config.clone();
     let (report, warnings) = bus::realtime::apply(&cfg.runtime.request(&cfg.runtime.monitor));
@@ -183,6 +192,9 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
             }
         }
         while let Some(r) = references.receive()? {
+            if r.layout_version != bus::messages::LAYOUT_VERSION {
+                continue;
+            }
             if let Some(rec) = recorder.as_mut()
                 && let Err(e) = rec.reference(&r)
             {
@@ -190,6 +202,9 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
             }
         }
         while let Some(h) = health_in.receive()? {
+            if h.layout_version != bus::messages::LAYOUT_VERSION {
+                continue;
+            }
             processes.update(&h);
             if let Some(rec) = recorder.as_mut()
                 && let Err(e) = rec.health(&h)
@@ -202,7 +217,10 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
         }
         let now = Instant::now();
         if now >= next_heartbeat {
-            health.tick(live.totals().last_tick.unwrap_or(0), [0; bus::messages::HEALTH_COUNTERS])?;
+            health.tick(
+                live.totals().last_tick.unwrap_or(0),
+                [0; bus::messages::HEALTH_COUNTERS],
+            )?;
             health.send()?;
             next_heartbeat = now + Duration::from_millis(100);
         }
@@ -282,9 +300,13 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
     let dropped = streams.counts.states_lost;
     match display {
         Display::Json => println!("{}", headless::final_json(&live, &rows, dropped)),
-        Display::Text | Display::Terminal => print!("{}", headless::final_text(&live, cfg.controller.law.name())),
+        Display::Text | Display::Terminal => {
+            print!("{}", headless::final_text(&live, cfg.controller.law.name()))
+        }
     }
     if let Some(mut r) = recorder {
+        // Gaps in the recording: states lost to the monitor's buffer; ticks with no command in
+        // it (never answered, or lost before the monitor drained them).
         r.note_missed(Channel::JointState, streams.counts.states_lost);
         r.note_missed(Channel::Command, streams.counts.unanswered_states);
         let stats = r.finish()?;
@@ -343,7 +365,8 @@ fn init_logging(display: Display, system: Option<&str>) -> anyhow::Result<Option
         system.unwrap_or("default"),
         std::process::id()
     ));
-    let file = std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
+    let file =
+        std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
     let _ = tracing_subscriber::fmt()
         .with_writer(std::sync::Mutex::new(file))
         .with_ansi(false)
