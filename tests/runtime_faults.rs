@@ -197,7 +197,8 @@ fn a_nan_command_is_rejected_and_a_silent_controller_is_held_then_zeroed() {
         state: LifeState::Ready as u32,
         ..Health::default()
     };
-    let (nan_tick, silent_from) = (500u64, 1000u64);
+    let (nan_tick, silent_from, reset_at) = (500u64, 1000u64, 1500u64);
+    let control = me.publisher::<bus::messages::Control>().unwrap();
     let mut seen: Vec<JointState> = Vec::new();
     let deadline = Instant::now() + Duration::from_secs(30);
     let mut last_plant_health = None;
@@ -218,7 +219,18 @@ fn a_nan_command_is_rejected_and_a_silent_controller_is_held_then_zeroed() {
             if s.status & plant_status::FINAL != 0 {
                 break 'run;
             }
-            if s.tick < silent_from {
+            if s.tick == reset_at {
+                // The operator's explicit reset (what `scara reset` sends).
+                control
+                    .send(bus::messages::Control {
+                        layout_version: LAYOUT_VERSION,
+                        request: bus::messages::control_request::RESET_FAULT,
+                        seq: 1,
+                        t_ns: 0,
+                    })
+                    .unwrap();
+            }
+            if s.tick < silent_from || s.tick >= reset_at {
                 let u = if s.tick == nan_tick { f64::NAN } else { 0.01 };
                 commands
                     .send(Command {
@@ -254,11 +266,16 @@ fn a_nan_command_is_rejected_and_a_silent_controller_is_held_then_zeroed() {
         assert_ne!(s.status & plant_status::HOLDING, 0, "tick {tick}");
         assert_eq!(s.applied_u_v, [0.01, -0.01], "tick {tick}");
     }
-    // ... then zero volts, latched, to the end of the run.
-    for s in seen.iter().filter(|s| s.tick > silent_from + HOLD_TICKS) {
+    // ... then zero volts, latched — commands coming back do not clear it ...
+    for s in seen.iter().filter(|s| s.tick > silent_from + HOLD_TICKS && s.tick <= reset_at) {
         assert_ne!(s.status & plant_status::FAULT, 0, "tick {}", s.tick);
+        assert_ne!(s.status & plant_status::cause(6), 0, "the cause: command timeout");
         assert_eq!(s.applied_u_v, [0.0, 0.0], "tick {}", s.tick);
     }
+    // ... until the operator's reset: then the commands are applied again.
+    let after: Vec<_> = seen.iter().filter(|s| s.tick > reset_at + 10).collect();
+    assert!(!after.is_empty());
+    assert!(after.iter().all(|s| s.status & plant_status::FAULT == 0 && s.applied_u_v == [0.01, -0.01]));
     // The plant counted the rejection and the misses in its heartbeat.
     while let Some(h) = plant_health.receive().unwrap() {
         if h.role == Role::Plant as u32 {
@@ -269,6 +286,10 @@ fn a_nan_command_is_rejected_and_a_silent_controller_is_held_then_zeroed() {
     assert_eq!(last.counters[plant_counters::REJECTED_NOT_FINITE], 1);
     assert!(last.counters[plant_counters::DEADLINE_MISSES] > HOLD_TICKS);
     assert_eq!(LifeState::from_code(last.state), Some(LifeState::Finished));
+    assert!(
+        last.counters[plant_counters::FAULTED] > reset_at - silent_from - HOLD_TICKS - 10,
+        "the faulted ticks are counted, and a reset keeps the counts"
+    );
 }
 
 #[test]

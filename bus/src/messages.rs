@@ -42,6 +42,35 @@ pub mod plant_status {
     pub const FAULT: u32 = 1 << 1;
     /// The last sample of the run: the plant has gone to its safe state.
     pub const FINAL: u32 = 1 << 2;
+    /// The hardware bridge's drive is not (yet) enabled: the output is zero volts.
+    pub const NOT_ENABLED: u32 = 1 << 3;
+    /// Why the fault is latched, one bit per cause from bit 8 on (`FAULT_CAUSES`).
+    pub const CAUSE_SHIFT: u32 = 8;
+    /// The cause bits, in order: their names.
+    pub const FAULT_CAUSES: [&str; 8] = [
+        "position limit",
+        "velocity limit",
+        "encoder mismatch",
+        "link loss",
+        "device fault",
+        "enable timeout",
+        "command timeout",
+        "stopped",
+    ];
+
+    /// The names of the causes set in `status`.
+    pub fn causes(status: u32) -> impl Iterator<Item = &'static str> {
+        FAULT_CAUSES
+            .iter()
+            .enumerate()
+            .filter(move |(i, _)| status & (1 << (CAUSE_SHIFT + *i as u32)) != 0)
+            .map(|(_, name)| *name)
+    }
+
+    /// The status bit of cause `index` (an index into `FAULT_CAUSES`).
+    pub const fn cause(index: u32) -> u32 {
+        1 << (CAUSE_SHIFT + index)
+    }
 }
 
 /// One tick of the planner's reference, published ahead of time.
@@ -112,6 +141,27 @@ pub mod command_flags {
     pub const REFERENCE_HELD: u32 = 1 << 0;
     /// The joint state was not finite: the command is zero volts.
     pub const STATE_INVALID: u32 = 1 << 1;
+}
+
+/// An operator's request to the set (`scara reset`): published on `scara/<system>/control`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("scara::Control")]
+#[repr(C)]
+pub struct Control {
+    /// [`LAYOUT_VERSION`].
+    pub layout_version: u32,
+    /// [`control_request`] code.
+    pub request: u32,
+    /// Request number, so a repeated request is seen once.
+    pub seq: u64,
+    /// When it was sent.
+    pub t_ns: u64,
+}
+
+/// Codes of [`Control::request`].
+pub mod control_request {
+    /// Clear the plant's (or the bridge's) latched fault and, for the bridge, enable again.
+    pub const RESET_FAULT: u32 = 1;
 }
 
 /// Which process a health message comes from.
@@ -299,6 +349,7 @@ mod tests {
         assert_eq!((size_of::<Reference>(), align_of::<Reference>()), (88, 8));
         assert_eq!((size_of::<Command>(), align_of::<Command>()), (176, 8));
         assert_eq!((size_of::<Health>(), align_of::<Health>()), (152, 8));
+        assert_eq!((size_of::<Control>(), align_of::<Control>()), (24, 8));
     }
 
     #[test]

@@ -8,7 +8,7 @@ use iceoryx2::service::port_factory::event::PortFactory as EventFactory;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
 
 use crate::BusError;
-use crate::messages::{Command, Health, JointState, Reference};
+use crate::messages::{Command, Control, Health, JointState, Reference};
 
 /// Most nodes (processes and tools) on one set's services.
 pub const MAX_NODES: usize = 16;
@@ -50,6 +50,13 @@ pub const COMMAND: StreamSpec = StreamSpec {
 pub const HEALTH: StreamSpec = StreamSpec {
     name: "health",
     max_publishers: 8,
+    has_event: false,
+};
+
+/// Operators' requests (`scara reset`), read by the plant side.
+pub const CONTROL: StreamSpec = StreamSpec {
+    name: "control",
+    max_publishers: 4,
     has_event: false,
 };
 
@@ -128,4 +135,7 @@ impl OnStream for Command {
 }
 impl OnStream for Health {
     const SPEC: StreamSpec = HEALTH;
+}
+impl OnStream for Control {
+    const SPEC: StreamSpec = CONTROL;
 }

@@ -153,9 +153,12 @@ impl CommandGate {
         self.counters
     }
 
-    /// Clears the fault and the counters (an explicit operator action, never automatic).
+    /// Clears the fault (an explicit operator action, never automatic). The output restarts from
+    /// zero volts; the counters keep counting.
     pub fn reset(&mut self) {
-        *self = Self::new(self.cfg);
+        self.fault = None;
+        self.consecutive_misses = 0;
+        self.last_applied_v = Vector2::zeros();
     }
 }
 
@@ -209,6 +212,7 @@ mod tests {
         assert_eq!(g.counters().held, 3);
         g.reset();
         assert_eq!(g.fault(), None);
+        assert_eq!(g.counters().deadline_misses, 4, "a reset keeps the counts");
         assert_eq!(g.apply(7, cmd(6, 1.0)).1, Applied::OnTime);
     }
 

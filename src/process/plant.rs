@@ -12,8 +12,8 @@ use std::time::{Duration, Instant};
 
 use bus::clock::monotonic_ns;
 use bus::messages::{
-    Command, HEALTH_COUNTERS, JointState, LAYOUT_VERSION, LifeState, Role, plant_counters as pk,
-    plant_status,
+    Command, Control, HEALTH_COUNTERS, JointState, LAYOUT_VERSION, LifeState, Role,
+    control_request, plant_counters as pk, plant_status,
 };
 use bus::ticker::DeadlineTicker;
 use bus::{Mode, PortError, Publisher, StopFlag, Subscriber};
@@ -38,6 +38,7 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
         .map_err(|e| e.within("plant.sim"))?;
     let commands = p.bus.subscriber::<Command>(16)?;
     let states = p.bus.publisher::<JointState>()?;
+    let controls = p.bus.subscriber::<Control>(8)?;
     p.go_realtime(Role::Plant, &cfg.runtime.plant);
     p.health.set_state(LifeState::Ready)?;
 
@@ -67,6 +68,7 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
         gate: CommandGate::new(cfg.plant.command_gate()),
         commands,
         states,
+        controls,
         health: p.health,
         stop: p.stop.clone(),
         run_ticks,
@@ -94,6 +96,7 @@ struct PlantLoop {
     gate: CommandGate,
     commands: Subscriber<Command>,
     states: Publisher<JointState>,
+    controls: Subscriber<Control>,
     health: HealthReporter,
     stop: StopFlag,
     run_ticks: u64,
@@ -177,7 +180,8 @@ impl PlantLoop {
     ) -> Result<(), PortError> {
         let mut status = match applied {
             Applied::Holding => plant_status::HOLDING,
-            Applied::Faulted => plant_status::FAULT,
+            // The gate latches only one fault: commands that stopped coming.
+            Applied::Faulted => plant_status::FAULT | plant_status::cause(6),
             Applied::Idle | Applied::OnTime => 0,
         };
         if k + 1 == self.run_ticks {
@@ -198,6 +202,18 @@ impl PlantLoop {
     fn after_tick(&mut self, k: u64) -> Result<(), PortError> {
         if k == STEADY_AFTER {
             self.health.steady();
+        }
+        // An operator's explicit reset clears a latched fault (never cleared by itself).
+        while let Some(c) = self.controls.receive()? {
+            if c.layout_version == LAYOUT_VERSION
+                && c.request == control_request::RESET_FAULT
+                && self.gate.fault().is_some()
+            {
+                self.gate.reset();
+                self.fault_reported = false;
+                self.health.set_state(LifeState::Running)?;
+                tracing::warn!("plant: fault reset by the operator at tick {k}");
+            }
         }
         if self.gate.fault().is_some() && !self.fault_reported {
             self.fault_reported = true;

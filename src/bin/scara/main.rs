@@ -9,6 +9,7 @@ mod monitor;
 mod plant;
 mod process;
 mod report;
+mod reset;
 mod simulate;
 
 use std::process::ExitCode;
@@ -29,6 +30,8 @@ enum Command {
     Launch(launch::LaunchArgs),
     /// Watch a running set live: terminal UI, or headless lines; record it to MCAP.
     Monitor(monitor::MonitorArgs),
+    /// Clear a latched plant or bridge fault (the operator's explicit reset).
+    Reset(reset::ResetArgs),
     /// Run the path offline (planner, controller and simulated arm in one process).
     Simulate(simulate::SimulateArgs),
     /// Run several configurations offline and show their metrics side by side.
@@ -68,6 +71,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Launch(a) => launch::launch(&a),
         Command::Monitor(a) => monitor::monitor(&a),
+        Command::Reset(a) => reset::reset(&a),
         Command::Simulate(a) => simulate::simulate(&a),
         Command::Compare(a) => simulate::compare(&a),
         Command::Report(a) => report::report(&a),
