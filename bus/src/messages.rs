@@ -143,6 +143,48 @@ pub mod command_flags {
     pub const STATE_INVALID: u32 = 1 << 1;
 }
 
+/// The hardware bridge's view of its link to the device and of the drive, about 10 Hz and on
+/// every change. Published on `scara/<system>/link` (the simulated plant publishes none).
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("scara::LinkStatus")]
+#[repr(C)]
+pub struct LinkStatus {
+    /// [`LAYOUT_VERSION`].
+    pub layout_version: u32,
+    /// Drive state: 0 disabled, 1 ready, 2 enabled, 3 fault.
+    pub drive_state: u32,
+    /// The bus tick of the latest joint state.
+    pub tick: u64,
+    /// When it was sent.
+    pub t_ns: u64,
+    /// State datagrams received.
+    pub received: u64,
+    /// State datagrams lost (gaps in their sequence numbers).
+    pub lost: u64,
+    /// Duplicates received.
+    pub duplicates: u64,
+    /// Received out of order (older than one already received).
+    pub reordered: u64,
+    /// Rejected: CRC, magic or length.
+    pub corrupt: u64,
+    /// Rejected: another protocol version.
+    pub foreign: u64,
+    /// Ticks in a row without a state datagram, now.
+    pub consecutive_losses: u64,
+    /// The longest such run so far.
+    pub max_consecutive_losses: u64,
+    /// Ticks a command was clamped to the voltage limit.
+    pub clamped_ticks: u64,
+    /// State datagram in → joint state published, p99 over the last second (ns).
+    pub state_to_publish_p99_ns: u64,
+    /// State datagram in → command datagram out, p99 over the last second (ns).
+    pub state_to_command_p99_ns: u64,
+    /// Fault cause bits, as in `plant_status` shifted down by `CAUSE_SHIFT`.
+    pub fault_causes: u32,
+    /// Padding, 0.
+    pub reserved: u32,
+}
+
 /// An operator's request to the set (`scara reset`): published on `scara/<system>/control`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[type_name("scara::Control")]
@@ -350,6 +392,7 @@ mod tests {
         assert_eq!((size_of::<Command>(), align_of::<Command>()), (176, 8));
         assert_eq!((size_of::<Health>(), align_of::<Health>()), (152, 8));
         assert_eq!((size_of::<Control>(), align_of::<Control>()), (24, 8));
+        assert_eq!((size_of::<LinkStatus>(), align_of::<LinkStatus>()), (120, 8));
     }
 
     #[test]

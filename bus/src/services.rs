@@ -8,7 +8,7 @@ use iceoryx2::service::port_factory::event::PortFactory as EventFactory;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
 
 use crate::BusError;
-use crate::messages::{Command, Control, Health, JointState, Reference};
+use crate::messages::{Command, Control, Health, JointState, LinkStatus, Reference};
 
 /// Most nodes (processes and tools) on one set's services.
 pub const MAX_NODES: usize = 16;
@@ -50,6 +50,13 @@ pub const COMMAND: StreamSpec = StreamSpec {
 pub const HEALTH: StreamSpec = StreamSpec {
     name: "health",
     max_publishers: 8,
+    has_event: false,
+};
+
+/// The hardware bridge's link and drive status.
+pub const LINK: StreamSpec = StreamSpec {
+    name: "link",
+    max_publishers: 1,
     has_event: false,
 };
 
@@ -135,6 +142,9 @@ impl OnStream for Command {
 }
 impl OnStream for Health {
     const SPEC: StreamSpec = HEALTH;
+}
+impl OnStream for LinkStatus {
+    const SPEC: StreamSpec = LINK;
 }
 impl OnStream for Control {
     const SPEC: StreamSpec = CONTROL;

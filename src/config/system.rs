@@ -43,6 +43,8 @@ impl SystemSection {
 pub enum PlantKind {
     /// The simulated arm (`plant-sim`), configured by `[plant.sim]`.
     Sim,
+    /// The hardware bridge to a real drive, configured by `[plant.bridge]`.
+    Bridge,
 }
 
 /// `[plant]`: the simulated arm, or in its place the hardware bridge.
@@ -55,9 +57,12 @@ pub struct PlantSection {
     pub late_command_hold_ticks: u32,
     /// Commands beyond this (V), or not finite, are rejected.
     pub command_limit_v: f64,
-    /// The simulated arm; required when `kind = "sim"`.
+    /// The simulated arm; required when `kind = "sim"` (and by the device emulator).
     #[serde(default)]
     pub sim: Option<plant_sim::SimConfig>,
+    /// The hardware bridge; required when `kind = "bridge"`.
+    #[serde(default)]
+    pub bridge: Option<hardware_bridge::BridgeConfig>,
 }
 
 impl PlantSection {
@@ -67,6 +72,16 @@ impl PlantSection {
             InvalidKey::new(
                 "sim",
                 "is required when `plant.kind = \"sim\"`: add a [plant.sim] table",
+            )
+        })
+    }
+
+    /// The bridge's configuration, or the error that says it is missing.
+    pub fn bridge(&self) -> Result<&hardware_bridge::BridgeConfig, InvalidKey> {
+        self.bridge.as_ref().ok_or_else(|| {
+            InvalidKey::new(
+                "bridge",
+                "is required when `plant.kind = \"bridge\"`: add a [plant.bridge] table",
             )
         })
     }
@@ -88,8 +103,12 @@ impl PlantSection {
             1000,
         )?;
         config_rules::positive("command_limit_v", self.command_limit_v)?;
+        if let Some(sim) = &self.sim {
+            sim.validate().map_err(|e| e.within("sim"))?;
+        }
         match self.kind {
-            PlantKind::Sim => self.sim()?.validate().map_err(|e| e.within("sim")),
+            PlantKind::Sim => self.sim().map(|_| ()),
+            PlantKind::Bridge => self.bridge()?.validate().map_err(|e| e.within("bridge")),
         }
     }
 }

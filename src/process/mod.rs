@@ -5,11 +5,14 @@
 //! The shells live here rather than in the core crates because they need the whole system
 //! configuration (names, placement, mode) that this package owns; the cores stay free of the bus.
 
+pub mod bridge;
 pub mod controller;
+pub mod emulator;
 pub mod health;
 pub mod launch;
 pub mod monitor;
 pub mod pairing;
+pub mod udp;
 pub mod planner;
 pub mod plant;
 pub mod startup;

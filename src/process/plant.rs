@@ -42,20 +42,7 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
     p.go_realtime(Role::Plant, &cfg.runtime.plant);
     p.health.set_state(LifeState::Ready)?;
 
-    // The loop starts when it is complete: a controller listening and the planner's references out.
-    let mut run_ticks = None;
-    while !p.stop.is_raised() {
-        p.peers.update()?;
-        if p.peers.reached(Role::Controller, LifeState::Ready)
-            && p.peers.reached(Role::Planner, LifeState::Primed)
-        {
-            let ticks = p.peers.get(Role::Planner).map_or(0, |h| h.run_ticks);
-            run_ticks = Some(if ticks == 0 { u64::MAX } else { ticks });
-            break;
-        }
-        p.health.send()?;
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    let run_ticks = p.wait_for_the_loop()?;
     let Some(run_ticks) = run_ticks else {
         p.health.set_state(LifeState::Finished)?;
         return Ok(());

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use anyhow::Context;
-use bus::messages::{Health, Role};
+use bus::messages::{Health, LifeState, Role};
 use bus::realtime::{self, Policy, RealtimeReport};
 use bus::{Bus, Mode, Placement, StopFlag};
 
@@ -55,6 +55,24 @@ pub fn join(role: Role, config: Option<&Path>) -> anyhow::Result<Joined> {
 }
 
 impl Joined {
+    /// The plant side's start barrier: the loop starts when it is complete — a controller ready
+    /// and the planner's first references out. Returns the run's length in ticks (`u64::MAX`:
+    /// endless), or `None` if a stop request came first.
+    pub fn wait_for_the_loop(&mut self) -> anyhow::Result<Option<u64>> {
+        while !self.stop.is_raised() {
+            self.peers.update()?;
+            if self.peers.reached(Role::Controller, LifeState::Ready)
+                && self.peers.reached(Role::Planner, LifeState::Primed)
+            {
+                let ticks = self.peers.get(Role::Planner).map_or(0, |h| h.run_ticks);
+                return Ok(Some(if ticks == 0 { u64::MAX } else { ticks }));
+            }
+            self.health.send()?;
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+        Ok(None)
+    }
+
     /// Pins, schedules and locks the calling thread as `placement` says (SCHED_OTHER in lockstep,
     /// where priority buys nothing and a spinning set must not starve the machine). Each refusal
     /// is said once, as a warning; the process runs on.

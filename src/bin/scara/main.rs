@@ -3,6 +3,7 @@
 
 mod bench;
 mod check;
+mod emulator;
 mod fuzzy_surface;
 mod launch;
 mod monitor;
@@ -30,6 +31,8 @@ enum Command {
     Launch(launch::LaunchArgs),
     /// Watch a running set live: terminal UI, or headless lines; record it to MCAP.
     Monitor(monitor::MonitorArgs),
+    /// A servo-controller board in software (the plant model behind the device protocol).
+    DeviceEmulator(emulator::EmulatorArgs),
     /// Clear a latched plant or bridge fault (the operator's explicit reset).
     Reset(reset::ResetArgs),
     /// Run the path offline (planner, controller and simulated arm in one process).
@@ -72,6 +75,7 @@ fn main() -> ExitCode {
         Command::Launch(a) => launch::launch(&a),
         Command::Monitor(a) => monitor::monitor(&a),
         Command::Reset(a) => reset::reset(&a),
+        Command::DeviceEmulator(a) => emulator::device_emulator(&a),
         Command::Simulate(a) => simulate::simulate(&a),
         Command::Compare(a) => simulate::compare(&a),
         Command::Report(a) => report::report(&a),

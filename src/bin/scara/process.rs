@@ -53,8 +53,16 @@ pub fn controller(a: &ProcessArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// The plant side of the set: the simulated arm, or the hardware bridge, as `[plant] kind` says.
 pub fn plant(a: &ProcessArgs) -> anyhow::Result<ExitCode> {
     supervised();
-    process::plant::run(a.config.as_deref())?;
+    let kind = scara::config::load_or_default(a.config.as_deref(), &Default::default())?
+        .config
+        .plant
+        .kind;
+    match kind {
+        scara::config::PlantKind::Sim => process::plant::run(a.config.as_deref())?,
+        scara::config::PlantKind::Bridge => process::bridge::run(a.config.as_deref())?,
+    }
     Ok(ExitCode::SUCCESS)
 }

@@ -1,0 +1,377 @@
+//! The hardware-bridge process: takes the simulated plant's place on the bus — the same services,
+//! the same one-tick semantics — and talks to the arm's servo-controller board over UDP
+//! (`device-link`). The board is the clock master: each of its state datagrams becomes a joint
+//! state on the bus, and is answered with a command datagram carrying the controller's answer to
+//! the previous sample, after the plant's late-command gate and the bridge's own safety layer
+//! (`hardware-bridge`). Before the run the bridge brings the drive up (disabled → ready →
+//! enabled); at the end, and on any stop, it commands STOP.
+
+use std::net::UdpSocket;
+use std::path::Path;
+
+use anyhow::Context;
+use bus::clock::monotonic_ns;
+use bus::messages::{
+    Command, Control, HEALTH_COUNTERS, JointState, LAYOUT_VERSION, LifeState, LinkStatus, Role,
+    control_request, plant_counters as pk, plant_status,
+};
+use bus::{PortError, Publisher, Subscriber};
+use device_link::{DecodeError, STATE_LEN, StateDatagram, control};
+use hardware_bridge::{Arrival, BridgeCore, BridgeFault, DriveState};
+use monitor::Durations;
+use plant_sim::{Applied, ArrivedCommand, CommandGate};
+
+use super::health::HealthReporter;
+use super::startup;
+
+/// Ticks after which the loop counts as steady (allocations are counted from there).
+const STEADY_AFTER: u64 = 100;
+/// Ticks between two link-status messages.
+const LINK_STATUS_TICKS: u64 = 100;
+/// State datagrams answered with STOP after the run, so the board is surely off.
+const STOP_ANSWERS: u32 = 20;
+
+fn drive_code(d: DriveState) -> u32 {
+    match d {
+        DriveState::Disabled => 0,
+        DriveState::Ready => 1,
+        DriveState::Enabled => 2,
+        DriveState::Fault => 3,
+    }
+}
+
+/// Runs the bridge process: up to the drive being enabled and the set complete, the run's ticks
+/// (or until a stop request), then STOP.
+pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
+    let mut p = startup::join(Role::Plant, config)?;
+    let cfg = p.loaded.config.clone();
+    let bcfg = cfg.plant.bridge().map_err(|e| e.within("plant"))?;
+    let core = BridgeCore::from_config(bcfg).map_err(|e| e.within("plant.bridge"))?;
+    let bind = bcfg.bind_addr.parse().context("plant.bridge.bind_addr")?;
+    let device = bcfg.device_addr.parse().context("plant.bridge.device_addr")?;
+    let socket = super::udp::open(bind, device)
+        .with_context(|| format!("opening the bridge's socket on {bind}"))?;
+    let mut b = Bridge {
+        core,
+        gate: CommandGate::new(cfg.plant.command_gate()),
+        socket,
+        commands: p.bus.subscriber::<Command>(16)?,
+        controls: p.bus.subscriber::<Control>(8)?,
+        states: p.bus.publisher::<JointState>()?,
+        link: p.bus.publisher::<LinkStatus>()?,
+        late_after_ns: bcfg.late_after_us * 1000,
+        period_ns: hardware_bridge::DEVICE_PERIOD_US * 1000,
+        to_publish: Durations::new(),
+        to_command: Durations::new(),
+        to_publish_window: Durations::new(),
+        to_command_window: Durations::new(),
+        clamped_ticks: 0,
+        faulted_reported: None,
+        health_faulted: false,
+        last_recv_ns: None,
+    };
+    p.go_realtime(Role::Plant, &cfg.runtime.plant);
+    p.health.set_state(LifeState::Ready)?;
+
+    // Phase 1: answer the board (so its watchdog stays quiet) while the drive comes up and the
+    // set gets ready; the run starts with the first datagram after both.
+    let mut set_ready = None;
+    let first_device_tick = loop {
+        if p.stop.is_raised() {
+            b.stop_the_board();
+            p.health.set_state(LifeState::Finished)?;
+            return Ok(());
+        }
+        let Some((d, _)) = b.next_datagram()? else {
+            p.health.send()?;
+            continue;
+        };
+        let tick = b.core.on_state(&d, [0.0; 2]);
+        b.send(&tick.command);
+        if set_ready.is_none() {
+            p.peers.update()?;
+            if p.peers.reached(Role::Controller, LifeState::Ready)
+                && p.peers.reached(Role::Planner, LifeState::Primed)
+            {
+                let ticks = p.peers.get(Role::Planner).map_or(0, |h| h.run_ticks);
+                set_ready = Some(if ticks == 0 { u64::MAX } else { ticks });
+            }
+            p.health.send()?;
+        }
+        if let Some(f) = tick.fault {
+            anyhow::bail!("the drive could not be brought up: {f}");
+        }
+        if tick.drive == DriveState::Enabled && set_ready.is_some() {
+            break d.tick + 1;
+        }
+    };
+    let run_ticks = set_ready.unwrap_or(u64::MAX);
+    p.health.set_run_ticks(run_ticks);
+    p.health.set_state(LifeState::Running)?;
+    tracing::info!("bridge: drive enabled; running {run_ticks} ticks from device tick {first_device_tick}");
+
+    let last = b.run(&mut p.health, &p.stop, first_device_tick, run_ticks)?;
+    b.stop_the_board();
+    let c = b.core.counters();
+    let (pub_p, cmd_p) = (b.to_publish.percentiles(), b.to_command.percentiles());
+    tracing::info!(
+        "bridge: {last:?}; link: {} received, {} lost, {} duplicates, {} reordered, {} corrupt; datagram in → joint state p50 {:.1} µs p99 {:.1} µs max {:.1} µs; → command out p50 {:.1} µs p99 {:.1} µs max {:.1} µs",
+        c.received,
+        c.lost,
+        c.duplicates,
+        c.reordered,
+        c.corrupt,
+        pub_p.p50_us,
+        pub_p.p99_us,
+        pub_p.max_us,
+        cmd_p.p50_us,
+        cmd_p.p99_us,
+        cmd_p.max_us
+    );
+    p.health.set_state(LifeState::Finished)?;
+    Ok(())
+}
+
+/// How the run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Ended {
+    Completed { last_tick: u64 },
+    Stopped { next_tick: u64 },
+}
+
+struct Bridge {
+    core: BridgeCore,
+    gate: CommandGate,
+    socket: UdpSocket,
+    commands: Subscriber<Command>,
+    controls: Subscriber<Control>,
+    states: Publisher<JointState>,
+    link: Publisher<LinkStatus>,
+    late_after_ns: u64,
+    period_ns: u64,
+    to_publish: Durations,
+    to_command: Durations,
+    to_publish_window: Durations,
+    to_command_window: Durations,
+    clamped_ticks: u64,
+    faulted_reported: Option<BridgeFault>,
+    health_faulted: bool,
+    last_recv_ns: Option<u64>,
+}
+
+impl Bridge {
+    /// The next good state datagram and when it arrived; `None` when none came in time (a missing
+    /// tick, counted) or a bad one came (counted).
+    fn next_datagram(&mut self) -> Result<Option<(StateDatagram, u64)>, PortError> {
+        let now = monotonic_ns();
+        let due = self.last_recv_ns.map_or(now + 100_000_000, |t| t + self.late_after_ns);
+        if !super::udp::wait_readable_until(&self.socket, due.max(now)) {
+            if self.last_recv_ns.is_some() {
+                self.core.on_missing_tick();
+                // The next missing tick is one period later.
+                self.last_recv_ns = self.last_recv_ns.map(|t| t + self.period_ns);
+            }
+            return Ok(None);
+        }
+        let mut buf = [0u8; 2 * STATE_LEN];
+        let Ok(n) = self.socket.recv(&mut buf) else {
+            return Ok(None);
+        };
+        let t = monotonic_ns();
+        let bytes = &buf[..n];
+        match StateDatagram::decode(bytes) {
+            Ok(d) => Ok(Some((d, t))),
+            Err(e) => {
+                let foreign = matches!(e, DecodeError::Version { .. })
+                    || device_link::peek_version(bytes).is_some_and(|v| v != device_link::VERSION);
+                if foreign {
+                    self.core.on_foreign();
+                } else {
+                    self.core.on_corrupt();
+                }
+                Ok(None)
+            }
+        }
+    }
+
+    fn send(&self, c: &device_link::CommandDatagram) {
+        // A full socket buffer drops the datagram: the board's watchdog covers it.
+        let _ = self.socket.send(&c.encode_to_array());
+    }
+
+    /// The run: one joint state per new state datagram, one command datagram per state datagram.
+    fn run(
+        &mut self,
+        health: &mut HealthReporter,
+        stop: &bus::StopFlag,
+        first_device_tick: u64,
+        run_ticks: u64,
+    ) -> anyhow::Result<Ended> {
+        let mut handled = 0u64;
+        let mut k = 0u64;
+        while !stop.is_raised() {
+            let Some((d, t_recv)) = self.next_datagram()? else {
+                continue;
+            };
+            let expected_ns = self.last_recv_ns.map_or(t_recv, |t| t + self.period_ns);
+            let bus_tick = d.tick.saturating_sub(first_device_tick);
+            let arrived = self.arrived_for(bus_tick)?;
+            let (u, applied) = self.gate.apply(bus_tick, arrived);
+            if self.gate.fault().is_some() && self.core.fault().is_none() {
+                self.core.latch(BridgeFault::CommandTimeout);
+            }
+            let tick = self.core.on_state(&d, [u.x, u.y]);
+            self.send(&tick.command);
+            let t_sent = monotonic_ns();
+            if tick.arrival != Arrival::New || d.tick < first_device_tick {
+                continue;
+            }
+            self.last_recv_ns = Some(t_recv);
+            k = bus_tick;
+            let mut status = match applied {
+                Applied::Holding => plant_status::HOLDING,
+                _ => 0,
+            };
+            if let Some(f) = tick.fault {
+                status |= plant_status::FAULT | (f.bit() << plant_status::CAUSE_SHIFT);
+            } else if tick.drive != DriveState::Enabled {
+                status |= plant_status::NOT_ENABLED;
+            }
+            if bus_tick + 1 >= run_ticks {
+                status |= plant_status::FINAL;
+            }
+            // Published, then the readers woken: the controller (same core, higher priority)
+            // runs at the notify, so the stamp goes between the two.
+            self.states.send_quietly(JointState {
+                layout_version: LAYOUT_VERSION,
+                status,
+                tick: bus_tick,
+                t_sample_ns: t_recv,
+                t_deadline_ns: expected_ns.min(t_recv),
+                q_rad: tick.q_rad,
+                qd_rad_s: tick.qd_rad_s,
+                applied_u_v: tick.applied_u_v,
+            })?;
+            let t_pub = monotonic_ns();
+            self.states.notify()?;
+            for (total, window, ns) in [
+                (&mut self.to_publish, &mut self.to_publish_window, t_pub - t_recv),
+                (&mut self.to_command, &mut self.to_command_window, t_sent - t_recv),
+            ] {
+                total.record_ns(ns);
+                window.record_ns(ns);
+            }
+            self.clamped_ticks += u64::from(tick.clamped.iter().any(|c| *c));
+            handled += 1;
+            if handled == STEADY_AFTER {
+                health.steady();
+            }
+            self.after_tick(health, bus_tick, tick.fault, tick.drive)?;
+            if status & plant_status::FINAL != 0 {
+                return Ok(Ended::Completed { last_tick: bus_tick });
+            }
+        }
+        Ok(Ended::Stopped { next_tick: k + 1 })
+    }
+
+    /// The command answering sample `k − 1` among those that arrived, else the newest.
+    fn arrived_for(&mut self, k: u64) -> Result<Option<ArrivedCommand>, PortError> {
+        let due = k.checked_sub(1);
+        let mut pick: Option<ArrivedCommand> = None;
+        while let Some(c) = self.commands.receive()? {
+            let a = ArrivedCommand {
+                tick: if c.layout_version == LAYOUT_VERSION { c.tick } else { u64::MAX },
+                u_v: c.u_v,
+            };
+            let pick_is_due = pick.is_some_and(|p| Some(p.tick) == due);
+            if !pick_is_due && (Some(a.tick) == due || pick.is_none_or(|p| a.tick >= p.tick)) {
+                pick = Some(a);
+            }
+        }
+        Ok(pick)
+    }
+
+    fn after_tick(
+        &mut self,
+        health: &mut HealthReporter,
+        k: u64,
+        fault: Option<BridgeFault>,
+        drive: DriveState,
+    ) -> Result<(), PortError> {
+        while let Some(c) = self.controls.receive()? {
+            if c.layout_version == LAYOUT_VERSION && c.request == control_request::RESET_FAULT {
+                tracing::warn!("bridge: fault reset by the operator at tick {k}");
+                self.core.request_reset();
+                self.gate.reset();
+                self.faulted_reported = None;
+            }
+        }
+        if fault.is_some() && self.faulted_reported != fault {
+            self.faulted_reported = fault;
+            if let Some(f) = fault {
+                tracing::error!("bridge: {f} at tick {k}: zero volts, STOP, latched until `scara reset`");
+            }
+            self.health_faulted = true;
+            health.set_state(LifeState::Faulted)?;
+            self.publish_link(k, fault, drive)?;
+        } else if fault.is_none() && drive == DriveState::Enabled && self.health_faulted {
+            // Back after an operator's reset.
+            self.health_faulted = false;
+            health.set_state(LifeState::Running)?;
+        }
+        if k % LINK_STATUS_TICKS == 0 {
+            self.publish_link(k, fault, drive)?;
+        }
+        let g = self.gate.counters();
+        let mut counters = [0u64; HEALTH_COUNTERS];
+        counters[pk::DEADLINE_MISSES] = g.deadline_misses;
+        counters[pk::ON_TIME] = g.on_time;
+        counters[pk::REJECTED_NOT_FINITE] = g.rejected_not_finite;
+        counters[pk::REJECTED_OUT_OF_RANGE] = g.rejected_out_of_range;
+        counters[pk::REJECTED_BAD_TICK] = g.rejected_bad_tick;
+        counters[pk::HELD] = g.held;
+        counters[pk::FAULTED] = g.faulted;
+        health.tick(k, counters)
+    }
+
+    fn publish_link(&mut self, k: u64, fault: Option<BridgeFault>, drive: DriveState) -> Result<(), PortError> {
+        let c = self.core.counters();
+        self.link.send(LinkStatus {
+            layout_version: LAYOUT_VERSION,
+            drive_state: drive_code(drive),
+            tick: k,
+            t_ns: monotonic_ns(),
+            received: c.received,
+            lost: c.lost,
+            duplicates: c.duplicates,
+            reordered: c.reordered,
+            corrupt: c.corrupt,
+            foreign: c.foreign,
+            consecutive_losses: u64::from(c.consecutive_losses),
+            max_consecutive_losses: u64::from(c.max_consecutive_seen),
+            clamped_ticks: self.clamped_ticks,
+            state_to_publish_p99_ns: (self.to_publish_window.percentiles().p99_us * 1e3) as u64,
+            state_to_command_p99_ns: (self.to_command_window.percentiles().p99_us * 1e3) as u64,
+            fault_causes: fault.map_or(0, |f| f.bit()),
+            reserved: 0,
+        })?;
+        self.to_publish_window.clear();
+        self.to_command_window.clear();
+        Ok(())
+    }
+
+    /// Answers the board's next datagrams with STOP and zero volts, so it is surely off.
+    fn stop_the_board(&mut self) {
+        let mut answered = 0;
+        let give_up = monotonic_ns() + 200_000_000;
+        while answered < STOP_ANSWERS && monotonic_ns() < give_up {
+            if let Ok(Some((d, _))) = self.next_datagram() {
+                let mut c = self.core.on_state(&d, [0.0; 2]).command;
+                c.volts = [0.0; 2];
+                c.control = control::STOP;
+                self.send(&c);
+                answered += 1;
+            }
+        }
+    }
+}
