@@ -267,15 +267,26 @@ fn a_nan_command_is_rejected_and_a_silent_controller_is_held_then_zeroed() {
         assert_eq!(s.applied_u_v, [0.01, -0.01], "tick {tick}");
     }
     // ... then zero volts, latched — commands coming back do not clear it ...
-    for s in seen.iter().filter(|s| s.tick > silent_from + HOLD_TICKS && s.tick <= reset_at) {
+    for s in seen
+        .iter()
+        .filter(|s| s.tick > silent_from + HOLD_TICKS && s.tick <= reset_at)
+    {
         assert_ne!(s.status & plant_status::FAULT, 0, "tick {}", s.tick);
-        assert_ne!(s.status & plant_status::cause(6), 0, "the cause: command timeout");
+        assert_ne!(
+            s.status & plant_status::cause(6),
+            0,
+            "the cause: command timeout"
+        );
         assert_eq!(s.applied_u_v, [0.0, 0.0], "tick {}", s.tick);
     }
     // ... until the operator's reset: then the commands are applied again.
     let after: Vec<_> = seen.iter().filter(|s| s.tick > reset_at + 10).collect();
     assert!(!after.is_empty());
-    assert!(after.iter().all(|s| s.status & plant_status::FAULT == 0 && s.applied_u_v == [0.01, -0.01]));
+    assert!(
+        after
+            .iter()
+            .all(|s| s.status & plant_status::FAULT == 0 && s.applied_u_v == [0.01, -0.01])
+    );
     // The plant counted the rejection and the misses in its heartbeat.
     while let Some(h) = plant_health.receive().unwrap() {
         if h.role == Role::Plant as u32 {

@@ -392,7 +392,10 @@ mod tests {
         assert_eq!((size_of::<Command>(), align_of::<Command>()), (176, 8));
         assert_eq!((size_of::<Health>(), align_of::<Health>()), (152, 8));
         assert_eq!((size_of::<Control>(), align_of::<Control>()), (24, 8));
-        assert_eq!((size_of::<LinkStatus>(), align_of::<LinkStatus>()), (120, 8));
+        assert_eq!(
+            (size_of::<LinkStatus>(), align_of::<LinkStatus>()),
+            (120, 8)
+        );
     }
 
     #[test]

@@ -116,7 +116,12 @@ pub struct FaultInjector {
 impl FaultInjector {
     /// Drops `loss_percent` % and corrupts `corrupt_percent` % of the datagrams at random (from
     /// `seed`), and drops every one of the ticks `burst = (first, count)`.
-    pub fn new(seed: u64, loss_percent: f64, corrupt_percent: f64, burst: Option<(u64, u64)>) -> Self {
+    pub fn new(
+        seed: u64,
+        loss_percent: f64,
+        corrupt_percent: f64,
+        burst: Option<(u64, u64)>,
+    ) -> Self {
         Self {
             state: seed.max(1),
             loss_percent,
@@ -143,7 +148,7 @@ impl FaultInjector {
     pub fn decide(&mut self, tick: u64, len: usize) -> Injection {
         if self
             .burst
-            .is_some_and(|(first, count)| tick >= first && tick < first + count)
+            .is_some_and(|(first, count)| tick >= first && tick - first < count)
             || self.chance(self.loss_percent)
         {
             self.dropped += 1;
@@ -209,13 +214,23 @@ mod tests {
         assert_eq!(run(7), run(7));
         assert_ne!(run(7), run(8));
         let decisions = run(7);
-        assert!(decisions[100..120].iter().all(|d| *d == Injection::Drop), "the burst");
+        assert!(
+            decisions[100..120].iter().all(|d| *d == Injection::Drop),
+            "the burst"
+        );
         let drops = decisions.iter().filter(|d| **d == Injection::Drop).count();
-        let corrupts = decisions.iter().filter(|d| matches!(d, Injection::Corrupt { .. })).count();
+        let corrupts = decisions
+            .iter()
+            .filter(|d| matches!(d, Injection::Corrupt { .. }))
+            .count();
         // 1 % of 100 000 ≈ 1000 (± 4σ ≈ 126), plus the 20 of the burst.
         assert!((874..=1146).contains(&(drops - 20)), "{drops}");
         assert!((410..=590).contains(&corrupts), "{corrupts}");
-        assert!(decisions.iter().all(|d| !matches!(d, Injection::Corrupt { index } if *index >= 52)));
+        assert!(
+            decisions
+                .iter()
+                .all(|d| !matches!(d, Injection::Corrupt { index } if *index >= 52))
+        );
         let mut none = FaultInjector::new(1, 0.0, 0.0, None);
         assert!((0..10_000).all(|t| none.decide(t, 52) == Injection::Send));
     }

@@ -48,7 +48,10 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
     let bcfg = cfg.plant.bridge().map_err(|e| e.within("plant"))?;
     let core = BridgeCore::from_config(bcfg).map_err(|e| e.within("plant.bridge"))?;
     let bind = bcfg.bind_addr.parse().context("plant.bridge.bind_addr")?;
-    let device = bcfg.device_addr.parse().context("plant.bridge.device_addr")?;
+    let device = bcfg
+        .device_addr
+        .parse()
+        .context("plant.bridge.device_addr")?;
     let socket = super::udp::open(bind, device)
         .with_context(|| format!("opening the bridge's socket on {bind}"))?;
     let mut b = Bridge {
@@ -108,9 +111,12 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
     let run_ticks = set_ready.unwrap_or(u64::MAX);
     p.health.set_run_ticks(run_ticks);
     p.health.set_state(LifeState::Running)?;
-    tracing::info!("bridge: drive enabled; running {run_ticks} ticks from device tick {first_device_tick}");
+    tracing::info!(
+        "bridge: drive enabled; running {run_ticks} ticks from device tick {first_device_tick}"
+    );
 
     let last = b.run(&mut p.health, &p.stop, first_device_tick, run_ticks)?;
+    p.health.loop_ended();
     b.stop_the_board();
     let c = b.core.counters();
     let (pub_p, cmd_p) = (b.to_publish.percentiles(), b.to_command.percentiles());
@@ -164,7 +170,9 @@ impl Bridge {
     /// tick, counted) or a bad one came (counted).
     fn next_datagram(&mut self) -> Result<Option<(StateDatagram, u64)>, PortError> {
         let now = monotonic_ns();
-        let due = self.last_recv_ns.map_or(now + 100_000_000, |t| t + self.late_after_ns);
+        let due = self
+            .last_recv_ns
+            .map_or(now + 100_000_000, |t| t + self.late_after_ns);
         if !super::udp::wait_readable_until(&self.socket, due.max(now)) {
             if self.last_recv_ns.is_some() {
                 self.core.on_missing_tick();
@@ -255,8 +263,16 @@ impl Bridge {
             let t_pub = monotonic_ns();
             self.states.notify()?;
             for (total, window, ns) in [
-                (&mut self.to_publish, &mut self.to_publish_window, t_pub - t_recv),
-                (&mut self.to_command, &mut self.to_command_window, t_sent - t_recv),
+                (
+                    &mut self.to_publish,
+                    &mut self.to_publish_window,
+                    t_pub - t_recv,
+                ),
+                (
+                    &mut self.to_command,
+                    &mut self.to_command_window,
+                    t_sent - t_recv,
+                ),
             ] {
                 total.record_ns(ns);
                 window.record_ns(ns);
@@ -268,7 +284,9 @@ impl Bridge {
             }
             self.after_tick(health, bus_tick, tick.fault, tick.drive)?;
             if status & plant_status::FINAL != 0 {
-                return Ok(Ended::Completed { last_tick: bus_tick });
+                return Ok(Ended::Completed {
+                    last_tick: bus_tick,
+                });
             }
         }
         Ok(Ended::Stopped { next_tick: k + 1 })
@@ -280,7 +298,11 @@ impl Bridge {
         let mut pick: Option<ArrivedCommand> = None;
         while let Some(c) = self.commands.receive()? {
             let a = ArrivedCommand {
-                tick: if c.layout_version == LAYOUT_VERSION { c.tick } else { u64::MAX },
+                tick: if c.layout_version == LAYOUT_VERSION {
+                    c.tick
+                } else {
+                    u64::MAX
+                },
                 u_v: c.u_v,
             };
             let pick_is_due = pick.is_some_and(|p| Some(p.tick) == due);
@@ -303,23 +325,29 @@ impl Bridge {
                 tracing::warn!("bridge: fault reset by the operator at tick {k}");
                 self.core.request_reset();
                 self.gate.reset();
-                self.faulted_reported = None;
             }
         }
         if fault.is_some() && self.faulted_reported != fault {
             self.faulted_reported = fault;
             if let Some(f) = fault {
-                tracing::error!("bridge: {f} at tick {k}: zero volts, STOP, latched until `scara reset`");
+                tracing::error!(
+                    "bridge: {f} at tick {k}: zero volts, STOP, latched until `scara reset`"
+                );
             }
             self.health_faulted = true;
             health.set_state(LifeState::Faulted)?;
             self.publish_link(k, fault, drive)?;
-        } else if fault.is_none() && drive == DriveState::Enabled && self.health_faulted {
+        } else if fault.is_none() && self.faulted_reported.is_some() {
+            // The reset went through: the next fault is news again.
+            self.faulted_reported = None;
+        }
+        if fault.is_none() && drive == DriveState::Enabled && self.health_faulted {
             // Back after an operator's reset.
             self.health_faulted = false;
+            tracing::info!("bridge: drive enabled again at tick {k}");
             health.set_state(LifeState::Running)?;
         }
-        if k % LINK_STATUS_TICKS == 0 {
+        if k.is_multiple_of(LINK_STATUS_TICKS) {
             self.publish_link(k, fault, drive)?;
         }
         let g = self.gate.counters();
@@ -334,7 +362,12 @@ impl Bridge {
         health.tick(k, counters)
     }
 
-    fn publish_link(&mut self, k: u64, fault: Option<BridgeFault>, drive: DriveState) -> Result<(), PortError> {
+    fn publish_link(
+        &mut self,
+        k: u64,
+        fault: Option<BridgeFault>,
+        drive: DriveState,
+    ) -> Result<(), PortError> {
         let c = self.core.counters();
         self.link.send(LinkStatus {
             layout_version: LAYOUT_VERSION,

@@ -127,6 +127,7 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
             break;
         }
     }
+    p.health.loop_ended();
     p.health.set_state(LifeState::Finished)?;
     tracing::info!(
         "controller: {} states, {} missed, {} ticks on a held reference",

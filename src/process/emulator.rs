@@ -34,7 +34,8 @@ pub struct EmulatorOptions {
     pub peer: Option<String>,
     /// Share of state datagrams not sent (%).
     pub loss_percent: Option<f64>,
-    /// Drop every state datagram of ticks `[first, first + count)` (counted from the first tick).
+    /// Drop every state datagram of ticks `[first, first + count)`, counted from the tick the
+    /// drive was first enabled (the start of the bridge's run, to within a few ticks).
     pub loss_burst: Option<(u64, u64)>,
     /// Share of state datagrams corrupted (%).
     pub corrupt_percent: Option<f64>,
@@ -70,22 +71,29 @@ pub fn run(config_path: &Path, o: &EmulatorOptions) -> anyhow::Result<()> {
     let sim = cfg.plant.sim().map_err(|e| config::ConfigError::Invalid {
         file: loaded.path().to_owned(),
         key: format!("plant.{}", e.key),
-        rule: format!("{} (the device emulator runs the plant model of [plant.sim])", e.rule),
+        rule: format!(
+            "{} (the device emulator runs the plant model of [plant.sim])",
+            e.rule
+        ),
     })?;
     let period_s = hardware_bridge::DEVICE_PERIOD_US as f64 * 1e-6;
     let em = &bridge.emulator;
-    let listen = addr("--listen", o.listen.as_deref().unwrap_or(&bridge.device_addr))?;
+    let listen = addr(
+        "--listen",
+        o.listen.as_deref().unwrap_or(&bridge.device_addr),
+    )?;
     let peer = addr("--peer", o.peer.as_deref().unwrap_or(&bridge.bind_addr))?;
-    let socket = super::udp::open(listen, peer).with_context(|| format!("listening on {listen}"))?;
+    let socket =
+        super::udp::open(listen, peer).with_context(|| format!("listening on {listen}"))?;
     let start_q = planner::schedule(cfg, RunLength::default())?.initial_q_rad();
     let arm = trajectory_planner::ScaraKinematics::new(&cfg.arm).map_err(|e| e.within("arm"))?;
     let mut plant = ScaraPlant::new(sim, arm.link_lengths_m(), start_q, period_s)
         .map_err(|e| e.within("plant.sim"))?;
     let calibration = bridge.calibration();
     let mut drive = EmulatedDrive::new(em.watchdog_ticks);
-    let stuck = o.stuck_encoder.or(
-        (em.stuck_encoder_axis > 0).then_some((em.stuck_encoder_axis, em.stuck_from_tick)),
-    );
+    let stuck = o
+        .stuck_encoder
+        .or((em.stuck_encoder_axis > 0).then_some((em.stuck_encoder_axis, em.stuck_from_tick)));
     let mut inject = FaultInjector::new(
         o.seed.unwrap_or(em.seed),
         o.loss_percent.unwrap_or(em.loss_percent),
@@ -96,7 +104,11 @@ pub fn run(config_path: &Path, o: &EmulatorOptions) -> anyhow::Result<()> {
     let stop = StopFlag::install()?;
     let (report, warnings) = realtime::apply(&RealtimeRequest {
         core: Some(em.core),
-        policy: if em.priority > 0 { Policy::Fifo } else { Policy::Other },
+        policy: if em.priority > 0 {
+            Policy::Fifo
+        } else {
+            Policy::Other
+        },
         priority: em.priority,
         lock_memory: cfg.runtime.lock_memory,
         timer_slack_ns: 1,
@@ -115,9 +127,13 @@ pub fn run(config_path: &Path, o: &EmulatorOptions) -> anyhow::Result<()> {
     let started = Instant::now();
     let (mut status, mut fault) = (0u16, 0u16);
     let mut frozen: Option<i32> = None;
+    let mut enabled_at: Option<u64> = None;
     let mut buf = [0u8; 64];
     let (mut sent, mut commands, mut rejected, mut late) = (0u64, 0u64, 0u64, 0u64);
-    while !stop.is_raised() && o.duration_s.is_none_or(|d| started.elapsed().as_secs_f64() < d) {
+    while !stop.is_raised()
+        && o.duration_s
+            .is_none_or(|d| started.elapsed().as_secs_f64() < d)
+    {
         let Some(tick) = ticker.wait() else {
             continue;
         };
@@ -140,7 +156,12 @@ pub fn run(config_path: &Path, o: &EmulatorOptions) -> anyhow::Result<()> {
             fault,
         };
         let mut bytes = state.encode_to_array();
-        match inject.decide(k, STATE_LEN) {
+        if enabled_at.is_none() && status & device_link::status::ENABLED != 0 {
+            enabled_at = Some(k);
+        }
+        // Bursts count from the first enable; before it, none.
+        let since_enable = enabled_at.map_or(u64::MAX, |e| k - e);
+        match inject.decide(since_enable, STATE_LEN) {
             Injection::Drop => {}
             Injection::Corrupt { index } => {
                 bytes[index] ^= 0xFF;

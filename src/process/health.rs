@@ -59,6 +59,13 @@ impl HealthReporter {
         self.send()
     }
 
+    /// The loop has ended: the allocation counts stop here (what shutdown allocates — a last log
+    /// line — is not the loop's).
+    pub fn loop_ended(&mut self) {
+        self.refresh_allocations();
+        self.allocation_baseline = None;
+    }
+
     /// The loop has reached steady state: allocations are counted from here on.
     pub fn steady(&mut self) {
         self.allocation_baseline = Some((
@@ -85,13 +92,17 @@ impl HealthReporter {
     pub fn send(&mut self) -> Result<(), PortError> {
         self.msg.t_ns = monotonic_ns();
         self.msg.cpu_time_ns = process_cpu_ns();
+        self.refresh_allocations();
+        self.publisher.send(self.msg)?;
+        self.msg.seq += 1;
+        Ok(())
+    }
+
+    fn refresh_allocations(&mut self) {
         if let Some((heap, pooled)) = self.allocation_baseline {
             self.msg.loop_allocations = alloc_counter::thread_allocations().saturating_sub(heap);
             self.msg.loop_pooled_blocks = alloc_counter::thread_pooled().saturating_sub(pooled);
         }
-        self.publisher.send(self.msg)?;
-        self.msg.seq += 1;
-        Ok(())
     }
 
     /// The counters last reported.

@@ -12,7 +12,7 @@ pub mod health;
 pub mod launch;
 pub mod monitor;
 pub mod pairing;
-pub mod udp;
 pub mod planner;
 pub mod plant;
 pub mod startup;
+pub mod udp;

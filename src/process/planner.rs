@@ -121,6 +121,7 @@ pub fn run(config: Option<&Path>, length: RunLength) -> anyhow::Result<()> {
         }
         p.health.tick(plant_tick, counters)?;
     }
+    p.health.loop_ended();
     p.health.set_state(LifeState::Finished)?;
     tracing::info!("planner: {} references sent", counters[pc::REFERENCES]);
     Ok(())

@@ -254,6 +254,7 @@ impl PlantLoop {
     /// Goes safe: zero volts, a last sample marked `FINAL` if the run did not end with one, and a
     /// last heartbeat.
     fn finish(mut self, outcome: Outcome) -> anyhow::Result<()> {
+        self.health.loop_ended();
         let counters = counters(&self.gate.counters(), self.overruns);
         if let Outcome::Stopped { next_tick } = outcome {
             let m = self.plant.measurement();

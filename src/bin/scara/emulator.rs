@@ -22,7 +22,8 @@ pub struct EmulatorArgs {
     /// Share of state datagrams not sent (%).
     #[arg(long, value_name = "P")]
     loss_percent: Option<f64>,
-    /// Drop every state datagram from this tick on, for --loss-burst-ticks ticks.
+    /// Drop every state datagram from this tick on (counted from the drive's first enable), for
+    /// --loss-burst-ticks ticks.
     #[arg(long, value_name = "TICK", requires = "loss_burst_ticks")]
     loss_burst_at: Option<u64>,
     /// Length of the burst of --loss-burst-at.
@@ -54,7 +55,10 @@ pub fn device_emulator(a: &EmulatorArgs) -> anyhow::Result<ExitCode> {
     {
         anyhow::bail!("--stuck-encoder must be 1 or 2 (got {axis})");
     }
-    for (flag, v) in [("--loss-percent", a.loss_percent), ("--corrupt-percent", a.corrupt_percent)] {
+    for (flag, v) in [
+        ("--loss-percent", a.loss_percent),
+        ("--corrupt-percent", a.corrupt_percent),
+    ] {
         if let Some(v) = v
             && !(0.0..=100.0).contains(&v)
         {

@@ -1,0 +1,403 @@
+//! The hardware bridge in place of the simulated plant, against the device emulator: it tracks
+//! like the simulated arm with the same controller section; losses, bursts and corruption on the
+//! link are counted on the bus and a long burst faults it; the safety layer clamps the voltage and
+//! latches a fault at a limit until `scara reset`.
+#![allow(clippy::unwrap_used)] // tests: a failed unwrap is a failed test
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Stdio};
+use std::sync::atomic::{AtomicU16, Ordering};
+use std::time::{Duration, Instant};
+
+use bus::Bus;
+use bus::messages::{JointState, LinkStatus, plant_status};
+use common::*;
+
+/// A configuration on `configs/bridge.toml` with its own system name and UDP ports, plus `extra`.
+fn bridge_config(dir: &Path, system: &str, extra: &str) -> PathBuf {
+    static NEXT: AtomicU16 = AtomicU16::new(0);
+    let base = 20_000
+        + (std::process::id() % 2000) as u16 * 10
+        + NEXT.fetch_add(2, Ordering::Relaxed) % 10;
+    let path = dir.join(format!("{system}.toml"));
+    std::fs::write(
+        &path,
+        format!(
+            "extends = {:?}\n[system]\nname = {system:?}\n[plant.bridge]\ndevice_addr = \"127.0.0.1:{}\"\nbind_addr = \"127.0.0.1:{}\"\n{extra}",
+            config("bridge.toml").display().to_string(),
+            base,
+            base + 1
+        ),
+    )
+    .unwrap();
+    path
+}
+
+fn emulator(cfg: &Path, flags: &[&str]) -> Child {
+    scara()
+        .args(["device-emulator", "--config", cfg.to_str().unwrap()])
+        .args(flags)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap()
+}
+
+fn launch(cfg: &Path, flags: &[&str]) -> serde_json::Value {
+    let o = run(&[
+        &["launch", cfg.to_str().unwrap(), "--json", "--no-monitor"],
+        flags,
+    ]
+    .concat());
+    assert!(o.status.success(), "{}", text(&o).1);
+    json(&o)
+}
+
+fn stop(mut child: Child) {
+    kill(child.id(), libc::SIGTERM);
+    let _ = child.wait();
+}
+
+/// Everything published on a stream of `system` until `until` is true of the messages so far.
+fn watch<T: bus::services::OnStream>(sub: &bus::Subscriber<T>, out: &mut Vec<T>) {
+    while let Some(m) = sub.receive().unwrap() {
+        out.push(m);
+    }
+}
+
+#[test]
+fn the_bridge_tracks_like_the_simulated_arm_with_the_same_controller_section() {
+    let _s = serial();
+    // The shipped configuration differs from the default only in [plant].
+    let load = |n: &str| {
+        scara::config::load(&config(n), &Default::default())
+            .unwrap()
+            .config
+    };
+    let (sim, bridge) = (load("fsmc.toml"), load("bridge.toml"));
+    assert_eq!(
+        sim.controller, bridge.controller,
+        "the controller section is identical"
+    );
+    let mut without_plant = bridge.clone();
+    without_plant.plant = sim.plant.clone();
+    assert_eq!(without_plant, sim, "nothing but [plant] differs");
+    assert_ne!(sim.plant.kind, bridge.plant.kind);
+
+    let dir = tempfile::tempdir().unwrap();
+    let system = system("br-track");
+    let cfg = bridge_config(dir.path(), &system, "");
+    let device = emulator(&cfg, &[]);
+    let live = launch(&cfg, &[]);
+    stop(device);
+    let offline = json(&run(&[
+        "simulate",
+        "--config",
+        config("fsmc.toml").to_str().unwrap(),
+        "--json",
+    ]));
+    assert_eq!(live["outcome"], "completed");
+    assert_eq!(live["ticks"], 3001);
+    for axis in 0..2 {
+        for key in ["rms_e_mrad", "max_e_mrad"] {
+            let (l, s) = (
+                live["axes"][axis][key].as_f64().unwrap(),
+                offline["axes"][axis][key].as_f64().unwrap(),
+            );
+            assert!(
+                (l - s).abs() <= 0.10 * s,
+                "axis {} {key}: bridge {l} vs simulated {s}",
+                axis + 1
+            );
+        }
+    }
+    let plant = live["processes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["name"] == "plant")
+        .unwrap();
+    assert_eq!(
+        plant["loop_allocations"], 0,
+        "the bridge's loop allocates nothing: {plant}"
+    );
+    assert!(
+        plant["loop_pooled_blocks"].as_u64().unwrap() > 2000,
+        "{plant}"
+    );
+}
+
+/// Runs a set on the emulator with `flags`, watching its joint states and link status.
+fn run_watched(
+    tag: &str,
+    extra: &str,
+    flags: &[&str],
+    mut during: impl FnMut(&JointState, &Bus),
+) -> (serde_json::Value, Vec<JointState>, Vec<LinkStatus>) {
+    let dir = tempfile::tempdir().unwrap();
+    let system = system(tag);
+    let cfg = bridge_config(dir.path(), &system, extra);
+    let watcher = Bus::join(&system, "test-watch").unwrap();
+    let states_sub = watcher.subscriber::<JointState>(4096).unwrap();
+    let link_sub = watcher.subscriber::<LinkStatus>(512).unwrap();
+    let device = emulator(&cfg, flags);
+    let launcher = scara()
+        .args([
+            "launch",
+            cfg.to_str().unwrap(),
+            "--json",
+            "--no-monitor",
+            "--cycles",
+            "1",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let (mut states, mut links) = (Vec::new(), Vec::new());
+    let deadline = Instant::now() + Duration::from_secs(40);
+    let mut seen = 0;
+    loop {
+        states_sub.wait(Duration::from_millis(10)).unwrap();
+        watch(&states_sub, &mut states);
+        watch(&link_sub, &mut links);
+        for s in &states[seen..] {
+            during(s, &watcher);
+        }
+        seen = states.len();
+        if states
+            .last()
+            .is_some_and(|s| s.status & plant_status::FINAL != 0)
+            || Instant::now() > deadline
+        {
+            break;
+        }
+    }
+    let o = launcher.wait_with_output().unwrap();
+    stop(device);
+    watch(&link_sub, &mut links);
+    (json(&o), states, links)
+}
+
+#[test]
+fn one_percent_loss_is_counted_on_the_bus_and_the_loop_runs_on() {
+    let _s = serial();
+    let (summary, states, links) = run_watched(
+        "br-loss",
+        "",
+        &["--loss-percent", "1", "--seed", "3"],
+        |_, _| {},
+    );
+    assert_eq!(summary["outcome"], "completed", "{summary}");
+    let link = links.last().expect("link status published");
+    // 6 s at 1 kHz with 1 % lost: about 60 (a binomial spread of ±4σ ≈ ±31).
+    assert!((29..=91).contains(&link.lost), "lost {}", link.lost);
+    assert_eq!(link.corrupt, 0);
+    assert!(
+        states.iter().all(|s| s.status & plant_status::FAULT == 0),
+        "1 % loss is no fault"
+    );
+    // Each lost datagram is a tick the bus never saw.
+    let gaps: u64 = states.windows(2).map(|w| w[1].tick - w[0].tick - 1).sum();
+    assert!(
+        gaps >= link.lost.saturating_sub(5),
+        "gaps {gaps} vs lost {}",
+        link.lost
+    );
+}
+
+#[test]
+fn a_loss_burst_longer_than_the_limit_faults_and_zeroes_the_output() {
+    let _s = serial();
+    // 30 ticks lost from about bus tick 1500 (mid-move), beyond max_consecutive_losses = 10.
+    let (summary, states, links) = run_watched(
+        "br-burst",
+        "",
+        &["--loss-burst-at", "1500", "--loss-burst-ticks", "30"],
+        |_, _| {},
+    );
+    assert_eq!(
+        summary["outcome"], "completed",
+        "the set runs on, safe: {summary}"
+    );
+    let gap = states
+        .windows(2)
+        .find(|w| w[1].tick - w[0].tick > 20)
+        .expect("the burst shows as a gap");
+    let (before, after) = (gap[0].tick, gap[1].tick);
+    assert!(after - before >= 30, "{before} → {after}");
+    for s in states.iter().filter(|s| s.tick >= after) {
+        assert_ne!(
+            s.status & plant_status::FAULT,
+            0,
+            "tick {}: faulted after the burst",
+            s.tick
+        );
+        assert_ne!(s.status & plant_status::cause(3), 0, "the cause: link loss");
+        assert_eq!(s.applied_u_v, [0.0, 0.0], "tick {}: zero volts", s.tick);
+    }
+    let link = links.last().unwrap();
+    assert!(
+        link.max_consecutive_losses > 10,
+        "{}",
+        link.max_consecutive_losses
+    );
+    assert_eq!(link.drive_state, 3, "the drive is in fault");
+    assert!(link.fault_causes & hardware_bridge::fault_bits::LINK_LOSS != 0);
+}
+
+#[test]
+fn corrupted_datagrams_are_rejected_and_counted() {
+    let _s = serial();
+    let (summary, states, links) = run_watched(
+        "br-crc",
+        "",
+        &["--corrupt-percent", "2", "--seed", "5"],
+        |_, _| {},
+    );
+    assert_eq!(summary["outcome"], "completed");
+    let link = links.last().unwrap();
+    // 2 % of about 6000: 120 (±4σ ≈ ±44).
+    assert!(
+        (76..=164).contains(&link.corrupt),
+        "corrupt {}",
+        link.corrupt
+    );
+    assert!(
+        states
+            .iter()
+            .all(|s| s.q_rad.iter().all(|q| q.is_finite() && q.abs() < 4.0)),
+        "no garbage reached the bus"
+    );
+}
+
+#[test]
+fn a_command_beyond_the_voltage_limit_is_clamped() {
+    let _s = serial();
+    // The path needs up to about 0.25 V on axis 1: a limit of 0.15 V clamps it, without a fault.
+    let (summary, states, links) = run_watched(
+        "br-clamp",
+        "voltage_limit_v = [0.15, 0.15]\n",
+        &[],
+        |_, _| {},
+    );
+    assert_eq!(summary["outcome"], "completed");
+    assert!(
+        links.last().unwrap().clamped_ticks > 100,
+        "{:?}",
+        links.last()
+    );
+    assert!(
+        states
+            .iter()
+            .all(|s| s.applied_u_v.iter().all(|u| u.abs() <= 0.15 + 1e-6))
+    );
+    assert!(
+        states.iter().any(|s| s.applied_u_v[0].abs() > 0.149),
+        "the limit was reached"
+    );
+    assert!(
+        states.iter().all(|s| s.status & plant_status::FAULT == 0),
+        "clamping is not a fault"
+    );
+}
+
+#[test]
+fn crossing_a_position_limit_zeroes_the_output_and_latches_the_fault() {
+    let _s = serial();
+    // Axis 1 runs from -0.41 to -1.127 rad: a lower limit of -1.0 rad is crossed mid-move.
+    let (summary, states, links) = run_watched(
+        "br-poslim",
+        "position_limits_rad = [[-1.0, 2.6], [0.3, 2.8]]\n",
+        &[],
+        |_, _| {},
+    );
+    assert_eq!(summary["outcome"], "completed", "the set runs on, safe");
+    let tripped = states
+        .iter()
+        .find(|s| s.status & plant_status::FAULT != 0)
+        .expect("the limit tripped");
+    assert!(
+        tripped.q_rad[0] <= -1.0 && tripped.q_rad[0] > -1.05,
+        "at the limit: {:?}",
+        tripped.q_rad
+    );
+    assert!(
+        states
+            .iter()
+            .filter(|s| s.tick < tripped.tick)
+            .all(|s| s.q_rad[0] > -1.0)
+    );
+    // Latched: zero volts to the end of the run, with its cause, though no command stopped.
+    for s in states.iter().filter(|s| s.tick >= tripped.tick) {
+        assert_ne!(s.status & plant_status::FAULT, 0, "tick {}", s.tick);
+        assert_ne!(
+            s.status & plant_status::cause(0),
+            0,
+            "the cause: position limit"
+        );
+        assert_eq!(s.applied_u_v, [0.0, 0.0], "tick {}", s.tick);
+    }
+    assert_eq!(links.last().unwrap().drive_state, 3);
+}
+
+#[test]
+fn a_latched_fault_holds_until_scara_reset_and_then_the_drive_comes_back() {
+    let _s = serial();
+    // A link-loss fault while the arm holds at the end of its move (bus ticks ~2300-2330), then
+    // `scara reset` at tick 2700: the drive is enabled again and follows the controller.
+    let reset_at = 2700;
+    let mut reset: Option<Child> = None;
+    let (summary, states, _) = run_watched(
+        "br-reset",
+        "",
+        &["--loss-burst-at", "2300", "--loss-burst-ticks", "30"],
+        |s, bus| {
+            if reset.is_none() && s.tick >= reset_at {
+                let system = bus.system().to_owned();
+                reset = Some(
+                    scara()
+                        .args(["reset", "--system", &system])
+                        .stdout(Stdio::piped())
+                        .spawn()
+                        .unwrap(),
+                );
+            }
+        },
+    );
+    let o = reset
+        .expect("the reset was sent")
+        .wait_with_output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "scara reset reports the plant running again: {}",
+        text(&o).0
+    );
+    assert_eq!(summary["outcome"], "completed");
+    let faulted: Vec<_> = states
+        .iter()
+        .filter(|s| s.status & plant_status::FAULT != 0)
+        .collect();
+    assert!(!faulted.is_empty(), "the burst faulted the bridge");
+    let (first, last) = (faulted[0].tick, faulted[faulted.len() - 1].tick);
+    assert!(
+        first < reset_at && last >= reset_at - 10,
+        "latched from {first} until the reset ({last})"
+    );
+    assert!(faulted.iter().all(|s| s.applied_u_v == [0.0, 0.0]));
+    // Back: enabled, no fault, the controller's voltage applied.
+    let back: Vec<_> = states.iter().filter(|s| s.tick > reset_at + 200).collect();
+    assert!(!back.is_empty());
+    assert!(
+        back.iter()
+            .all(|s| s.status & (plant_status::FAULT | plant_status::NOT_ENABLED) == 0),
+        "enabled again"
+    );
+    assert!(
+        back.iter().any(|s| s.applied_u_v[0] != 0.0),
+        "the voltage is applied again"
+    );
+}
