@@ -401,3 +401,56 @@ fn a_latched_fault_holds_until_scara_reset_and_then_the_drive_comes_back() {
         "the voltage is applied again"
     );
 }
+
+#[test]
+fn the_monitor_shows_and_logs_a_bridge_fault_and_the_link_counts() {
+    let _s = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let system = system("br-mon");
+    let cfg = bridge_config(dir.path(), &system, "");
+    let device = emulator(
+        &cfg,
+        &[
+            "--loss-burst-at",
+            "1500",
+            "--loss-burst-ticks",
+            "30",
+            "--loss-percent",
+            "1",
+        ],
+    );
+    let monitor = scara()
+        .args(["monitor", "--config", cfg.to_str().unwrap(), "--json"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    assert!(pid_of(&system, "monitor", Duration::from_secs(10)).is_some());
+    launch(&cfg, &[]);
+    let o = monitor.wait_with_output().unwrap();
+    stop(device);
+    let (out, err) = text(&o);
+    let lines: Vec<serde_json::Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let last = lines.last().unwrap();
+    assert_eq!(last["plant"]["fault"], true, "{}", last["plant"]);
+    assert_eq!(last["plant"]["causes"][0], "link loss");
+    assert!(
+        last["plant"]["summary"]
+            .as_str()
+            .unwrap()
+            .contains("PLANT FAULT: link loss")
+    );
+    let counted = lines
+        .iter()
+        .filter_map(|l| l["plant"]["link"]["lost"].as_u64())
+        .max()
+        .unwrap();
+    assert!(
+        counted >= 30,
+        "the burst and the 1 % are counted on the bus: {counted}"
+    );
+    assert!(err.contains("PLANT FAULT: link loss"), "and logged: {err}");
+}

@@ -36,6 +36,28 @@ thread_local! {
     static HEAP_ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
     static POOLED: Cell<u64> = const { Cell::new(0) };
     static POOL_SLOT: Cell<usize> = const { Cell::new(usize::MAX) };
+    static TRACING: Cell<bool> = const { Cell::new(false) };
+    static IN_TRACE: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Debugging aid: from now on, every heap allocation of the calling thread prints a backtrace
+/// to standard error (the loops turn it on at steady state when `SCARA_TRACE_ALLOC` is set).
+/// Printing allocates itself: never on in production.
+pub fn trace_heap_allocations(on: bool) {
+    let _ = TRACING.try_with(|t| t.set(on));
+}
+
+fn trace() {
+    let tracing = TRACING.try_with(Cell::get).unwrap_or(false);
+    let nested = IN_TRACE.try_with(Cell::get).unwrap_or(true);
+    if tracing && !nested {
+        let _ = IN_TRACE.try_with(|c| c.set(true));
+        eprintln!(
+            "heap allocation in a real-time loop:\n{}",
+            std::backtrace::Backtrace::force_capture()
+        );
+        let _ = IN_TRACE.try_with(|c| c.set(false));
+    }
 }
 
 /// The system allocator, counting, with per-thread pools. See the module doc.
@@ -102,6 +124,7 @@ unsafe impl GlobalAlloc for CountingAllocator {
             return p;
         }
         bump(&HEAP_ALLOCATIONS);
+        trace();
         // SAFETY: forwarded with the caller's guarantees.
         unsafe { System.alloc(layout) }
     }
@@ -116,6 +139,7 @@ unsafe impl GlobalAlloc for CountingAllocator {
             return p;
         }
         bump(&HEAP_ALLOCATIONS);
+        trace();
         // SAFETY: forwarded with the caller's guarantees.
         unsafe { System.alloc_zeroed(layout) }
     }
@@ -141,6 +165,7 @@ unsafe impl GlobalAlloc for CountingAllocator {
             return fresh;
         }
         bump(&HEAP_ALLOCATIONS);
+        trace();
         // SAFETY: forwarded with the caller's guarantees.
         unsafe { System.realloc(ptr, layout, new_size) }
     }

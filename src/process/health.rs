@@ -62,12 +62,17 @@ impl HealthReporter {
     /// The loop has ended: the allocation counts stop here (what shutdown allocates — a last log
     /// line — is not the loop's).
     pub fn loop_ended(&mut self) {
+        alloc_counter::trace_heap_allocations(false);
         self.refresh_allocations();
         self.allocation_baseline = None;
     }
 
-    /// The loop has reached steady state: allocations are counted from here on.
+    /// The loop has reached steady state: allocations are counted from here on (and, with
+    /// `SCARA_TRACE_ALLOC` set, each one prints its backtrace).
     pub fn steady(&mut self) {
+        if std::env::var_os("SCARA_TRACE_ALLOC").is_some() {
+            alloc_counter::trace_heap_allocations(true);
+        }
         self.allocation_baseline = Some((
             alloc_counter::thread_allocations(),
             alloc_counter::thread_pooled(),

@@ -85,6 +85,51 @@ struct WindowLine<'a> {
     dropped: u64,
     alarms_active: Vec<AlarmKind>,
     processes: Vec<ProcessLine<'a>>,
+    plant: PlantLine<'a>,
+}
+
+#[derive(Serialize)]
+struct PlantLine<'a> {
+    fault: bool,
+    causes: &'a [&'static str],
+    summary: &'a str,
+    link: Option<LinkLine>,
+}
+
+#[derive(Serialize)]
+struct LinkLine {
+    drive_state: u32,
+    received: u64,
+    lost: u64,
+    duplicates: u64,
+    reordered: u64,
+    corrupt: u64,
+    foreign: u64,
+    max_consecutive_losses: u64,
+    clamped_ticks: u64,
+    state_to_publish_p99_us: f64,
+    state_to_command_p99_us: f64,
+}
+
+fn plant_line(p: &super::PlantView) -> PlantLine<'_> {
+    PlantLine {
+        fault: p.fault,
+        causes: &p.causes,
+        summary: &p.line,
+        link: p.link.map(|l| LinkLine {
+            drive_state: l.drive_state,
+            received: l.received,
+            lost: l.lost,
+            duplicates: l.duplicates,
+            reordered: l.reordered,
+            corrupt: l.corrupt,
+            foreign: l.foreign,
+            max_consecutive_losses: l.max_consecutive_losses,
+            clamped_ticks: l.clamped_ticks,
+            state_to_publish_p99_us: l.state_to_publish_p99_ns as f64 / 1e3,
+            state_to_command_p99_us: l.state_to_command_p99_ns as f64 / 1e3,
+        }),
+    }
 }
 
 fn processes(rows: &[ProcessRow]) -> Vec<ProcessLine<'_>> {
@@ -103,7 +148,13 @@ fn processes(rows: &[ProcessRow]) -> Vec<ProcessLine<'_>> {
 }
 
 /// One window as a JSON object on one line.
-pub fn json_line(live: &LiveMonitor, t_s: f64, rows: &[ProcessRow], dropped: u64) -> String {
+pub fn json_line(
+    live: &LiveMonitor,
+    t_s: f64,
+    rows: &[ProcessRow],
+    dropped: u64,
+    plant: &super::PlantView,
+) -> String {
     let w = live.window();
     let line = WindowLine {
         r#type: "window",
@@ -126,6 +177,7 @@ pub fn json_line(live: &LiveMonitor, t_s: f64, rows: &[ProcessRow], dropped: u64
             .filter(|k| live.alarms().is_active(*k))
             .collect(),
         processes: processes(rows),
+        plant: plant_line(plant),
     };
     serde_json::to_string(&line).unwrap_or_default()
 }
@@ -142,10 +194,16 @@ struct FinalLine<'a> {
     jitter_us: Percentiles,
     alarms_raised: Vec<(AlarmKind, u64)>,
     processes: Vec<ProcessLine<'a>>,
+    plant: PlantLine<'a>,
 }
 
 /// The whole run's figures as one JSON line.
-pub fn final_json(live: &LiveMonitor, rows: &[ProcessRow], dropped: u64) -> String {
+pub fn final_json(
+    live: &LiveMonitor,
+    rows: &[ProcessRow],
+    dropped: u64,
+    plant: &super::PlantView,
+) -> String {
     let line = FinalLine {
         r#type: "final",
         run: live.run_metrics(),
@@ -158,6 +216,7 @@ pub fn final_json(live: &LiveMonitor, rows: &[ProcessRow], dropped: u64) -> Stri
             .map(|k| (*k, live.alarms().raised(*k)))
             .collect(),
         processes: processes(rows),
+        plant: plant_line(plant),
     };
     serde_json::to_string(&line).unwrap_or_default()
 }

@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
-use bus::messages::{Health, LifeState, Reference, Role, plant_status};
+use bus::messages::{Health, LifeState, LinkStatus, Reference, Role, plant_status};
 use bus::{Bus, StopFlag};
 use monitor::{LiveMonitor, TickTiming};
 use trajectory_planner::ScaraKinematics;
@@ -114,6 +114,7 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
     let bus = Bus::join(&system, Role::Monitor.name())?;
     let health_in = bus.subscriber::<Health>(256)?;
     let references = bus.subscriber::<Reference>(bus::services::MAX_BUFFER)?;
+    let links = bus.subscriber::<LinkStatus>(64)?;
     let mut streams = TickStreams::new(&bus, bus::services::MAX_BUFFER)?;
     let mut health = HealthReporter::new(
         bus.publisher::<Health>()?,
@@ -151,6 +152,8 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
     let mut finished = false;
     let mut status = "waiting for the set".to_owned();
     let mut quit_reason: Option<&str> = None;
+    let mut link: Option<LinkStatus> = None;
+    let mut plant = PlantView::default();
     let mut recording_error: Option<String> = None;
 
     while !stop.is_raised() && quit_reason.is_none() {
@@ -215,6 +218,25 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
                 run_ticks = h.run_ticks;
             }
         }
+        while let Some(l) = links.receive()? {
+            if l.layout_version == bus::messages::LAYOUT_VERSION {
+                link = Some(l);
+            }
+        }
+        let fault_status = streams.last_state().map_or(0, |s| {
+            s.status & (plant_status::FAULT | plant_status::NOT_ENABLED | 0xFF00)
+        });
+        if plant.update(cfg.plant.kind, fault_status, link.as_ref()) {
+            if plant.fault {
+                tracing::warn!("monitor: {}", plant.line);
+            } else {
+                tracing::info!("monitor: {}", plant.line);
+            }
+            alarm_log.push(plant.line.clone());
+            if alarm_log.len() > ALARM_LOG_LINES {
+                alarm_log.remove(0);
+            }
+        }
         let now = Instant::now();
         if now >= next_heartbeat {
             health.tick(
@@ -268,6 +290,8 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
                         recording: o.record.as_deref().and_then(Path::to_str),
                         alarm_log: &alarm_log,
                         status: &status,
+                        plant: &plant.line,
+                        plant_fault: plant.fault,
                     };
                     term.draw(|f| ui::draw(f, &screen))?;
                 }
@@ -277,8 +301,8 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
                 next_line = now + Duration::from_secs(1);
                 if live.totals().ticks > 0 {
                     let line = match display {
-                        Display::Json => headless::json_line(&live, t_s, &rows, dropped),
-                        _ => headless::text_line(&live, t_s),
+                        Display::Json => headless::json_line(&live, t_s, &rows, dropped, &plant),
+                        _ => format!("{}  | {}", headless::text_line(&live, t_s), plant.line),
                     };
                     println!("{line}");
                     let _ = std::io::stdout().flush();
@@ -299,7 +323,7 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
     let rows = processes.rows(cfg.runtime.heartbeat_timeout_s);
     let dropped = streams.counts.states_lost;
     match display {
-        Display::Json => println!("{}", headless::final_json(&live, &rows, dropped)),
+        Display::Json => println!("{}", headless::final_json(&live, &rows, dropped, &plant)),
         Display::Text | Display::Terminal => {
             print!("{}", headless::final_text(&live, cfg.controller.law.name()))
         }
@@ -326,6 +350,59 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
     }
     health.set_state(LifeState::Finished)?;
     Ok(())
+}
+
+/// The plant side as the monitor shows it: a line, and whether a fault is latched.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PlantView {
+    /// What the screen and the lines say.
+    pub line: String,
+    /// Whether a fault is latched.
+    pub fault: bool,
+    /// The fault's causes.
+    pub causes: Vec<&'static str>,
+    /// The bridge's latest link status, if any.
+    pub link: Option<LinkStatus>,
+    status: u32,
+}
+
+impl PlantView {
+    /// Updates from the latest joint state's status bits and link status; `true` if the fault
+    /// state changed (worth a log line).
+    fn update(
+        &mut self,
+        kind: crate::config::PlantKind,
+        status: u32,
+        link: Option<&LinkStatus>,
+    ) -> bool {
+        let changed = status != self.status;
+        self.status = status;
+        self.link = link.copied();
+        self.fault = status & plant_status::FAULT != 0;
+        self.causes = plant_status::causes(status).collect();
+        self.line = if self.fault {
+            format!("PLANT FAULT: {}", self.causes.join(", "))
+        } else {
+            match (kind, link) {
+                (crate::config::PlantKind::Sim, _) => "plant: simulated arm".to_owned(),
+                (crate::config::PlantKind::Bridge, None) => "plant: bridge".to_owned(),
+                (crate::config::PlantKind::Bridge, Some(l)) => format!(
+                    "bridge: drive {} · link lost {} dup {} reord {} corrupt {}",
+                    ["disabled", "ready", "enabled", "fault"]
+                        .get(l.drive_state as usize)
+                        .unwrap_or(&"?"),
+                    l.lost,
+                    l.duplicates,
+                    l.reordered,
+                    l.corrupt
+                ),
+            }
+        };
+        if status & plant_status::NOT_ENABLED != 0 && !self.fault {
+            self.line.push_str(" · not enabled");
+        }
+        changed
+    }
 }
 
 /// `q` quits the monitor; Ctrl-C stops the set (the launcher, if it started us) and quits.

@@ -52,4 +52,9 @@ pub struct Screen<'a> {
     pub alarm_log: &'a [String],
     /// One line of status (e.g. "waiting for the set", "run finished").
     pub status: &'a str,
+    /// The plant side in a few words: the simulated arm, or the bridge's drive and link counts;
+    /// the fault and its causes when one is latched.
+    pub plant: &'a str,
+    /// Whether the plant side has a fault latched (drawn in red).
+    pub plant_fault: bool,
 }

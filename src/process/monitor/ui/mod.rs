@@ -132,6 +132,15 @@ fn draw_header(frame: &mut Frame, area: Rect, screen: &Screen) {
             screen.status.to_owned(),
             Style::new().fg(Color::Yellow).bold(),
         ),
+        Span::styled(" · ", dim),
+        Span::styled(
+            screen.plant.to_owned(),
+            if screen.plant_fault {
+                Style::new().fg(Color::White).bg(Color::Red).bold()
+            } else {
+                Style::new()
+            },
+        ),
     ]);
     let totals = screen.live.totals();
     let mut second = vec![Span::styled(" tick ", dim)];
@@ -372,6 +381,8 @@ mod tests {
             recording: Some("out/run.mcap"),
             alarm_log: &log,
             status: "running",
+            plant: "plant: bridge, drive enabled · link lost 3",
+            plant_fault: false,
         };
         let mut terminal = Terminal::new(TestBackend::new(width, height)).unwrap();
         terminal.draw(|frame| draw(frame, &screen)).unwrap();
@@ -404,7 +415,7 @@ mod tests {
 
         // Header: what runs, where it is, what is lost.
         let header = line_with(&all, "SCARA monitor");
-        for s in ["bench-12435", "fsmc", "realtime", "running"] {
+        for s in ["bench-12435", "fsmc", "realtime", "running", "link lost 3"] {
             assert!(header.contains(s), "{header}");
         }
         let progress = line_with(&all, "tick 2999 / 6000");
@@ -680,6 +691,8 @@ mod tests {
             recording: None,
             alarm_log: &[],
             status: "running",
+            plant: "plant: bridge, drive enabled · link lost 3",
+            plant_fault: false,
         };
         let mut terminal = Terminal::new(TestBackend::new(120, 40)).unwrap();
         let mut frames: Vec<f64> = (0..40)
