@@ -341,6 +341,20 @@ fn crossing_a_position_limit_zeroes_the_output_and_latches_the_fault() {
         assert_eq!(s.applied_u_v, [0.0, 0.0], "tick {}", s.tick);
     }
     assert_eq!(links.last().unwrap().drive_state, 3);
+    // The launcher's summary names the fault; logging it cost the loop no allocation (the
+    // line is formatted by the loop log's own thread).
+    assert_eq!(summary["link"]["drive_state"], "fault", "{summary}");
+    assert_eq!(
+        summary["link"]["fault_causes"],
+        serde_json::json!(["position limit"])
+    );
+    let bridge = summary["processes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["name"] == "plant")
+        .unwrap();
+    assert_eq!(bridge["loop_allocations"], 0, "{bridge}");
 }
 
 #[test]

@@ -22,6 +22,7 @@ use monitor::Durations;
 use plant_sim::{Applied, ArrivedCommand, CommandGate};
 
 use super::health::HealthReporter;
+use super::loop_log::{self, LoopEvent, LoopLog};
 use super::startup;
 
 /// Ticks after which the loop counts as steady (allocations are counted from there).
@@ -54,7 +55,10 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
         .context("plant.bridge.device_addr")?;
     let socket = super::udp::open(bind, device)
         .with_context(|| format!("opening the bridge's socket on {bind}"))?;
+    // Before going real-time: the logging thread stays SCHED_OTHER.
+    let (log, log_thread) = loop_log::start().context("starting the loop's logging thread")?;
     let mut b = Bridge {
+        log,
         core,
         gate: CommandGate::new(cfg.plant.command_gate()),
         socket,
@@ -115,9 +119,16 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
         "bridge: drive enabled; running {run_ticks} ticks from device tick {first_device_tick}"
     );
 
-    let last = b.run(&mut p.health, &p.stop, first_device_tick, run_ticks)?;
+    let last = b.run(&mut p.health, &p.stop, first_device_tick, run_ticks);
     p.health.loop_ended();
     b.stop_the_board();
+    let last = match last {
+        Ok(last) => last,
+        Err(e) => {
+            log_thread.finish(b.log, "bridge");
+            return Err(e);
+        }
+    };
     let c = b.core.counters();
     let (pub_p, cmd_p) = (b.to_publish.percentiles(), b.to_command.percentiles());
     tracing::info!(
@@ -134,6 +145,7 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
         cmd_p.p99_us,
         cmd_p.max_us
     );
+    log_thread.finish(b.log, "bridge");
     p.health.set_state(LifeState::Finished)?;
     Ok(())
 }
@@ -146,6 +158,7 @@ enum Ended {
 }
 
 struct Bridge {
+    log: LoopLog,
     core: BridgeCore,
     gate: CommandGate,
     socket: UdpSocket,
@@ -322,7 +335,7 @@ impl Bridge {
     ) -> Result<(), PortError> {
         while let Some(c) = self.controls.receive()? {
             if c.layout_version == LAYOUT_VERSION && c.request == control_request::RESET_FAULT {
-                tracing::warn!("bridge: fault reset by the operator at tick {k}");
+                self.log.push(LoopEvent::BridgeReset { tick: k });
                 self.core.request_reset();
                 self.gate.reset();
             }
@@ -330,9 +343,7 @@ impl Bridge {
         if fault.is_some() && self.faulted_reported != fault {
             self.faulted_reported = fault;
             if let Some(f) = fault {
-                tracing::error!(
-                    "bridge: {f} at tick {k}: zero volts, STOP, latched until `scara reset`"
-                );
+                self.log.push(LoopEvent::BridgeFault { tick: k, fault: f });
             }
             self.health_faulted = true;
             health.set_state(LifeState::Faulted)?;
@@ -344,7 +355,7 @@ impl Bridge {
         if fault.is_none() && drive == DriveState::Enabled && self.health_faulted {
             // Back after an operator's reset.
             self.health_faulted = false;
-            tracing::info!("bridge: drive enabled again at tick {k}");
+            self.log.push(LoopEvent::DriveEnabledAgain { tick: k });
             health.set_state(LifeState::Running)?;
         }
         if k.is_multiple_of(LINK_STATUS_TICKS) {

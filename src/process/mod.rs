@@ -10,6 +10,7 @@ pub mod controller;
 pub mod emulator;
 pub mod health;
 pub mod launch;
+pub mod loop_log;
 pub mod monitor;
 pub mod pairing;
 pub mod planner;

@@ -10,6 +10,8 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
+use anyhow::Context;
+
 use bus::clock::monotonic_ns;
 use bus::messages::{
     Command, Control, HEALTH_COUNTERS, JointState, LAYOUT_VERSION, LifeState, Role,
@@ -20,6 +22,7 @@ use bus::{Mode, PortError, Publisher, StopFlag, Subscriber};
 use plant_sim::{Applied, ArrivedCommand, CommandGate, GateCounters, ScaraPlant};
 
 use super::health::HealthReporter;
+use super::loop_log::{self, LoopEvent, LoopLog};
 use super::planner::{self, RunLength};
 use super::startup;
 
@@ -39,6 +42,8 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
     let commands = p.bus.subscriber::<Command>(16)?;
     let states = p.bus.publisher::<JointState>()?;
     let controls = p.bus.subscriber::<Control>(8)?;
+    // Before going real-time: the logging thread stays SCHED_OTHER.
+    let (log, log_thread) = loop_log::start().context("starting the loop's logging thread")?;
     p.go_realtime(Role::Plant, &cfg.runtime.plant);
     p.health.set_state(LifeState::Ready)?;
 
@@ -61,12 +66,23 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
         run_ticks,
         overruns: 0,
         fault_reported: false,
+        log,
     };
     let outcome = match cfg.runtime.mode {
         Mode::Realtime => lp.realtime(cfg.system.tick_period_s),
         Mode::Lockstep => lp.lockstep(Duration::from_secs_f64(cfg.runtime.lockstep_timeout_s)),
-    }?;
-    lp.finish(outcome)
+    };
+    let outcome = match outcome {
+        Ok(o) => o,
+        Err(e) => {
+            lp.health.loop_ended();
+            log_thread.finish(lp.log, "plant");
+            return Err(e.into());
+        }
+    };
+    let log = lp.finish(outcome)?;
+    log_thread.finish(log, "plant");
+    Ok(())
 }
 
 /// How the loop ended.
@@ -89,6 +105,7 @@ struct PlantLoop {
     run_ticks: u64,
     overruns: u64,
     fault_reported: bool,
+    log: LoopLog,
 }
 
 impl PlantLoop {
@@ -199,7 +216,7 @@ impl PlantLoop {
                 self.gate.reset();
                 self.fault_reported = false;
                 self.health.set_state(LifeState::Running)?;
-                tracing::warn!("plant: fault reset by the operator at tick {k}");
+                self.log.push(LoopEvent::PlantReset { tick: k });
             }
         }
         if self.gate.fault().is_some() && !self.fault_reported {
@@ -207,9 +224,7 @@ impl PlantLoop {
             self.health
                 .tick(k, counters(&self.gate.counters(), self.overruns))?;
             self.health.set_state(LifeState::Faulted)?;
-            tracing::error!(
-                "plant: no usable command for more than the hold ticks at tick {k}: zero volts, fault latched"
-            );
+            self.log.push(LoopEvent::PlantFault { tick: k });
         }
         self.health
             .tick(k, counters(&self.gate.counters(), self.overruns))
@@ -253,7 +268,7 @@ impl PlantLoop {
 
     /// Goes safe: zero volts, a last sample marked `FINAL` if the run did not end with one, and a
     /// last heartbeat.
-    fn finish(mut self, outcome: Outcome) -> anyhow::Result<()> {
+    fn finish(mut self, outcome: Outcome) -> anyhow::Result<LoopLog> {
         self.health.loop_ended();
         let counters = counters(&self.gate.counters(), self.overruns);
         if let Outcome::Stopped { next_tick } = outcome {
@@ -286,7 +301,7 @@ impl PlantLoop {
                 + counters[pk::REJECTED_BAD_TICK],
             self.gate.fault()
         );
-        Ok(())
+        Ok(self.log)
     }
 }
 

@@ -6,6 +6,7 @@
 
 mod children;
 mod floor;
+mod link;
 mod recorder;
 mod summary;
 
@@ -22,7 +23,7 @@ use trajectory_planner::ScaraKinematics;
 
 use super::health::Peers;
 use super::planner::{self, RunLength};
-use crate::config::{LoadedConfig, SystemConfig};
+use crate::config::{LoadedConfig, PlantKind, SystemConfig};
 use children::{SetMember, describe};
 pub use recorder::record;
 pub use recorder::{LoopRow, Recorder};
@@ -118,6 +119,10 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
     let schedule = planner::schedule(&cfg, length)?;
     let mut recorder = Recorder::new(&bus, kin, cfg.system.tick_period_s)?;
     let mut peers = Peers::new(bus.subscriber::<Health>(256)?);
+    let mut link = match cfg.plant.kind {
+        PlantKind::Bridge => Some(link::LinkWatch::new(&bus)?),
+        PlantKind::Sim => None,
+    };
     let mut first_running: [Option<Health>; 6] = [None; 6];
 
     // The children read the effective configuration from a file of their own.
@@ -164,6 +169,7 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
         &mut set,
         &mut peers,
         &mut recorder,
+        link.as_mut(),
         &mut first_running,
     );
     let user_stop = stop.is_raised() && failure.is_none();
@@ -187,6 +193,9 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
     recorder.drain()?;
     recorder.close();
     peers.update()?;
+    if let Some(l) = link.as_mut() {
+        l.update()?;
+    }
     let floor = floor.and_then(floor::Floor::finish);
     let summary = summarise(
         &cfg,
@@ -197,6 +206,7 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
         &first_running,
         &set,
         floor,
+        link.as_ref().and_then(link::LinkWatch::summary),
         failure,
         user_stop,
     );
@@ -317,6 +327,7 @@ fn supervise(
     set: &mut [SetMember],
     peers: &mut Peers,
     recorder: &mut Recorder,
+    mut link: Option<&mut link::LinkWatch>,
     first_running: &mut [Option<Health>; 6],
 ) -> Option<String> {
     let startup_deadline = Instant::now() + Duration::from_secs_f64(cfg.runtime.startup_timeout_s);
@@ -327,6 +338,11 @@ fn supervise(
             return Some(format!("the launcher lost the bus: {e}"));
         }
         if let Err(e) = peers.update() {
+            return Some(format!("the launcher lost the bus: {e}"));
+        }
+        if let Some(l) = link.as_deref_mut()
+            && let Err(e) = l.update()
+        {
             return Some(format!("the launcher lost the bus: {e}"));
         }
         for m in set.iter() {
@@ -438,6 +454,7 @@ fn summarise(
     first_running: &[Option<Health>; 6],
     set: &[SetMember],
     floor: Option<floor::FloorStats>,
+    link: Option<link::LinkSummary>,
     failure: Option<String>,
     user_stop: bool,
 ) -> LaunchSummary {
@@ -547,6 +564,7 @@ fn summarise(
             core: f.realtime.core,
             policy: f.realtime.policy_name(),
         }),
+        link,
         processes,
         allocation_counting: bus::alloc_counter::is_counting(),
     }

@@ -46,6 +46,8 @@ pub struct LaunchSummary {
     pub tick_overruns: u64,
     /// The bare timer loop's figures over the same run (realtime only).
     pub floor: Option<FloorSummary>,
+    /// The hardware bridge's link (absent on a simulated plant).
+    pub link: Option<super::link::LinkSummary>,
     /// Each process.
     pub processes: Vec<ProcessSummary>,
     /// Whether allocations were counted (the counting allocator is in the binary).
@@ -220,6 +222,31 @@ impl LaunchSummary {
                 o,
                 "  floor overruns (bare timer loop, same core, same run): {} in {} ticks",
                 f.overruns, f.ticks
+            );
+        }
+        if let Some(l) = &self.link {
+            let _ = writeln!(
+                o,
+                "link (hardware bridge): drive {}; {} state datagrams received, {} lost (longest run {}), {} duplicates, {} reordered, {} corrupt, {} foreign; clamped {} ticks; fault {}",
+                l.drive_state,
+                l.received,
+                l.lost,
+                l.max_consecutive_losses,
+                l.duplicates,
+                l.reordered,
+                l.corrupt,
+                l.foreign,
+                l.clamped_ticks,
+                if l.fault_causes.is_empty() {
+                    "none".to_owned()
+                } else {
+                    l.fault_causes.join(", ")
+                }
+            );
+            let _ = writeln!(
+                o,
+                "  bridge latency, worst one-second p99: datagram in → joint state {:.0} µs, → command datagram out {:.0} µs",
+                l.worst_state_to_publish_p99_us, l.worst_state_to_command_p99_us
             );
         }
         if let Some(m) = &self.metrics {

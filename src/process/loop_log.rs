@@ -1,0 +1,159 @@
+//! Log lines from a real-time loop without blocking or allocating in it. Formatting a tracing
+//! event allocates (its line buffer) and writing it to standard error blocks when the pipe to the
+//! launcher is full; neither belongs in a 1 kHz loop. So the loop pushes a small `Copy` event
+//! into a pre-allocated wait-free single-producer ring ([`rtrb`]) and a logging thread — started
+//! before the process goes real-time, so it stays SCHED_OTHER and unpinned — formats and writes
+//! it. A full ring drops the event and counts it; the count is logged when the loop ends.
+
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+use hardware_bridge::BridgeFault;
+
+/// What a loop has to say.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LoopEvent {
+    /// The plant's command gate latched its fault: no usable command for too long.
+    PlantFault {
+        /// Tick.
+        tick: u64,
+    },
+    /// The operator cleared the plant's fault.
+    PlantReset {
+        /// Tick.
+        tick: u64,
+    },
+    /// The bridge latched a fault.
+    BridgeFault {
+        /// Tick.
+        tick: u64,
+        /// Why.
+        fault: BridgeFault,
+    },
+    /// The operator asked the bridge for a reset.
+    BridgeReset {
+        /// Tick.
+        tick: u64,
+    },
+    /// The bridge's drive is enabled again after a reset.
+    DriveEnabledAgain {
+        /// Tick.
+        tick: u64,
+    },
+}
+
+impl LoopEvent {
+    fn log(&self) {
+        match self {
+            Self::PlantFault { tick } => tracing::error!(
+                "plant: no usable command for more than the hold ticks at tick {tick}: zero volts, fault latched"
+            ),
+            Self::PlantReset { tick } => {
+                tracing::warn!("plant: fault reset by the operator at tick {tick}");
+            }
+            Self::BridgeFault { tick, fault } => tracing::error!(
+                "bridge: {fault} at tick {tick}: zero volts, STOP, latched until `scara reset`"
+            ),
+            Self::BridgeReset { tick } => {
+                tracing::warn!("bridge: fault reset by the operator at tick {tick}");
+            }
+            Self::DriveEnabledAgain { tick } => {
+                tracing::info!("bridge: drive enabled again at tick {tick}");
+            }
+        }
+    }
+}
+
+/// Events a loop can have outstanding before the logging thread catches up.
+pub const CAPACITY: usize = 256;
+
+/// The loop's end of the ring.
+pub struct LoopLog {
+    producer: rtrb::Producer<LoopEvent>,
+    dropped: u64,
+}
+
+impl LoopLog {
+    /// Hands `event` to the logging thread: wait-free, no allocation, no I/O.
+    pub fn push(&mut self, event: LoopEvent) {
+        if self.producer.push(event).is_err() {
+            self.dropped += 1;
+        }
+    }
+
+    /// Events dropped because the ring was full.
+    pub fn dropped(&self) -> u64 {
+        self.dropped
+    }
+}
+
+/// The logging thread; [`LogThread::finish`] waits until it has written everything.
+pub struct LogThread {
+    handle: JoinHandle<()>,
+}
+
+impl LogThread {
+    /// Closes the ring and waits for the thread to write what is left; says how many events a
+    /// full ring dropped, if any.
+    pub fn finish(self, log: LoopLog, who: &str) {
+        let dropped = log.dropped();
+        drop(log);
+        let _ = self.handle.join();
+        if dropped > 0 {
+            tracing::warn!("{who}: {dropped} loop log events dropped (the ring was full)");
+        }
+    }
+}
+
+/// The ring: the loop's end and the logging thread's end.
+fn ring() -> (LoopLog, rtrb::Consumer<LoopEvent>) {
+    let (producer, consumer) = rtrb::RingBuffer::<LoopEvent>::new(CAPACITY);
+    (
+        LoopLog {
+            producer,
+            dropped: 0,
+        },
+        consumer,
+    )
+}
+
+/// Starts the logging thread. Call before going real-time: the thread inherits the caller's
+/// scheduling and affinity at this moment.
+pub fn start() -> std::io::Result<(LoopLog, LogThread)> {
+    let (log, mut consumer) = ring();
+    let handle = std::thread::Builder::new()
+        .name("loop-log".to_owned())
+        .spawn(move || {
+            loop {
+                while let Ok(e) = consumer.pop() {
+                    e.log();
+                }
+                if consumer.is_abandoned() {
+                    // The loop's end is gone: what it pushed before is all there will be.
+                    while let Ok(e) = consumer.pop() {
+                        e.log();
+                    }
+                    return;
+                }
+                std::thread::sleep(Duration::from_millis(5));
+            }
+        })?;
+    Ok((log, LogThread { handle }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_full_ring_drops_and_counts_instead_of_blocking() {
+        let (mut log, mut consumer) = ring();
+        for tick in 0..(CAPACITY as u64 + 10) {
+            log.push(LoopEvent::PlantReset { tick });
+        }
+        assert_eq!(log.dropped(), 10);
+        // The oldest are kept, in order; the newest were dropped.
+        assert_eq!(consumer.pop(), Ok(LoopEvent::PlantReset { tick: 0 }));
+        assert_eq!(consumer.slots(), CAPACITY - 1);
+    }
+}
