@@ -435,6 +435,7 @@ fn the_monitor_shows_and_logs_a_bridge_fault_and_the_link_counts() {
     );
     let monitor = scara()
         .args(["monitor", "--config", cfg.to_str().unwrap(), "--json"])
+        .args(["--record", dir.path().join("run.mcap").to_str().unwrap()])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -467,4 +468,10 @@ fn the_monitor_shows_and_logs_a_bridge_fault_and_the_link_counts() {
         "the burst and the 1 % are counted on the bus: {counted}"
     );
     assert!(err.contains("PLANT FAULT: link loss"), "and logged: {err}");
+    // The recording holds the link channel too.
+    let stats = scara::recording::read_stats(&dir.path().join("run.mcap"))
+        .unwrap()
+        .expect("the recording's counts");
+    let links = stats.of(scara::recording::Channel::Link).messages;
+    assert!(links >= 20, "about 10 Hz over the 3 s run: {links}");
 }

@@ -10,7 +10,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use bus::messages::{
-    Command, HEALTH_COUNTERS, Health, JointState, LAYOUT_VERSION, Reference, plant_status,
+    Command, HEALTH_COUNTERS, Health, JointState, LAYOUT_VERSION, LinkStatus, Reference,
+    plant_status,
 };
 use monitor::{TickRecord, Trace};
 use scara::process::launch::record;
@@ -37,6 +38,7 @@ struct Messages {
     references: Vec<Reference>,
     commands: Vec<Command>,
     health: Vec<Health>,
+    links: Vec<LinkStatus>,
 }
 
 /// Uptime of the synthetic machine when the run starts: 5000 s, in ns.
@@ -94,6 +96,20 @@ fn messages_of(trace: &Trace, repeat: usize) -> Messages {
             reserved: [0; 6],
         });
         applied = r.u_v;
+        if k % 100 == 0 && k > 0 {
+            m.links.push(LinkStatus {
+                layout_version: LAYOUT_VERSION,
+                drive_state: 2,
+                tick,
+                t_ns: t_sample_ns + 40_000,
+                received: tick + 1,
+                lost: tick / 1000,
+                max_consecutive_losses: 1,
+                state_to_publish_p99_ns: 81_234,
+                state_to_command_p99_ns: 70_999,
+                ..LinkStatus::default()
+            });
+        }
         if k % 100 == 0 {
             for (role, pid) in [(1u32, 4101u32), (2, 4102), (3, 4103)] {
                 let mut counters = [0u64; HEALTH_COUNTERS];
@@ -184,6 +200,7 @@ fn write(
 ) -> recording::RecordingStats {
     let mut rec = McapRecorder::create(path, info, config).unwrap();
     let mut health = m.health.iter().peekable();
+    let mut links = m.links.iter().peekable();
     for (k, (s, c)) in m.states.iter().zip(&m.commands).enumerate() {
         if k + 100 < m.references.len() || k == 0 {
             for r in &m.references[if k == 0 { 0..101 } else { k + 100..k + 101 }] {
@@ -194,6 +211,9 @@ fn write(
         rec.command(c).unwrap();
         while let Some(h) = health.next_if(|h| h.tick <= s.tick) {
             rec.health(h).unwrap();
+        }
+        while let Some(l) = links.next_if(|l| l.tick <= s.tick) {
+            rec.link(l).unwrap();
         }
     }
     for &(channel, n) in missed {
@@ -242,7 +262,7 @@ fn fixture() -> Fixture {
     }
 }
 
-const FIELDS: [(&str, &str, &[&str]); 4] = [
+const FIELDS: [(&str, &str, &[&str]); 5] = [
     (
         "/scara/joint_state",
         "scara.JointState",
@@ -315,10 +335,33 @@ const FIELDS: [(&str, &str, &[&str]); 4] = [
             "counters",
         ],
     ),
+    (
+        "/scara/link",
+        "scara.LinkStatus",
+        &[
+            "layout_version",
+            "drive_state",
+            "tick",
+            "t_ns",
+            "received",
+            "lost",
+            "duplicates",
+            "reordered",
+            "corrupt",
+            "foreign",
+            "consecutive_losses",
+            "max_consecutive_losses",
+            "clamped_ticks",
+            "state_to_publish_p99_ns",
+            "state_to_command_p99_ns",
+            "fault_causes",
+            "reserved",
+        ],
+    ),
 ];
 
 #[test]
-fn the_mcap_crate_reads_four_json_channels_with_schemas_counts_sequences_and_metadata() {
+fn the_mcap_crate_reads_five_json_channels_with_schemas_counts_sequences_and_metadata() {
     let f = fixture();
     let bytes = std::fs::read(&f.path).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
@@ -337,6 +380,7 @@ fn the_mcap_crate_reads_four_json_channels_with_schemas_counts_sequences_and_met
         ("/scara/reference", 3001),
         ("/scara/command", 3001),
         ("/scara/health", 31 * 3),
+        ("/scara/link", 30),
     ]);
     for (topic, schema_name, fields) in FIELDS {
         let c = summary
@@ -449,6 +493,13 @@ fn the_mcap_crate_reads_four_json_channels_with_schemas_counts_sequences_and_met
     assert_eq!(by_role.len(), 3);
     for seqs in by_role.values() {
         assert_eq!(*seqs, (0..31).collect::<Vec<u32>>(), "heartbeats in order");
+    }
+    let links = &per_topic["/scara/link"];
+    for ((seq, log, _, v), sent) in links.iter().zip(&f.messages.links) {
+        assert_eq!(u64::from(*seq), sent.tick);
+        assert_eq!(Some(*log), v["t_ns"].as_u64());
+        assert_eq!(v["received"].as_u64(), Some(sent.received));
+        assert_eq!(v["state_to_publish_p99_ns"], 81_234);
     }
 
     // Metadata: the run, the configuration, the counts.

@@ -6,7 +6,7 @@
 
 use std::io::Write;
 
-use bus::messages::{Command, Health, JointState, Reference};
+use bus::messages::{Command, Health, JointState, LinkStatus, Reference};
 use serde_json::{Map, Value};
 
 /// The JSON type of a scalar field.
@@ -249,6 +249,26 @@ json_message!(Health {
     loop_pooled_blocks: u64,
     cpu_time_ns: u64,
     counters: [u64; bus::messages::HEALTH_COUNTERS],
+});
+
+json_message!(LinkStatus {
+    layout_version: u32,
+    drive_state: u32,
+    tick: u64,
+    t_ns: u64,
+    received: u64,
+    lost: u64,
+    duplicates: u64,
+    reordered: u64,
+    corrupt: u64,
+    foreign: u64,
+    consecutive_losses: u64,
+    max_consecutive_losses: u64,
+    clamped_ticks: u64,
+    state_to_publish_p99_ns: u64,
+    state_to_command_p99_ns: u64,
+    fault_causes: u32,
+    reserved: u32,
 });
 
 /// Decodes one message's JSON bytes.

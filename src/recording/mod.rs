@@ -1,7 +1,7 @@
 //! Recordings: every channel of a running process set in one MCAP file, the format Foxglove and
 //! PlotJuggler open, and the way back from such a file to the per-tick trace `scara report` plots.
 //!
-//! A recording holds four channels, one per bus service, with message encoding `json` and a
+//! A recording holds five channels, one per bus service, with message encoding `json` and a
 //! `jsonschema` schema each (every field, its type, and its documentation with units, taken from
 //! the doc comments of `bus/src/messages.rs`):
 //!
@@ -11,6 +11,10 @@
 //! | `/scara/reference` | `scara.Reference` | `t_sent_ns` | `tick` |
 //! | `/scara/command` | `scara.Command` | `t_sent_ns` | `tick` |
 //! | `/scara/health` | `scara.Health` | `t_ns` | `seq` |
+//! | `/scara/link` | `scara.LinkStatus` | `t_ns` | `tick` |
+//!
+//! The link channel carries the hardware bridge's link status (10 Hz); with the simulated arm
+//! it is empty.
 //!
 //! Times are the messages' own CLOCK_MONOTONIC stamps (ns); sequences are the low 32 bits of the
 //! tick. Floats are written in their shortest exact form, so they read back bit for bit; JSON has no
@@ -67,15 +71,18 @@ pub enum Channel {
     Command = 2,
     /// Every process's heartbeats (`scara::Health`).
     Health = 3,
+    /// The hardware bridge's link status (`scara::LinkStatus`).
+    Link = 4,
 }
 
 impl Channel {
     /// Every channel, in this order.
-    pub const ALL: [Channel; 4] = [
+    pub const ALL: [Channel; 5] = [
         Channel::JointState,
         Channel::Reference,
         Channel::Command,
         Channel::Health,
+        Channel::Link,
     ];
 
     /// The MCAP topic.
@@ -85,6 +92,7 @@ impl Channel {
             Channel::Reference => "/scara/reference",
             Channel::Command => "/scara/command",
             Channel::Health => "/scara/health",
+            Channel::Link => "/scara/link",
         }
     }
 
@@ -95,6 +103,7 @@ impl Channel {
             Channel::Reference => "reference",
             Channel::Command => "command",
             Channel::Health => "health",
+            Channel::Link => "link",
         }
     }
 
@@ -121,7 +130,7 @@ pub struct ChannelStats {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct RecordingStats {
     /// Per channel, indexed as [`Channel::ALL`]; see [`RecordingStats::of`].
-    pub channels: [ChannelStats; 4],
+    pub channels: [ChannelStats; 5],
 }
 
 impl RecordingStats {

@@ -246,7 +246,7 @@ pub(crate) fn json_schema<M: JsonMessage>() -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use bus::messages::{Command, Health, JointState, Reference};
+    use bus::messages::{Command, Health, JointState, LinkStatus, Reference};
 
     /// The field list of the codec is the struct's, in order, and every field has a doc comment.
     fn fields_match_the_source<M: JsonMessage>() {
@@ -266,6 +266,7 @@ mod tests {
         fields_match_the_source::<Reference>();
         fields_match_the_source::<Command>();
         fields_match_the_source::<Health>();
+        fields_match_the_source::<LinkStatus>();
     }
 
     fn property(schema: &str, field: &str) -> String {

@@ -5,7 +5,7 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use bus::messages::{Command, Health, JointState, Reference};
+use bus::messages::{Command, Health, JointState, LinkStatus, Reference};
 use mcap::records::{MessageHeader, Metadata};
 
 use super::codec::JsonMessage;
@@ -17,7 +17,7 @@ use crate::run_dir::RunInfo;
 
 /// Writes one recording. Each message is one JSON object appended to the current chunk (the buffer
 /// is reused: no allocation per message once it has grown); a full chunk (1 MiB of JSON, about
-/// 0.8 s of all four channels at 1 kHz) is compressed with zstd (level 1) in the calling thread,
+/// 0.8 s of the four 1 kHz channels at 1 kHz) is compressed with zstd (level 1) in the calling thread,
 /// without helper threads.
 ///
 /// Dropping a recorder without [`finish`](McapRecorder::finish) still writes the
@@ -25,13 +25,13 @@ use crate::run_dir::RunInfo;
 pub struct McapRecorder {
     path: PathBuf,
     writer: Option<mcap::Writer<BufWriter<File>>>,
-    channel_ids: [u16; 4],
+    channel_ids: [u16; 5],
     stats: RecordingStats,
     buffer: Vec<u8>,
 }
 
 impl McapRecorder {
-    /// Creates `path`; writes the schemas, the four channels and two metadata records:
+    /// Creates `path`; writes the schemas, the five channels and two metadata records:
     /// [`RUN_METADATA`] (the RunInfo, one entry per field, each value the field's JSON) and
     /// [`CONFIG_METADATA`] (the effective TOML under [`CONFIG_KEY`]).
     pub fn create(path: &Path, info: &RunInfo, config_toml: &str) -> Result<Self, RecordingError> {
@@ -46,7 +46,7 @@ impl McapRecorder {
         let options = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .compression_threads(0)
-            // Level 1: on a minute of all four channels, 7 % smaller and 20 % faster than zstd's
+            // Level 1: on a minute of the four 1 kHz channels, 7 % smaller and 20 % faster than zstd's
             // default (3); levels 6 to 15 take 2 to 20 times as long and are not smaller.
             .compression_level(1)
             .library(format!(
@@ -78,13 +78,14 @@ impl McapRecorder {
                 metadata: BTreeMap::from([(CONFIG_KEY.to_owned(), config_toml.to_owned())]),
             })
             .map_err(mcap_error("writing the configuration metadata"))?;
-        let mut channel_ids = [0; 4];
+        let mut channel_ids = [0; 5];
         for channel in Channel::ALL {
             let (name, struct_name, schema) = match channel {
                 Channel::JointState => described::<JointState>(),
                 Channel::Reference => described::<Reference>(),
                 Channel::Command => described::<Command>(),
                 Channel::Health => described::<Health>(),
+                Channel::Link => described::<LinkStatus>(),
             };
             let doing = format!("adding channel {}", channel.topic());
             let schema_id = writer
@@ -133,6 +134,11 @@ impl McapRecorder {
     /// Records a heartbeat: log time `t_ns`, sequence `seq`.
     pub fn health(&mut self, m: &Health) -> Result<(), RecordingError> {
         self.write(Channel::Health, m, m.t_ns, m.seq)
+    }
+
+    /// Records the bridge's link status: log time `t_ns`, sequence `tick`.
+    pub fn link(&mut self, m: &LinkStatus) -> Result<(), RecordingError> {
+        self.write(Channel::Link, m, m.t_ns, m.tick)
     }
 
     /// Counts, per channel, messages the recorder knows it missed (the monitor tells it; gaps in

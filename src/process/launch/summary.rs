@@ -227,15 +227,15 @@ impl LaunchSummary {
         if let Some(l) = &self.link {
             let _ = writeln!(
                 o,
-                "link (hardware bridge): drive {}; {} state datagrams received, {} lost (longest run {}), {} duplicates, {} reordered, {} corrupt, {} foreign; clamped {} ticks; fault {}",
+                "link (hardware bridge): drive {}; {} state datagrams received, {} lost, {} duplicates, {} reordered, {} corrupt, {} foreign; longest silence {} ticks; clamped {} ticks; fault {}",
                 l.drive_state,
                 l.received,
                 l.lost,
-                l.max_consecutive_losses,
                 l.duplicates,
                 l.reordered,
                 l.corrupt,
                 l.foreign,
+                l.max_consecutive_losses,
                 l.clamped_ticks,
                 if l.fault_causes.is_empty() {
                     "none".to_owned()

@@ -220,6 +220,11 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
         }
         while let Some(l) = links.receive()? {
             if l.layout_version == bus::messages::LAYOUT_VERSION {
+                if let Some(rec) = recorder.as_mut()
+                    && let Err(e) = rec.link(&l)
+                {
+                    recording_error.get_or_insert(e.to_string());
+                }
                 link = Some(l);
             }
         }
