@@ -475,3 +475,33 @@ fn the_monitor_shows_and_logs_a_bridge_fault_and_the_link_counts() {
     let links = stats.of(scara::recording::Channel::Link).messages;
     assert!(links >= 20, "about 10 Hz over the 3 s run: {links}");
 }
+
+#[test]
+fn without_its_device_the_launch_fails_and_says_where_the_bridge_waits() {
+    let _s = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let system = system("br-nodev");
+    // No emulator; a short start-up timeout.
+    let cfg = bridge_config(dir.path(), &system, "");
+    let text_cfg = std::fs::read_to_string(&cfg).unwrap();
+    std::fs::write(
+        &cfg,
+        format!("{text_cfg}[runtime]\nstartup_timeout_s = 2.0\n"),
+    )
+    .unwrap();
+    let o = run(&["launch", cfg.to_str().unwrap(), "--json", "--no-monitor"]);
+    assert!(!o.status.success(), "no device: the launch fails");
+    let summary = json(&o);
+    assert_eq!(summary["outcome"], "failed");
+    let failure = summary["failure"].as_str().unwrap();
+    let device = text_cfg
+        .lines()
+        .find_map(|l| l.strip_prefix("device_addr = "))
+        .unwrap()
+        .trim_matches('"');
+    assert!(
+        failure.contains(device) && failure.contains("scara device-emulator"),
+        "{failure}"
+    );
+    assert_eq!(summary["ticks"], 0, "nothing ran");
+}

@@ -185,6 +185,16 @@ pub struct LinkStatus {
     pub reserved: u32,
 }
 
+impl LinkStatus {
+    /// The drive state's name: `disabled`, `ready`, `enabled` or `fault` (`?` for an unknown code).
+    pub fn drive_state_name(&self) -> &'static str {
+        ["disabled", "ready", "enabled", "fault"]
+            .get(self.drive_state as usize)
+            .copied()
+            .unwrap_or("?")
+    }
+}
+
 /// An operator's request to the set (`scara reset`): published on `scara/<system>/control`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[type_name("scara::Control")]

@@ -6,23 +6,13 @@
 
 use std::hint::black_box;
 
-use controller::{Controller, ControllerConfig, FuzzyEngine, JointReference, JointState, Law};
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use common::paper_config;
+use controller::{Controller, FuzzyEngine, JointReference, JointState, Law};
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::Vector2;
-
-fn paper_config(law: Law) -> ControllerConfig {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/paper-common.toml");
-    let text = std::fs::read_to_string(path).expect("configs/paper-common.toml is readable");
-    let mut doc: toml::Table = text.parse().expect("valid TOML");
-    let mut controller = doc.remove("controller").expect("a [controller] section");
-    controller
-        .as_table_mut()
-        .expect("[controller] is a table")
-        .insert("law".into(), law.name().into());
-    controller
-        .try_into()
-        .expect("the [controller] tree deserializes")
-}
 
 /// A ring of ticks around the switching line (inside and outside every dead zone), so the branch
 /// predictor sees the regions change as it would in a run.

@@ -5,7 +5,10 @@
 //! the signs make every law converge and track, and the fuzzy-SMC chatters less than the
 //! two-dead-zone SMC (the paper's claim) on the model the gains were designed on.
 
-use controller::{Controller, ControllerConfig, JointReference, JointState, Law, Region};
+mod common;
+
+use common::paper_config;
+use controller::{Controller, JointReference, JointState, Law, Region};
 use nalgebra::Vector2;
 
 const PERIOD_S: f64 = 0.001;
@@ -15,20 +18,6 @@ const RUN_S: f64 = 3.0;
 /// Coulomb friction of the simulated arm (`[plant.sim] coulomb_nm`) and its smoothing velocity.
 const COULOMB_NM: [f64; 2] = [0.20, 0.05];
 const COULOMB_SMOOTHING_RAD_S: f64 = 0.01;
-
-fn paper_config(law: Law) -> ControllerConfig {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/paper-common.toml");
-    let text = std::fs::read_to_string(path).expect("configs/paper-common.toml is readable");
-    let mut doc: toml::Table = text.parse().expect("valid TOML");
-    let mut controller = doc.remove("controller").expect("a [controller] section");
-    controller
-        .as_table_mut()
-        .expect("[controller] is a table")
-        .insert("law".into(), law.name().into());
-    controller
-        .try_into()
-        .expect("the [controller] tree deserializes")
-}
 
 /// A quintic rest-to-rest move from `q0` to `q1` over `MOVE_S`, then hold.
 fn reference(t_s: f64) -> JointReference {

@@ -9,9 +9,10 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use controller::{
-    Controller, ControllerConfig, FuzzyEngine, JointReference, JointState, Law, Region,
-};
+mod common;
+
+use common::paper_config;
+use controller::{Controller, FuzzyEngine, JointReference, JointState, Law, Region};
 use nalgebra::Vector2;
 
 struct CountingAllocator;
@@ -59,20 +60,6 @@ fn allocations_during(f: impl FnOnce()) -> usize {
     let before = ALLOCATIONS.with(Cell::get);
     f();
     ALLOCATIONS.with(Cell::get) - before
-}
-
-fn paper_config(law: Law) -> ControllerConfig {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/paper-common.toml");
-    let text = std::fs::read_to_string(path).expect("configs/paper-common.toml is readable");
-    let mut doc: toml::Table = text.parse().expect("valid TOML");
-    let mut controller = doc.remove("controller").expect("a [controller] section");
-    controller
-        .as_table_mut()
-        .expect("[controller] is a table")
-        .insert("law".into(), law.name().into());
-    controller
-        .try_into()
-        .expect("the [controller] tree deserializes")
 }
 
 /// Ticks that visit every region of every law: far from the line, in each dead zone, and back.

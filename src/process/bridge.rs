@@ -19,7 +19,7 @@ use bus::{PortError, Publisher, Subscriber};
 use device_link::{DecodeError, STATE_LEN, StateDatagram, control};
 use hardware_bridge::{Arrival, BridgeCore, BridgeFault, DriveState};
 use monitor::Durations;
-use plant_sim::{Applied, ArrivedCommand, CommandGate};
+use plant_sim::{Applied, CommandGate};
 
 use super::health::HealthReporter;
 use super::loop_log::{self, LoopEvent, LoopLog};
@@ -83,6 +83,8 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
     // Phase 1: answer the board (so its watchdog stays quiet) while the drive comes up and the
     // set gets ready; the run starts with the first datagram after both.
     let mut set_ready = None;
+    let waiting_since = std::time::Instant::now();
+    let mut heard_from_device = false;
     let first_device_tick = loop {
         if p.stop.is_raised() {
             b.stop_the_board();
@@ -90,9 +92,16 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
             return Ok(());
         }
         let Some((d, _)) = b.next_datagram()? else {
+            if !heard_from_device && waiting_since.elapsed() > std::time::Duration::from_secs(1) {
+                heard_from_device = true; // said once
+                tracing::warn!(
+                    "bridge: no state datagram from the device at {device} within 1 s; is the servo-controller board (or `scara device-emulator --config FILE`) running?"
+                );
+            }
             p.health.send()?;
             continue;
         };
+        heard_from_device = true;
         let tick = b.core.on_state(&d, [0.0; 2]);
         b.send(&tick.command);
         if set_ready.is_none() {
@@ -236,7 +245,7 @@ impl Bridge {
             };
             let expected_ns = self.last_recv_ns.map_or(t_recv, |t| t + self.period_ns);
             let bus_tick = d.tick.saturating_sub(first_device_tick);
-            let arrived = self.arrived_for(bus_tick)?;
+            let arrived = super::due_command::due_command(&self.commands, bus_tick)?;
             let (u, applied) = self.gate.apply(bus_tick, arrived);
             if self.gate.fault().is_some() && self.core.fault().is_none() {
                 self.core.latch(BridgeFault::CommandTimeout);
@@ -303,27 +312,6 @@ impl Bridge {
             }
         }
         Ok(Ended::Stopped { next_tick: k + 1 })
-    }
-
-    /// The command answering sample `k − 1` among those that arrived, else the newest.
-    fn arrived_for(&mut self, k: u64) -> Result<Option<ArrivedCommand>, PortError> {
-        let due = k.checked_sub(1);
-        let mut pick: Option<ArrivedCommand> = None;
-        while let Some(c) = self.commands.receive()? {
-            let a = ArrivedCommand {
-                tick: if c.layout_version == LAYOUT_VERSION {
-                    c.tick
-                } else {
-                    u64::MAX
-                },
-                u_v: c.u_v,
-            };
-            let pick_is_due = pick.is_some_and(|p| Some(p.tick) == due);
-            if !pick_is_due && (Some(a.tick) == due || pick.is_none_or(|p| a.tick >= p.tick)) {
-                pick = Some(a);
-            }
-        }
-        Ok(pick)
     }
 
     fn after_tick(

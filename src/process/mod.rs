@@ -7,6 +7,7 @@
 
 pub mod bridge;
 pub mod controller;
+pub mod due_command;
 pub mod emulator;
 pub mod health;
 pub mod launch;

@@ -124,7 +124,7 @@ impl PlantLoop {
                 return Ok(Outcome::Stopped { next_tick: k });
             }
             k = tick.index;
-            let arrived = self.arrived_for(k)?;
+            let arrived = super::due_command::due_command(&self.commands, k)?;
             let (u, applied) = self.gate.apply(k, arrived);
             self.overruns = ticker.overruns();
             let m = self.plant.measurement();
@@ -228,28 +228,6 @@ impl PlantLoop {
         }
         self.health
             .tick(k, counters(&self.gate.counters(), self.overruns))
-    }
-
-    /// The command due at tick `k` (the one answering sample k−1) among those that arrived, else
-    /// the newest, for the gate to count as late, stale or bad.
-    fn arrived_for(&mut self, k: u64) -> Result<Option<ArrivedCommand>, PortError> {
-        let due = k.checked_sub(1);
-        let mut pick: Option<ArrivedCommand> = None;
-        while let Some(c) = self.commands.receive()? {
-            let a = ArrivedCommand {
-                tick: if c.layout_version == LAYOUT_VERSION {
-                    c.tick
-                } else {
-                    u64::MAX
-                },
-                u_v: c.u_v,
-            };
-            let pick_is_due = pick.is_some_and(|p| Some(p.tick) == due);
-            if !pick_is_due && (Some(a.tick) == due || pick.is_none_or(|p| a.tick >= p.tick)) {
-                pick = Some(a);
-            }
-        }
-        Ok(pick)
     }
 
     /// Lockstep: the command answering sample `k`, if it has arrived.

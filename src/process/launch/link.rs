@@ -40,13 +40,7 @@ impl LinkWatch {
     /// What the summary says of the link (`None` if the bridge never published).
     pub fn summary(&self) -> Option<LinkSummary> {
         self.latest.map(|l| LinkSummary {
-            drive_state: match l.drive_state {
-                0 => "disabled",
-                1 => "ready",
-                2 => "enabled",
-                _ => "fault",
-            }
-            .to_owned(),
+            drive_state: l.drive_state_name().to_owned(),
             received: l.received,
             lost: l.lost,
             duplicates: l.duplicates,

@@ -404,8 +404,15 @@ fn supervise(
                     .filter(|m| !peers.reached(m.role, LifeState::Ready))
                     .map(|m| m.role.name())
                     .collect();
+                let hint = match (cfg.plant.kind, cfg.plant.bridge()) {
+                    (PlantKind::Bridge, Ok(b)) => format!(
+                        "; the bridge waits for its device at {}: is the board (or `scara device-emulator`) running?",
+                        b.device_addr
+                    ),
+                    _ => String::new(),
+                };
                 return Some(format!(
-                    "the set did not come up within {} s (not ready: {})",
+                    "the set did not come up within {} s (not ready: {}){hint}",
                     cfg.runtime.startup_timeout_s,
                     if slow.is_empty() {
                         "none; the plant never started".to_owned()

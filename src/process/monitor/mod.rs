@@ -393,9 +393,7 @@ impl PlantView {
                 (crate::config::PlantKind::Bridge, None) => "plant: bridge".to_owned(),
                 (crate::config::PlantKind::Bridge, Some(l)) => format!(
                     "bridge: drive {} · link lost {} dup {} reord {} corrupt {}",
-                    ["disabled", "ready", "enabled", "fault"]
-                        .get(l.drive_state as usize)
-                        .unwrap_or(&"?"),
+                    l.drive_state_name(),
                     l.lost,
                     l.duplicates,
                     l.reordered,
