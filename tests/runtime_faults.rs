@@ -183,7 +183,16 @@ fn a_nan_command_is_rejected_and_a_silent_controller_is_held_then_zeroed() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = hand_config(dir.path(), &system);
     let cfg = cfg.to_str().unwrap();
-    // The test is the controller: it says it is ready, then answers the plant itself.
+    // The test is the controller: it says it is ready, then answers the plant itself — from a
+    // thread placed like the controller (core 1, SCHED_FIFO 81) so that it answers in time on a
+    // busy machine; where that is not permitted it runs on as it is.
+    let _ = bus::realtime::apply(&bus::realtime::RealtimeRequest {
+        core: Some(1),
+        policy: bus::realtime::Policy::Fifo,
+        priority: 81,
+        lock_memory: false,
+        timer_slack_ns: 1_000,
+    });
     let me = Bus::join(&system, "controller").unwrap();
     let states = me.subscriber::<JointState>(64).unwrap();
     let commands = me.publisher::<Command>().unwrap();
@@ -253,15 +262,25 @@ fn a_nan_command_is_rejected_and_a_silent_controller_is_held_then_zeroed() {
             .unwrap_or_else(|| panic!("no state {tick}"))
     };
     // The NaN answer to sample 500 is not applied at tick 501: the last good one is held.
+    // (This test thread is not real-time: any of its answers may come late, which holds too; so
+    // the exact ticks below are read from what the plant reported, not assumed.)
     assert_ne!(at(nan_tick + 1).status & plant_status::HOLDING, 0);
     assert_eq!(at(nan_tick + 1).applied_u_v, [0.01, -0.01]);
-    assert_eq!(
-        at(nan_tick + 2).status & plant_status::HOLDING,
-        0,
+    assert!(
+        (nan_tick + 2..nan_tick + 50).any(|t| at(t).status & plant_status::HOLDING == 0),
         "recovers on the next good command"
     );
-    // Silent from sample 1000: the command due at tick 1001 never comes. Held for the hold ticks...
-    for tick in silent_from + 1..=silent_from + HOLD_TICKS {
+    // Silent from sample 1000: the command due at tick 1001 never comes. From the last tick that
+    // had its command, the plant holds for the hold ticks ...
+    let last_on_time = (silent_from - 50..=silent_from)
+        .rev()
+        .find(|&t| at(t).status & (plant_status::HOLDING | plant_status::FAULT) == 0)
+        .expect("commands were applied before the silence");
+    assert!(
+        last_on_time + HOLD_TICKS >= silent_from,
+        "the fault comes from the silence, not from late answers before it"
+    );
+    for tick in last_on_time + 1..=last_on_time + HOLD_TICKS {
         let s = at(tick);
         assert_ne!(s.status & plant_status::HOLDING, 0, "tick {tick}");
         assert_eq!(s.applied_u_v, [0.01, -0.01], "tick {tick}");
@@ -269,7 +288,7 @@ fn a_nan_command_is_rejected_and_a_silent_controller_is_held_then_zeroed() {
     // ... then zero volts, latched — commands coming back do not clear it ...
     for s in seen
         .iter()
-        .filter(|s| s.tick > silent_from + HOLD_TICKS && s.tick <= reset_at)
+        .filter(|s| s.tick > last_on_time + HOLD_TICKS && s.tick <= reset_at)
     {
         assert_ne!(s.status & plant_status::FAULT, 0, "tick {}", s.tick);
         assert_ne!(

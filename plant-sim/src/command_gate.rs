@@ -119,22 +119,37 @@ impl CommandGate {
         (self.last_applied_v, Applied::Holding)
     }
 
-    /// The command's voltages if it answers tick `due` and is sane; counts a rejection otherwise.
-    /// An older command (late) is not a rejection: it is simply not the one due.
-    fn usable(&mut self, due: u64, c: ArrivedCommand) -> Option<Vector2<f64>> {
+    /// Judges a command as it arrives, before tick `tick`, whether or not it will be the one
+    /// applied: a bad one (not finite, beyond the limit, answering a sample from the future) is
+    /// counted and dropped here, so a bad command is counted even when it came too late to
+    /// matter. A sane one is returned for the pick (`apply` takes the one due). Each command is
+    /// counted once: `apply` finds nothing wrong with a command that passed here.
+    pub fn screen(&mut self, tick: u64, c: ArrivedCommand) -> Option<ArrivedCommand> {
+        let due = tick.saturating_sub(1);
+        self.judge(due, &c).then_some(c)
+    }
+
+    /// Whether `c` is sane for tick `due`; counts a rejection if not.
+    fn judge(&mut self, due: u64, c: &ArrivedCommand) -> bool {
         if c.u_v.iter().any(|u| !u.is_finite()) {
             self.counters.rejected_not_finite += 1;
-            return None;
+            return false;
         }
         if c.u_v.iter().any(|u| u.abs() > self.cfg.limit_v) {
             self.counters.rejected_out_of_range += 1;
-            return None;
+            return false;
         }
         if c.tick > due {
             self.counters.rejected_bad_tick += 1;
-            return None;
+            return false;
         }
-        (c.tick == due).then(|| Vector2::new(c.u_v[0], c.u_v[1]))
+        true
+    }
+
+    /// The command's voltages if it answers tick `due` and is sane; counts a rejection otherwise.
+    /// An older command (late) is not a rejection: it is simply not the one due.
+    fn usable(&mut self, due: u64, c: ArrivedCommand) -> Option<Vector2<f64>> {
+        (self.judge(due, &c) && c.tick == due).then(|| Vector2::new(c.u_v[0], c.u_v[1]))
     }
 
     /// Whether a command would be rejected outright (not finite, out of range), whatever its tick.
@@ -259,6 +274,53 @@ mod tests {
         assert_eq!(c.deadline_misses, 3);
         assert!(
             g.rejects([f64::INFINITY, 0.0]) && g.rejects([0.0, -11.0]) && !g.rejects([9.0, -9.0])
+        );
+    }
+
+    #[test]
+    fn a_bad_command_is_counted_when_it_arrives_even_too_late_to_matter() {
+        let mut g = gate(10);
+        g.apply(1, cmd(0, 1.0));
+        // Before tick 3: the NaN answer to sample 1 came late, beside the due answer to sample 2.
+        let late_nan = g.screen(
+            3,
+            ArrivedCommand {
+                tick: 1,
+                u_v: [f64::NAN, 0.0],
+            },
+        );
+        let due = g.screen(
+            3,
+            ArrivedCommand {
+                tick: 2,
+                u_v: [2.0, -2.0],
+            },
+        );
+        let future = g.screen(
+            3,
+            ArrivedCommand {
+                tick: 7,
+                u_v: [1.0, 1.0],
+            },
+        );
+        let too_big = g.screen(
+            3,
+            ArrivedCommand {
+                tick: 2,
+                u_v: [11.0, 0.0],
+            },
+        );
+        assert_eq!((late_nan, future, too_big), (None, None, None));
+        assert_eq!(g.apply(3, due), (Vector2::new(2.0, -2.0), Applied::OnTime));
+        let c = g.counters();
+        assert_eq!(
+            (
+                c.rejected_not_finite,
+                c.rejected_bad_tick,
+                c.rejected_out_of_range
+            ),
+            (1, 1, 1),
+            "each counted once, at arrival"
         );
     }
 

@@ -245,7 +245,8 @@ impl Bridge {
             };
             let expected_ns = self.last_recv_ns.map_or(t_recv, |t| t + self.period_ns);
             let bus_tick = d.tick.saturating_sub(first_device_tick);
-            let arrived = super::due_command::due_command(&self.commands, bus_tick)?;
+            let arrived =
+                super::due_command::due_command(&self.commands, &mut self.gate, bus_tick)?;
             let (u, applied) = self.gate.apply(bus_tick, arrived);
             if self.gate.fault().is_some() && self.core.fault().is_none() {
                 self.core.latch(BridgeFault::CommandTimeout);

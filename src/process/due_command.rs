@@ -3,13 +3,15 @@
 
 use bus::messages::{Command, LAYOUT_VERSION};
 use bus::{PortError, Subscriber};
-use plant_sim::ArrivedCommand;
+use plant_sim::{ArrivedCommand, CommandGate};
 
-/// Drains `commands` and returns the one due at tick `k` (the answer to sample k − 1) if it came,
-/// else the newest, for the command gate to count as late, stale or bad. A command of another
-/// layout version gets an impossible tick, so the gate rejects it.
+/// Drains `commands`, has `gate` screen each one as it comes (a bad command is counted then,
+/// even one too late to matter), and returns among the sane ones the one due at tick `k` (the
+/// answer to sample k − 1) if it came, else the newest, for the gate to count as late. A command
+/// of another layout version gets an impossible tick, so the gate rejects it.
 pub fn due_command(
     commands: &Subscriber<Command>,
+    gate: &mut CommandGate,
     k: u64,
 ) -> Result<Option<ArrivedCommand>, PortError> {
     let due = k.checked_sub(1);
@@ -22,6 +24,9 @@ pub fn due_command(
                 u64::MAX
             },
             u_v: c.u_v,
+        };
+        let Some(a) = gate.screen(k, a) else {
+            continue;
         };
         let pick_is_due = pick.is_some_and(|p| Some(p.tick) == due);
         if !pick_is_due && (Some(a.tick) == due || pick.is_none_or(|p| a.tick >= p.tick)) {

@@ -124,7 +124,7 @@ impl PlantLoop {
                 return Ok(Outcome::Stopped { next_tick: k });
             }
             k = tick.index;
-            let arrived = super::due_command::due_command(&self.commands, k)?;
+            let arrived = super::due_command::due_command(&self.commands, &mut self.gate, k)?;
             let (u, applied) = self.gate.apply(k, arrived);
             self.overruns = ticker.overruns();
             let m = self.plant.measurement();
