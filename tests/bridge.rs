@@ -505,3 +505,47 @@ fn without_its_device_the_launch_fails_and_says_where_the_bridge_waits() {
     );
     assert_eq!(summary["ticks"], 0, "nothing ran");
 }
+
+#[test]
+fn killing_the_controller_under_the_bridge_zeroes_the_output_within_the_hold() {
+    let _s = serial();
+    const HOLD_TICKS: u64 = 5; // plant.late_command_hold_ticks of the shipped configs
+    let mut killed_at = None;
+    let mut system_name = String::new();
+    let (summary, states, _links) = run_watched("br-kill", "", &[], |s, bus| {
+        if s.tick == 1500 && killed_at.is_none() {
+            system_name = bus.system().to_owned();
+            let pid = pid_of(&system_name, "controller", Duration::from_secs(1)).unwrap();
+            kill(pid, libc::SIGKILL);
+            killed_at = Some(s.tick);
+        }
+    });
+    let killed_at = killed_at.expect("the run reached tick 1500");
+    assert_eq!(summary["outcome"], "failed", "{summary}");
+    let failure = summary["failure"].as_str().unwrap();
+    assert!(failure.starts_with("controller"), "{failure}");
+    let after: Vec<&JointState> = states.iter().filter(|s| s.tick > killed_at).collect();
+    assert!(
+        !after.is_empty(),
+        "the bridge published past the controller's death"
+    );
+    for s in &after {
+        if s.tick > killed_at + 2 + HOLD_TICKS {
+            assert_eq!(s.applied_u_v, [0.0, 0.0], "tick {}: zero volts", s.tick);
+        }
+    }
+    let last = after.last().unwrap();
+    assert_eq!(last.applied_u_v, [0.0, 0.0]);
+    assert_ne!(
+        last.status & plant_status::FAULT,
+        0,
+        "ends safe: {:#x}",
+        last.status
+    );
+    assert_ne!(
+        last.status & plant_status::FINAL,
+        0,
+        "and says the run is over: {:#x}",
+        last.status
+    );
+}

@@ -76,6 +76,7 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
         faulted_reported: None,
         health_faulted: false,
         last_recv_ns: None,
+        last_published: None,
     };
     p.go_realtime(Role::Plant, &cfg.runtime.plant);
     p.health.set_state(LifeState::Ready)?;
@@ -131,6 +132,9 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
     let last = b.run(&mut p.health, &p.stop, first_device_tick, run_ticks);
     p.health.loop_ended();
     b.stop_the_board();
+    if let Ok(Ended::Stopped { next_tick }) = last {
+        b.publish_final_stop(next_tick)?;
+    }
     let last = match last {
         Ok(last) => last,
         Err(e) => {
@@ -185,6 +189,8 @@ struct Bridge {
     faulted_reported: Option<BridgeFault>,
     health_faulted: bool,
     last_recv_ns: Option<u64>,
+    /// The newest joint state published (for the final one of a stopped run).
+    last_published: Option<JointState>,
 }
 
 impl Bridge {
@@ -273,7 +279,7 @@ impl Bridge {
             }
             // Published, then the readers woken: the controller (same core, higher priority)
             // runs at the notify, so the stamp goes between the two.
-            self.states.send_quietly(JointState {
+            let state = JointState {
                 layout_version: LAYOUT_VERSION,
                 status,
                 tick: bus_tick,
@@ -282,7 +288,9 @@ impl Bridge {
                 q_rad: tick.q_rad,
                 qd_rad_s: tick.qd_rad_s,
                 applied_u_v: tick.applied_u_v,
-            })?;
+            };
+            self.states.send_quietly(state)?;
+            self.last_published = Some(state);
             let t_pub = monotonic_ns();
             self.states.notify()?;
             for (total, window, ns) in [
@@ -394,6 +402,24 @@ impl Bridge {
     }
 
     /// Answers the board's next datagrams with STOP and zero volts, so it is surely off.
+    /// A stopped run ends, as the simulated plant's does, with a last joint state: `FINAL`, and
+    /// `FAULT` with the cause "stopped", at zero volts, where the arm was last seen — so every
+    /// reader knows the run is over and the output is off.
+    fn publish_final_stop(&mut self, next_tick: u64) -> Result<(), PortError> {
+        let Some(last) = self.last_published else {
+            return Ok(());
+        };
+        let now = monotonic_ns();
+        self.states.send(JointState {
+            status: plant_status::FINAL | plant_status::FAULT | plant_status::cause(7),
+            tick: next_tick.max(last.tick + 1),
+            t_sample_ns: now,
+            t_deadline_ns: now,
+            applied_u_v: [0.0; 2],
+            ..last
+        })
+    }
+
     fn stop_the_board(&mut self) {
         let mut answered = 0;
         let give_up = monotonic_ns() + 200_000_000;

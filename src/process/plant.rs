@@ -254,7 +254,7 @@ impl PlantLoop {
             let now = monotonic_ns();
             self.states.send(JointState {
                 layout_version: LAYOUT_VERSION,
-                status: plant_status::FINAL | plant_status::FAULT,
+                status: plant_status::FINAL | plant_status::FAULT | plant_status::cause(7),
                 tick: next_tick,
                 t_sample_ns: now,
                 t_deadline_ns: now,
