@@ -549,3 +549,61 @@ fn killing_the_controller_under_the_bridge_zeroes_the_output_within_the_hold() {
         last.status
     );
 }
+
+#[test]
+fn bench_bridge_runs_the_baseline_and_the_bridge_and_prints_both() {
+    let _s = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = bridge_config(dir.path(), &system("br-bench"), "");
+    let o = run(&[
+        "bench",
+        "bridge",
+        "--cycles",
+        "1",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--json",
+    ]);
+    let (out, err) = text(&o);
+    // On a host that stalls for tens of milliseconds the board's watchdog may trip: the bench
+    // then says the comparison is void and exits non-zero, after printing everything.
+    assert!(
+        o.status.success() || err.contains("the comparison is void"),
+        "{err}"
+    );
+    for line in [
+        "baseline: simulated arm",
+        "hardware bridge",
+        "bridge / baseline: p50 ×",
+        "bridge loop heap allocations: 0",
+        "axis 2 RMS e: simulated",
+    ] {
+        assert!(out.contains(line), "`{line}` missing:\n{out}");
+    }
+    let summaries: Vec<serde_json::Value> = out
+        .lines()
+        .filter(|l| l.starts_with('{'))
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(summaries.len(), 2);
+    let (sim, bridge) = (&summaries[0], &summaries[1]);
+    assert!(sim["link"].is_null(), "the baseline is the simulated arm");
+    assert!(
+        bridge["link"]["received"].as_u64().unwrap() >= 6000,
+        "{}",
+        bridge["link"]
+    );
+    for s in [sim, bridge] {
+        assert_eq!(s["outcome"], "completed");
+        assert_eq!(s["ticks"], 6001);
+    }
+    // A config without a bridge is refused, naming the file.
+    let o = run(&[
+        "bench",
+        "bridge",
+        "--config",
+        config("fsmc.toml").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(text(&o).1.contains("fsmc.toml"), "{}", text(&o).1);
+}

@@ -16,4 +16,8 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../../configs/smc-two-dead-zones.toml"),
     ),
     ("configs/pd.toml", include_str!("../../configs/pd.toml")),
+    (
+        "configs/bridge.toml",
+        include_str!("../../configs/bridge.toml"),
+    ),
 ];

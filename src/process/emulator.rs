@@ -24,6 +24,11 @@ use crate::config::{self, Overrides};
 
 /// How long after sending a state the board waits for the answer before integrating the tick.
 const ANSWER_WINDOW_NS: u64 = 800_000;
+/// After a stall of the emulator's own host (a VM's, not a real board's: a board's clock does not
+/// stop), its ticker catches up tick by tick with every deadline already past. Each caught-up
+/// tick still waits this long for its answer, so the bridge's answers are seen and the board's
+/// watchdog counts only the bridge's silence, not the emulator's.
+const CATCH_UP_WAIT_NS: u64 = 300_000;
 
 /// What the emulator is asked, over the configuration's `[plant.bridge.emulator]`.
 #[derive(Debug, Clone, Default)]
@@ -174,7 +179,8 @@ pub fn run(config_path: &Path, o: &EmulatorOptions) -> anyhow::Result<()> {
             }
         }
         // The answer to this state (or a late one): applied from its arrival to the next.
-        let until = tick.deadline_ns + delay_ns + ANSWER_WINDOW_NS;
+        let until =
+            (tick.deadline_ns + delay_ns + ANSWER_WINDOW_NS).max(monotonic_ns() + CATCH_UP_WAIT_NS);
         while super::udp::wait_readable_until(&socket, until) {
             let Ok(n) = socket.recv(&mut buf) else {
                 continue;

@@ -20,6 +20,26 @@ pub enum BenchCommand {
     Offline(OfflineArgs),
     /// The process set in realtime for a long run, beside the machine's floor, against the targets.
     Realtime(RealtimeArgs),
+    /// The set on the simulated arm, then through the hardware bridge to the device emulator:
+    /// what the bridge adds to the loop's latency, and whether it tracks alike.
+    Bridge(BridgeArgs),
+}
+
+/// Arguments of `scara bench bridge`.
+#[derive(Args)]
+pub struct BridgeArgs {
+    /// Back-and-forth cycles of the path in each of the two runs (one cycle: 6 s).
+    #[arg(long, default_value_t = 5)]
+    cycles: u32,
+    /// The bridge's configuration (default: the embedded `configs/bridge.toml`).
+    #[arg(long)]
+    config: Option<std::path::PathBuf>,
+    /// The baseline's configuration (default: the embedded `configs/fsmc.toml`).
+    #[arg(long)]
+    baseline: Option<std::path::PathBuf>,
+    /// Print both summaries as JSON too, one line each (baseline first).
+    #[arg(long)]
+    json: bool,
 }
 
 /// Arguments of `scara bench realtime`.
@@ -94,6 +114,7 @@ pub fn run(cmd: &BenchCommand) -> anyhow::Result<ExitCode> {
     match cmd {
         BenchCommand::Offline(a) => offline_bench(a),
         BenchCommand::Realtime(a) => realtime_bench(a),
+        BenchCommand::Bridge(a) => bridge_bench(a),
     }
 }
 
@@ -143,6 +164,157 @@ fn realtime_bench(a: &RealtimeArgs) -> anyhow::Result<ExitCode> {
     } else {
         ExitCode::FAILURE
     })
+}
+
+/// The baseline (the simulated arm) and the bridge, one after the other with the same law,
+/// placement and length; the emulator runs on core 0 as `[plant.bridge.emulator]` says.
+fn bridge_bench(a: &BridgeArgs) -> anyhow::Result<ExitCode> {
+    use scara::process::launch::{self, LaunchOptions, LaunchSummary};
+    let load = |given: Option<&Path>, embedded: &str, tag: &str| {
+        let overrides = Overrides {
+            mode: Some(bus::Mode::Realtime),
+            system_name: Some(format!("bench-{tag}-{}", std::process::id())),
+            ..Overrides::default()
+        };
+        match given {
+            Some(p) => config::load(p, &overrides),
+            None => config::load_from(
+                Path::new(embedded),
+                Source::Embedded(EMBEDDED_FILES),
+                &overrides,
+            ),
+        }
+    };
+    let options = LaunchOptions {
+        cycles: Some(a.cycles),
+        duration_s: None,
+        monitor: launch::MonitorMode::Off,
+        record: None,
+    };
+    let run = |loaded| -> anyhow::Result<LaunchSummary> {
+        let outcome = launch::launch(loaded, &options)?;
+        let s = outcome.summary;
+        match &s.failure {
+            Some(f) => anyhow::bail!("{}: {f}", s.system),
+            None if s.outcome != "completed" => anyhow::bail!("{}: {}", s.system, s.outcome),
+            None => Ok(s),
+        }
+    };
+    let bridge_cfg = load(a.config.as_deref(), "configs/bridge.toml", "bridge")?;
+    let sim_cfg = load(a.baseline.as_deref(), "configs/fsmc.toml", "sim")?;
+    if bridge_cfg.config.plant.kind != config::PlantKind::Bridge {
+        anyhow::bail!(
+            "{}: `plant.kind` is not \"bridge\": nothing to compare",
+            bridge_cfg.path().display()
+        );
+    }
+    if sim_cfg.config.plant.kind != config::PlantKind::Sim {
+        anyhow::bail!(
+            "{}: the baseline must run the simulated arm (`plant.kind = \"sim\"`)",
+            sim_cfg.path().display()
+        );
+    }
+    let sim = run(sim_cfg)?;
+
+    let dir = tempfile::tempdir()?;
+    let emulator_cfg = dir.path().join("emulator.toml");
+    std::fs::write(&emulator_cfg, bridge_cfg.effective_toml())?;
+    let mut emulator = std::process::Command::new(std::env::current_exe()?)
+        .arg("device-emulator")
+        .arg("--config")
+        .arg(&emulator_cfg)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()?;
+    let bridged = run(bridge_cfg);
+    // SAFETY: kill(2) on the pid of our own child, which has not been reaped yet.
+    #[allow(unsafe_code)]
+    unsafe {
+        libc::kill(emulator.id() as i32, libc::SIGTERM);
+    }
+    let _ = emulator.wait();
+    let bridged = bridged?;
+
+    println!(
+        "the set on the simulated arm, then through the bridge to the device emulator: {} cycles ({} ticks) each, law {}",
+        a.cycles, sim.ticks_planned, sim.law
+    );
+    println!(
+        "  {:<34} {:>9} {:>9} {:>9} {:>9} {:>8}",
+        "sample → command sent (µs)", "p50", "p99", "p99.9", "max", "misses"
+    );
+    for (label, s) in [
+        ("baseline: simulated arm", &sim),
+        ("hardware bridge", &bridged),
+    ] {
+        let l = &s.latency_us;
+        println!(
+            "  {label:<34} {:>9.1} {:>9.1} {:>9.1} {:>9.1} {:>8}",
+            l.p50_us, l.p99_us, l.p999_us, l.max_us, s.deadline_misses
+        );
+    }
+    let (b, m) = (&bridged.latency_us, &sim.latency_us);
+    println!(
+        "  bridge / baseline: p50 ×{:.2} (+{:.1} µs), p99 ×{:.2} (+{:.1} µs)",
+        b.p50_us / m.p50_us,
+        b.p50_us - m.p50_us,
+        b.p99_us / m.p99_us,
+        b.p99_us - m.p99_us
+    );
+    if let Some(l) = &bridged.link {
+        println!(
+            "  the bridge's own share, worst one-second p99: datagram in → joint state {:.1} µs, → command datagram out {:.1} µs",
+            l.worst_state_to_publish_p99_us, l.worst_state_to_command_p99_us
+        );
+        println!(
+            "  link: {} received, {} lost, {} corrupt; longest silence {} ticks; drive {}; fault {}",
+            l.received,
+            l.lost,
+            l.corrupt,
+            l.max_consecutive_losses,
+            l.drive_state,
+            if l.fault_causes.is_empty() {
+                "none".to_owned()
+            } else {
+                l.fault_causes.join(", ")
+            }
+        );
+    }
+    let bridge_allocations = bridged
+        .processes
+        .iter()
+        .find(|p| p.name == "plant")
+        .and_then(|p| p.loop_allocations);
+    println!(
+        "  bridge loop heap allocations: {}",
+        bridge_allocations.map_or_else(|| "not counted".to_owned(), |n| n.to_string())
+    );
+    if let (Some(ms), Some(mb)) = (&sim.metrics, &bridged.metrics) {
+        for (i, (s, b)) in ms.axes.iter().zip(&mb.axes).enumerate() {
+            println!(
+                "  axis {} RMS e: simulated {:.4} mrad, bridge {:.4} mrad ({:+.2} %)",
+                i + 1,
+                s.rms_e_mrad,
+                b.rms_e_mrad,
+                (b.rms_e_mrad / s.rms_e_mrad - 1.0) * 100.0
+            );
+        }
+    }
+    if a.json {
+        println!("{}", serde_json::to_string(&sim)?);
+        println!("{}", serde_json::to_string(&bridged)?);
+    }
+    // A latched fault stops the arm mid-path: the figures above are not a comparison then.
+    for s in [&sim, &bridged] {
+        if s.commands.plant_fault {
+            eprintln!(
+                "error: {}: the plant side latched a fault during the run; the comparison is void",
+                s.system
+            );
+            return Ok(ExitCode::FAILURE);
+        }
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn offline_bench(a: &OfflineArgs) -> anyhow::Result<ExitCode> {
