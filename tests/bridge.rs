@@ -298,9 +298,12 @@ fn a_command_beyond_the_voltage_limit_is_clamped() {
         states.iter().any(|s| s.applied_u_v[0].abs() > 0.149),
         "the limit was reached"
     );
+    let faulted = states.iter().find(|s| s.status & plant_status::FAULT != 0);
     assert!(
-        states.iter().all(|s| s.status & plant_status::FAULT == 0),
-        "clamping is not a fault"
+        faulted.is_none(),
+        "clamping is not a fault: tick {:?} faulted with {:?}",
+        faulted.map(|s| s.tick),
+        faulted.map(|s| plant_status::causes(s.status).collect::<Vec<_>>())
     );
 }
 

@@ -12,8 +12,8 @@ use std::path::Path;
 use anyhow::Context;
 use bus::clock::monotonic_ns;
 use bus::messages::{
-    Command, Control, HEALTH_COUNTERS, JointState, LAYOUT_VERSION, LifeState, LinkStatus, Role,
-    control_request, plant_counters as pk, plant_status,
+    Command, Control, JointState, LAYOUT_VERSION, LifeState, LinkStatus, Role, control_request,
+    plant_status,
 };
 use bus::{PortError, Publisher, Subscriber};
 use device_link::{DecodeError, STATE_LEN, StateDatagram, control};
@@ -358,16 +358,8 @@ impl Bridge {
         if k.is_multiple_of(LINK_STATUS_TICKS) {
             self.publish_link(k, fault, drive)?;
         }
-        let g = self.gate.counters();
-        let mut counters = [0u64; HEALTH_COUNTERS];
-        counters[pk::DEADLINE_MISSES] = g.deadline_misses;
-        counters[pk::ON_TIME] = g.on_time;
-        counters[pk::REJECTED_NOT_FINITE] = g.rejected_not_finite;
-        counters[pk::REJECTED_OUT_OF_RANGE] = g.rejected_out_of_range;
-        counters[pk::REJECTED_BAD_TICK] = g.rejected_bad_tick;
-        counters[pk::HELD] = g.held;
-        counters[pk::FAULTED] = g.faulted;
-        health.tick(k, counters)
+        // The device is the clock: the bridge has no tick overruns of its own.
+        health.tick(k, super::plant::counters(&self.gate.counters(), 0))
     }
 
     fn publish_link(

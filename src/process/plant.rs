@@ -283,7 +283,9 @@ impl PlantLoop {
     }
 }
 
-fn counters(g: &GateCounters, overruns: u64) -> [u64; HEALTH_COUNTERS] {
+/// The plant side's heartbeat counters from the command gate's (the simulated plant and the
+/// bridge report the same ones).
+pub(super) fn counters(g: &GateCounters, overruns: u64) -> [u64; HEALTH_COUNTERS] {
     let mut c = [0; HEALTH_COUNTERS];
     c[pk::DEADLINE_MISSES] = g.deadline_misses;
     c[pk::ON_TIME] = g.on_time;
