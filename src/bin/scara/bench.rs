@@ -227,11 +227,7 @@ fn bridge_bench(a: &BridgeArgs) -> anyhow::Result<ExitCode> {
         .stderr(std::process::Stdio::null())
         .spawn()?;
     let bridged = run(bridge_cfg);
-    // SAFETY: kill(2) on the pid of our own child, which has not been reaped yet.
-    #[allow(unsafe_code)]
-    unsafe {
-        libc::kill(emulator.id() as i32, libc::SIGTERM);
-    }
+    launch::signal(emulator.id(), libc::SIGTERM);
     let _ = emulator.wait();
     let bridged = bridged?;
 

@@ -146,7 +146,8 @@ impl SetMember {
     }
 }
 
-fn signal(pid: u32, sig: libc::c_int) {
+/// Sends `sig` to process `pid` (one this program spawned).
+pub fn signal(pid: u32, sig: libc::c_int) {
     // SAFETY: kill(2) with a pid we spawned and a valid signal number.
     #[allow(unsafe_code)]
     unsafe {

@@ -24,6 +24,7 @@ use trajectory_planner::ScaraKinematics;
 use super::health::Peers;
 use super::planner::{self, RunLength};
 use crate::config::{LoadedConfig, PlantKind, SystemConfig};
+pub use children::signal;
 use children::{SetMember, describe};
 pub use recorder::record;
 pub use recorder::{LoopRow, Recorder};
