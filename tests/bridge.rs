@@ -16,6 +16,14 @@ use bus::messages::{JointState, LinkStatus, plant_status};
 use common::*;
 
 /// A configuration on `configs/bridge.toml` with its own system name and UDP ports, plus `extra`.
+/// For the tests whose subject is not the link-loss limit or the board's watchdog: both set far
+/// above the stalls of this VM's host. The emulator is not a real-time board — it wakes a full
+/// period late tens of times per 6 s run here, and now and then stalls for more than 10 ms — and
+/// the bridge rightly calls more than 10 silent ticks a lost link. With the shipped limits those
+/// tests failed now and then with a "link loss" fault; the burst and monitor tests keep them.
+const STALL_TOLERANT: &str =
+    "max_consecutive_losses = 200\n[plant.bridge.emulator]\nwatchdog_ticks = 200\n";
+
 fn bridge_config(dir: &Path, system: &str, extra: &str) -> PathBuf {
     static NEXT: AtomicU16 = AtomicU16::new(0);
     let base = 20_000
@@ -88,7 +96,7 @@ fn the_bridge_tracks_like_the_simulated_arm_with_the_same_controller_section() {
 
     let dir = tempfile::tempdir().unwrap();
     let system = system("br-track");
-    let cfg = bridge_config(dir.path(), &system, "");
+    let cfg = bridge_config(dir.path(), &system, STALL_TOLERANT);
     let device = emulator(&cfg, &[]);
     let live = launch(&cfg, &[]);
     stop(device);
@@ -181,12 +189,23 @@ fn run_watched(
     (json(&o), states, links)
 }
 
+/// No joint state of the run has the fault bit; if one has, the failure names its tick and cause.
+fn assert_no_fault(states: &[JointState], why: &str) {
+    if let Some(s) = states.iter().find(|s| s.status & plant_status::FAULT != 0) {
+        panic!(
+            "{why}: tick {} faulted with {:?}",
+            s.tick,
+            plant_status::causes(s.status).collect::<Vec<_>>()
+        );
+    }
+}
+
 #[test]
 fn one_percent_loss_is_counted_on_the_bus_and_the_loop_runs_on() {
     let _s = serial();
     let (summary, states, links) = run_watched(
         "br-loss",
-        "",
+        STALL_TOLERANT,
         &["--loss-percent", "1", "--seed", "3"],
         |_, _| {},
     );
@@ -195,10 +214,7 @@ fn one_percent_loss_is_counted_on_the_bus_and_the_loop_runs_on() {
     // 6 s at 1 kHz with 1 % lost: about 60 (a binomial spread of ±4σ ≈ ±31).
     assert!((29..=91).contains(&link.lost), "lost {}", link.lost);
     assert_eq!(link.corrupt, 0);
-    assert!(
-        states.iter().all(|s| s.status & plant_status::FAULT == 0),
-        "1 % loss is no fault"
-    );
+    assert_no_fault(&states, "1 % loss is no fault");
     // Each lost datagram is a tick the bus never saw.
     let gaps: u64 = states.windows(2).map(|w| w[1].tick - w[0].tick - 1).sum();
     assert!(
@@ -279,7 +295,7 @@ fn a_command_beyond_the_voltage_limit_is_clamped() {
     // The path needs up to about 0.25 V on axis 1: a limit of 0.15 V clamps it, without a fault.
     let (summary, states, links) = run_watched(
         "br-clamp",
-        "voltage_limit_v = [0.15, 0.15]\n",
+        &format!("voltage_limit_v = [0.15, 0.15]\n{STALL_TOLERANT}"),
         &[],
         |_, _| {},
     );
@@ -298,13 +314,7 @@ fn a_command_beyond_the_voltage_limit_is_clamped() {
         states.iter().any(|s| s.applied_u_v[0].abs() > 0.149),
         "the limit was reached"
     );
-    let faulted = states.iter().find(|s| s.status & plant_status::FAULT != 0);
-    assert!(
-        faulted.is_none(),
-        "clamping is not a fault: tick {:?} faulted with {:?}",
-        faulted.map(|s| s.tick),
-        faulted.map(|s| plant_status::causes(s.status).collect::<Vec<_>>())
-    );
+    assert_no_fault(&states, "clamping is not a fault");
 }
 
 #[test]
@@ -313,7 +323,7 @@ fn crossing_a_position_limit_zeroes_the_output_and_latches_the_fault() {
     // Axis 1 runs from -0.41 to -1.127 rad: a lower limit of -1.0 rad is crossed mid-move.
     let (summary, states, links) = run_watched(
         "br-poslim",
-        "position_limits_rad = [[-1.0, 2.6], [0.3, 2.8]]\n",
+        &format!("position_limits_rad = [[-1.0, 2.6], [0.3, 2.8]]\n{STALL_TOLERANT}"),
         &[],
         |_, _| {},
     );
