@@ -235,8 +235,14 @@ fn killing_and_restarting_the_monitor_leaves_the_loop_untouched() {
     let base = json(&base);
 
     let system = system("mon-kill");
+    let out = tempfile::tempdir().unwrap();
+    let watcher = bus::Bus::join(&system, "test-watch").unwrap();
+    let states = watcher
+        .subscriber::<bus::messages::JointState>(4096)
+        .unwrap();
     let launcher = scara()
         .args(["launch", "--system", &system, "--cycles", "1", "--json"])
+        .args(["--out", out.path().to_str().unwrap()])
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
@@ -245,6 +251,15 @@ fn killing_and_restarting_the_monitor_leaves_the_loop_untouched() {
         pid_of(&system, "monitor", Duration::from_secs(10)).expect("the launcher starts a monitor");
     std::thread::sleep(Duration::from_secs(2));
     kill(first, libc::SIGKILL);
+    // The tick the kill landed at: the newest the set has published.
+    let mut kill_tick = 0;
+    while let Some(s) = states.receive().unwrap() {
+        kill_tick = s.tick;
+    }
+    assert!(
+        kill_tick > 1000,
+        "the kill lands mid-run (tick {kill_tick})"
+    );
     std::thread::sleep(Duration::from_millis(500));
     // A new monitor attaches to the running set and resumes.
     let second = scara()
@@ -276,13 +291,32 @@ fn killing_and_restarting_the_monitor_leaves_the_loop_untouched() {
         killed["deadline_misses"].as_u64().unwrap()
             <= 2 * floor.max(base["deadline_misses"].as_u64().unwrap())
     );
-    let (p50, base_p50) = (
-        killed["latency_us"]["p50_us"].as_f64().unwrap(),
-        base["latency_us"]["p50_us"].as_f64().unwrap(),
+    // Latency as without the kill: the same run's ticks from the kill through the restart
+    // against the 1000 ticks before it (a baseline seconds away, not a whole run away: this VM's
+    // host load changes from minute to minute — a separate baseline run failed a CI run here).
+    let rows = csv_rows(&out.path().join("loop.csv"));
+    let p50_of = |from: u64, to: u64| {
+        let mut us: Vec<f64> = rows
+            .iter()
+            .filter(|r| r["answered"] == "1")
+            .filter(|r| (from..to).contains(&r["tick"].parse::<u64>().unwrap()))
+            .map(|r| {
+                let sent: f64 = r["t_sent_ns"].parse().unwrap();
+                let sample: f64 = r["t_sample_ns"].parse().unwrap();
+                (sent - sample) / 1e3
+            })
+            .collect();
+        assert!(us.len() > 500, "ticks {from}..{to}: {} answered", us.len());
+        us.sort_by(f64::total_cmp);
+        us[us.len() / 2]
+    };
+    let (base_p50, p50) = (
+        p50_of(kill_tick - 1000, kill_tick),
+        p50_of(kill_tick, kill_tick + 2500),
     );
     assert!(
         p50 < 1.5 * base_p50 + 10.0,
-        "latency p50 {p50} µs vs {base_p50} µs without the kill"
+        "latency p50 {p50} µs from the kill through the restart vs {base_p50} µs before it"
     );
     assert_eq!(killed["lost"]["controller_states_missed"], 0);
 }
