@@ -44,6 +44,10 @@ pub mod plant_status {
     pub const FINAL: u32 = 1 << 2;
     /// The hardware bridge's drive is not (yet) enabled: the output is zero volts.
     pub const NOT_ENABLED: u32 = 1 << 3;
+    /// The run was stopped (an operator's Ctrl-C or SIGTERM, or the launcher stopping the set):
+    /// the last sample, at zero volts. Not a fault: `FAULT` is set beside it only if one is
+    /// latched.
+    pub const STOPPED: u32 = 1 << 4;
     /// Why the fault is latched, one bit per cause from bit 8 on (`FAULT_CAUSES`).
     pub const CAUSE_SHIFT: u32 = 8;
     /// The cause bits, in order: their names.
@@ -55,6 +59,7 @@ pub mod plant_status {
         "device fault",
         "enable timeout",
         "command timeout",
+        // Bit 15 is no longer set: a stop is `STOPPED`, not a fault (kept for the layout).
         "stopped",
     ];
 
@@ -305,7 +310,7 @@ impl LifeState {
 }
 
 /// Number of role-specific counters in a health message.
-pub const HEALTH_COUNTERS: usize = 8;
+pub const HEALTH_COUNTERS: usize = 12;
 
 /// A process's heartbeat: who it is, what it got from the kernel, what it counted. Published at
 /// about 10 Hz from inside the loop, and on every change of state.
@@ -366,6 +371,10 @@ pub mod plant_counters {
     pub const FAULTED: usize = 6;
     /// Ticks that woke a full period or more late.
     pub const TICK_OVERRUNS: usize = 7;
+    /// Commands rejected: late (stamped for a tick already past).
+    pub const REJECTED_LATE: usize = 8;
+    /// Ticks at which the per-tick drain of commands was cut off at its bound (a flood).
+    pub const FLOODED_TICKS: usize = 9;
 }
 
 /// Indices into [`Health::counters`] for the controller.
@@ -400,7 +409,7 @@ mod tests {
         assert_eq!((size_of::<JointState>(), align_of::<JointState>()), (80, 8));
         assert_eq!((size_of::<Reference>(), align_of::<Reference>()), (88, 8));
         assert_eq!((size_of::<Command>(), align_of::<Command>()), (176, 8));
-        assert_eq!((size_of::<Health>(), align_of::<Health>()), (152, 8));
+        assert_eq!((size_of::<Health>(), align_of::<Health>()), (184, 8));
         assert_eq!((size_of::<Control>(), align_of::<Control>()), (24, 8));
         assert_eq!(
             (size_of::<LinkStatus>(), align_of::<LinkStatus>()),

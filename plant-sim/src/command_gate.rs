@@ -7,6 +7,12 @@
 //! latched until [`CommandGate::reset`]. A command that is not finite, exceeds the limit, or
 //! carries a tick that cannot be right is rejected, counted, and treated as missing.
 //!
+//! A command is applied only at the tick it is due: the answer to sample k − 1 at tick k, never
+//! earlier, never later. One stamped ahead of the sample it could answer (the plant has not
+//! sampled that tick yet), or a second one for a tick already answered, is a bad tick; one
+//! stamped for a tick already past is late. Each is counted once, when it arrives, and dropped:
+//! nothing is kept for a later tick.
+//!
 //! Pure: the caller says which tick it is and what arrived; no clock, no I/O.
 
 use nalgebra::Vector2;
@@ -51,8 +57,14 @@ pub struct GateCounters {
     pub rejected_not_finite: u64,
     /// Commands rejected for exceeding the limit.
     pub rejected_out_of_range: u64,
-    /// Commands rejected for a tick from the future (garbage).
+    /// Commands rejected for an impossible tick: ahead of the newest sample (the plant has not
+    /// sampled it yet), or a second command for a tick already answered.
     pub rejected_bad_tick: u64,
+    /// Commands that arrived after the tick they were due at (stamped for a past tick).
+    pub rejected_late: u64,
+    /// Ticks at which more commands were queued than the per-tick drain takes (a flood: the
+    /// rest waits for the next tick, or is overwritten in the bounded buffer unseen).
+    pub flooded_ticks: u64,
     /// Ticks the last voltage was held.
     pub held: u64,
     /// Ticks at zero volts because of the latched fault.
@@ -67,6 +79,9 @@ pub struct CommandGate {
     consecutive_misses: u32,
     fault: Option<GateFault>,
     counters: GateCounters,
+    /// The newest tick a sane command was taken for: a second one for it, whenever it comes, is
+    /// a bad tick (not late).
+    answered_tick: Option<u64>,
 }
 
 /// A command as it reached the plant: the tick of the sample it answers and its voltages.
@@ -87,6 +102,7 @@ impl CommandGate {
             consecutive_misses: 0,
             fault: None,
             counters: GateCounters::default(),
+            answered_tick: None,
         }
     }
 
@@ -120,16 +136,30 @@ impl CommandGate {
     }
 
     /// Judges a command as it arrives, before tick `tick`, whether or not it will be the one
-    /// applied: a bad one (not finite, beyond the limit, answering a sample from the future) is
-    /// counted and dropped here, so a bad command is counted even when it came too late to
-    /// matter. A sane one is returned for the pick (`apply` takes the one due). Each command is
-    /// counted once: `apply` finds nothing wrong with a command that passed here.
+    /// applied: a bad one (not finite, beyond the limit, answering a sample not taken yet, a
+    /// second one for a tick already answered) or a late one (for a tick already past) is counted
+    /// and dropped here, so it is counted even when nothing else happens at this tick. Only the
+    /// command due at `tick` (the answer to sample `tick − 1`) is returned, for `apply`. Each
+    /// command is counted once: `apply` finds nothing wrong with a command that passed here.
     pub fn screen(&mut self, tick: u64, c: ArrivedCommand) -> Option<ArrivedCommand> {
-        let due = tick.saturating_sub(1);
-        self.judge(due, &c).then_some(c)
+        let Some(due) = tick.checked_sub(1) else {
+            // Nothing is due before the first sample: any command is from the future.
+            self.counters.rejected_bad_tick += 1;
+            return None;
+        };
+        if !self.judge(due, &c) {
+            return None;
+        }
+        self.answered_tick = Some(due);
+        Some(c)
     }
 
-    /// Whether `c` is sane for tick `due`; counts a rejection if not.
+    /// Counts a tick at which the drain stopped at its bound with commands still queued.
+    pub fn count_flood(&mut self) {
+        self.counters.flooded_ticks += 1;
+    }
+
+    /// Whether `c` is the sane command due for tick `due`; counts a rejection if not.
     fn judge(&mut self, due: u64, c: &ArrivedCommand) -> bool {
         if c.u_v.iter().any(|u| !u.is_finite()) {
             self.counters.rejected_not_finite += 1;
@@ -139,17 +169,26 @@ impl CommandGate {
             self.counters.rejected_out_of_range += 1;
             return false;
         }
-        if c.tick > due {
+        if c.tick > due || self.answered_tick == Some(c.tick) {
             self.counters.rejected_bad_tick += 1;
+            return false;
+        }
+        if c.tick < due {
+            self.counters.rejected_late += 1;
             return false;
         }
         true
     }
 
-    /// The command's voltages if it answers tick `due` and is sane; counts a rejection otherwise.
-    /// An older command (late) is not a rejection: it is simply not the one due.
+    /// The command's voltages if it is the one due at tick `due + 1`. A command that passed
+    /// [`screen`](Self::screen) is; one handed over without screening is judged (and counted)
+    /// here.
     fn usable(&mut self, due: u64, c: ArrivedCommand) -> Option<Vector2<f64>> {
-        (self.judge(due, &c) && c.tick == due).then(|| Vector2::new(c.u_v[0], c.u_v[1]))
+        let screened = self.answered_tick == Some(due) && c.tick == due;
+        (screened || self.judge(due, &c)).then(|| {
+            self.answered_tick = Some(due);
+            Vector2::new(c.u_v[0], c.u_v[1])
+        })
     }
 
     /// Whether a command would be rejected outright (not finite, out of range), whatever its tick.
@@ -322,6 +361,35 @@ mod tests {
             (1, 1, 1),
             "each counted once, at arrival"
         );
+    }
+
+    #[test]
+    fn only_the_command_due_is_taken_ahead_past_and_second_ones_are_counted() {
+        let mut g = gate(10);
+        let c = |tick: u64, u: f64| ArrivedCommand { tick, u_v: [u, u] };
+        // Before tick 5 (due: the answer to sample 4).
+        assert_eq!(g.screen(5, c(1004, 9.9)), None, "far ahead");
+        assert_eq!(g.screen(5, c(u64::MAX, 9.9)), None, "the last tick there is");
+        assert_eq!(g.screen(5, c(5, 9.9)), None, "sample 5 is not taken yet");
+        assert_eq!(g.screen(5, c(2, 9.9)), None, "for a tick already past");
+        assert_eq!(g.screen(5, c(4, 1.0)), Some(c(4, 1.0)));
+        assert_eq!(g.screen(5, c(4, 9.9)), None, "a second answer to sample 4");
+        assert_eq!(g.apply(5, Some(c(4, 1.0))).1, Applied::OnTime);
+        assert_eq!(g.screen(6, c(4, 9.9)), None, "a second answer, a tick later");
+        let n = g.counters();
+        assert_eq!((n.rejected_bad_tick, n.rejected_late), (5, 1));
+        // Nothing was kept: at tick 1005 the command stamped 1004 is not there.
+        for k in 6..1005 {
+            let due = g.screen(k, c(k - 1, 1.0));
+            assert_eq!(g.apply(k, due).1, Applied::OnTime);
+        }
+        assert_eq!(g.apply(1005, None).1, Applied::Holding);
+        // Before the first sample nothing can be due.
+        let mut g = gate(10);
+        assert_eq!(g.screen(0, c(0, 1.0)), None);
+        assert_eq!(g.counters().rejected_bad_tick, 1);
+        g.count_flood();
+        assert_eq!(g.counters().flooded_ticks, 1);
     }
 
     #[test]

@@ -394,16 +394,19 @@ impl Bridge {
     }
 
     /// Answers the board's next datagrams with STOP and zero volts, so it is surely off.
-    /// A stopped run ends, as the simulated plant's does, with a last joint state: `FINAL`, and
-    /// `FAULT` with the cause "stopped", at zero volts, where the arm was last seen — so every
-    /// reader knows the run is over and the output is off.
+    /// A stopped run ends, as the simulated plant's does, with a last joint state: `FINAL` and
+    /// `STOPPED` (with `FAULT` and its causes only if a fault is latched), at zero volts, where
+    /// the arm was last seen — so every reader knows the run is over and the output is off.
     fn publish_final_stop(&mut self, next_tick: u64) -> Result<(), PortError> {
         let Some(last) = self.last_published else {
             return Ok(());
         };
         let now = monotonic_ns();
         self.states.send(JointState {
-            status: plant_status::FINAL | plant_status::FAULT | plant_status::cause(7),
+            // A stop is not a fault: the fault bits only if one is latched.
+            status: plant_status::FINAL
+                | plant_status::STOPPED
+                | (last.status & (plant_status::FAULT | 0xFF00)),
             tick: next_tick.max(last.tick + 1),
             t_sample_ns: now,
             t_deadline_ns: now,

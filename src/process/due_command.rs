@@ -5,18 +5,35 @@ use bus::messages::{Command, LAYOUT_VERSION};
 use bus::{PortError, Subscriber};
 use plant_sim::{ArrivedCommand, CommandGate};
 
-/// Drains `commands`, has `gate` screen each one as it comes (a bad command is counted then,
-/// even one too late to matter), and returns among the sane ones the one due at tick `k` (the
-/// answer to sample k − 1) if it came, else the newest, for the gate to count as late. A command
-/// of another layout version gets an impossible tick, so the gate rejects it.
+/// The plant side's command buffer (samples): the controller sends one command per tick, so this
+/// holds 16 ticks of them; a publisher faster than that overwrites the oldest, unseen.
+pub const COMMAND_BUFFER: usize = 16;
+
+/// Most commands taken off the bus per tick: a buffer's worth. What is still queued then (a
+/// flood) waits for the next tick, and the tick is counted as flooded: the loop's cost per tick
+/// stays bounded whatever a publisher sends.
+pub const MAX_COMMANDS_PER_TICK: usize = COMMAND_BUFFER;
+
+/// Drains up to [`MAX_COMMANDS_PER_TICK`] (+ 1, to see a flood) commands from `commands`, has `gate` screen each one
+/// as it comes (a bad or late command is counted then), and returns the one due at tick `k` (the
+/// answer to sample k − 1) if it came. A command of another layout version gets an impossible
+/// tick, so the gate rejects it. Nothing but the command due is kept: a command for a later
+/// tick is rejected now, never stored for then.
 pub fn due_command(
     commands: &Subscriber<Command>,
     gate: &mut CommandGate,
     k: u64,
 ) -> Result<Option<ArrivedCommand>, PortError> {
-    let due = k.checked_sub(1);
     let mut pick: Option<ArrivedCommand> = None;
-    while let Some(c) = commands.receive()? {
+    // One more than the bound: if it is there, the flood is cut off at this tick (it is
+    // screened like the others).
+    for taken in 0..=MAX_COMMANDS_PER_TICK {
+        let Some(c) = commands.receive()? else {
+            break;
+        };
+        if taken == MAX_COMMANDS_PER_TICK {
+            gate.count_flood();
+        }
         let a = ArrivedCommand {
             tick: if c.layout_version == LAYOUT_VERSION {
                 c.tick
@@ -25,11 +42,7 @@ pub fn due_command(
             },
             u_v: c.u_v,
         };
-        let Some(a) = gate.screen(k, a) else {
-            continue;
-        };
-        let pick_is_due = pick.is_some_and(|p| Some(p.tick) == due);
-        if !pick_is_due && (Some(a.tick) == due || pick.is_none_or(|p| a.tick >= p.tick)) {
+        if let Some(a) = gate.screen(k, a) {
             pick = Some(a);
         }
     }

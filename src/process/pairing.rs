@@ -6,7 +6,7 @@
 use std::collections::VecDeque;
 use std::time::Duration;
 
-use bus::messages::{Command, JointState, LAYOUT_VERSION};
+use bus::messages::{Command, JointState, LAYOUT_VERSION, plant_status};
 use bus::{Bus, PortError, Subscriber};
 use serde::Serialize;
 
@@ -47,6 +47,9 @@ pub struct StreamCounts {
     pub orphan_commands: u64,
     /// Commands older than one already seen.
     pub out_of_order_commands: u64,
+    /// Commands stamped for a tick no joint state has had yet (ahead of the plant: garbage);
+    /// dropped so that they cannot displace the real answers.
+    pub impossible_tick_commands: u64,
     /// Messages with another layout version.
     pub foreign_layout: u64,
 }
@@ -61,6 +64,47 @@ pub struct TickStreams {
     last_command_tick: Option<u64>,
     /// What was counted.
     pub counts: StreamCounts,
+    /// The plant's faults as the joint states showed them.
+    pub faults: FaultLog,
+}
+
+/// The plant side's latched faults, from the `FAULT` bit of the joint states: how often one was
+/// latched, why, and whether one still was at the newest state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct FaultLog {
+    /// Faults latched (the `FAULT` bit rising).
+    pub latched: u64,
+    /// Faults cleared by an operator's reset (the bit falling).
+    pub cleared: u64,
+    /// The tick of the first state with a fault.
+    pub first_tick: Option<u64>,
+    /// Every cause seen (`plant_status` cause bits).
+    pub cause_bits: u32,
+    /// Whether the newest state has the `FAULT` bit.
+    pub active: bool,
+}
+
+impl FaultLog {
+    /// Takes in a joint state's status bits.
+    pub fn observe(&mut self, tick: u64, status: u32) {
+        let fault = status & plant_status::FAULT != 0;
+        if fault && !self.active {
+            self.latched += 1;
+            self.first_tick.get_or_insert(tick);
+        }
+        if !fault && self.active {
+            self.cleared += 1;
+        }
+        if fault {
+            self.cause_bits |= status & !((1 << plant_status::CAUSE_SHIFT) - 1);
+        }
+        self.active = fault;
+    }
+
+    /// The names of every cause seen.
+    pub fn causes(&self) -> Vec<&'static str> {
+        plant_status::causes(self.cause_bits).collect()
+    }
 }
 
 impl TickStreams {
@@ -74,6 +118,7 @@ impl TickStreams {
             last_state: None,
             last_command_tick: None,
             counts: StreamCounts::default(),
+            faults: FaultLog::default(),
         })
     }
 
@@ -94,21 +139,7 @@ impl TickStreams {
         mut raw: impl FnMut(Drained<'_>),
         out: &mut Vec<Paired>,
     ) -> Result<(), PortError> {
-        while let Some(s) = self.states.receive()? {
-            if s.layout_version != LAYOUT_VERSION {
-                self.counts.foreign_layout += 1;
-                continue;
-            }
-            raw(Drained::State(&s));
-            if let Some(last) = self.last_state
-                && s.tick > last.tick + 1
-            {
-                self.counts.states_lost += s.tick - last.tick - 1;
-            }
-            self.counts.states_seen += 1;
-            self.last_state = Some(s);
-            self.pending_states.push_back(s);
-        }
+        self.drain_states(&mut raw)?;
         while let Some(c) = self.commands.receive()? {
             if c.layout_version != LAYOUT_VERSION {
                 self.counts.foreign_layout += 1;
@@ -116,6 +147,23 @@ impl TickStreams {
             }
             raw(Drained::Command(&c));
             self.counts.commands_seen += 1;
+            if self.last_state.is_none_or(|s| c.tick > s.tick) {
+                // Its state, published before it, may have come since the states were drained.
+                self.drain_states(&mut raw)?;
+            }
+            match self.last_state {
+                // Nothing to pair it with (a reader that attached mid-run).
+                None => {
+                    self.counts.orphan_commands += 1;
+                    continue;
+                }
+                // No state of this tick exists yet: no controller sent this.
+                Some(s) if c.tick > s.tick => {
+                    self.counts.impossible_tick_commands += 1;
+                    continue;
+                }
+                Some(_) => {}
+            }
             if self.last_command_tick.is_some_and(|t| c.tick <= t) {
                 self.counts.out_of_order_commands += 1;
                 continue;
@@ -124,6 +172,26 @@ impl TickStreams {
             self.pending_commands.push_back(c);
         }
         self.pair(out);
+        Ok(())
+    }
+
+    fn drain_states(&mut self, raw: &mut impl FnMut(Drained<'_>)) -> Result<(), PortError> {
+        while let Some(s) = self.states.receive()? {
+            if s.layout_version != LAYOUT_VERSION {
+                self.counts.foreign_layout += 1;
+                continue;
+            }
+            raw(Drained::State(&s));
+            if let Some(last) = self.last_state
+                && s.tick > last.tick.saturating_add(1)
+            {
+                self.counts.states_lost += s.tick - last.tick - 1;
+            }
+            self.counts.states_seen += 1;
+            self.faults.observe(s.tick, s.status);
+            self.last_state = Some(s);
+            self.pending_states.push_back(s);
+        }
         Ok(())
     }
 

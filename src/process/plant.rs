@@ -39,7 +39,9 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
     let arm = trajectory_planner::ScaraKinematics::new(&cfg.arm).map_err(|e| e.within("arm"))?;
     let plant = ScaraPlant::new(sim, arm.link_lengths_m(), start_q, cfg.system.tick_period_s)
         .map_err(|e| e.within("plant.sim"))?;
-    let commands = p.bus.subscriber::<Command>(16)?;
+    let commands = p
+        .bus
+        .subscriber::<Command>(super::due_command::COMMAND_BUFFER)?;
     let states = p.bus.publisher::<JointState>()?;
     let controls = p.bus.subscriber::<Control>(8)?;
     // Before going real-time: the logging thread stays SCHED_OTHER.
@@ -230,18 +232,10 @@ impl PlantLoop {
             .tick(k, counters(&self.gate.counters(), self.overruns))
     }
 
-    /// Lockstep: the command answering sample `k`, if it has arrived.
+    /// Lockstep: the command answering sample `k` (due at tick `k + 1`), if it has arrived;
+    /// every other command is judged and counted by the gate as in realtime.
     fn drain_commands(&mut self, k: u64) -> Result<Option<ArrivedCommand>, PortError> {
-        let mut found = None;
-        while let Some(c) = self.commands.receive()? {
-            if c.layout_version == LAYOUT_VERSION && c.tick == k {
-                found = Some(ArrivedCommand {
-                    tick: c.tick,
-                    u_v: c.u_v,
-                });
-            }
-        }
-        Ok(found)
+        super::due_command::due_command(&self.commands, &mut self.gate, k + 1)
     }
 
     /// Goes safe: zero volts, a last sample marked `FINAL` if the run did not end with one, and a
@@ -252,9 +246,14 @@ impl PlantLoop {
         if let Outcome::Stopped { next_tick } = outcome {
             let m = self.plant.measurement();
             let now = monotonic_ns();
+            // A stop is not a fault: `STOPPED` at zero volts, and `FAULT` only if one is latched.
+            let fault = match self.gate.fault() {
+                Some(_) => plant_status::FAULT | plant_status::cause(6),
+                None => 0,
+            };
             self.states.send(JointState {
                 layout_version: LAYOUT_VERSION,
-                status: plant_status::FINAL | plant_status::FAULT | plant_status::cause(7),
+                status: plant_status::FINAL | plant_status::STOPPED | fault,
                 tick: next_tick,
                 t_sample_ns: now,
                 t_deadline_ns: now,
@@ -276,7 +275,8 @@ impl PlantLoop {
             counters[pk::HELD],
             counters[pk::REJECTED_NOT_FINITE]
                 + counters[pk::REJECTED_OUT_OF_RANGE]
-                + counters[pk::REJECTED_BAD_TICK],
+                + counters[pk::REJECTED_BAD_TICK]
+                + counters[pk::REJECTED_LATE],
             self.gate.fault()
         );
         Ok(self.log)
@@ -295,5 +295,7 @@ pub(super) fn counters(g: &GateCounters, overruns: u64) -> [u64; HEALTH_COUNTERS
     c[pk::HELD] = g.held;
     c[pk::FAULTED] = g.faulted;
     c[pk::TICK_OVERRUNS] = overruns;
+    c[pk::REJECTED_LATE] = g.rejected_late;
+    c[pk::FLOODED_TICKS] = g.flooded_ticks;
     c
 }

@@ -40,7 +40,7 @@ mod writer;
 use std::path::PathBuf;
 
 pub use reader::{is_recording, read_recording, read_stats};
-pub use writer::McapRecorder;
+pub use writer::{McapRecorder, check_target};
 
 #[cfg(doc)]
 use crate::run_dir::RunInfo;

@@ -34,7 +34,11 @@ impl McapRecorder {
     /// Creates `path`; writes the schemas, the five channels and two metadata records:
     /// [`RUN_METADATA`] (the RunInfo, one entry per field, each value the field's JSON) and
     /// [`CONFIG_METADATA`] (the effective TOML under [`CONFIG_KEY`]).
+    ///
+    /// The target is checked first ([`check_target`]), and the header and metadata are flushed
+    /// to the file before this returns, so a file that cannot be written fails here, not later.
     pub fn create(path: &Path, info: &RunInfo, config_toml: &str) -> Result<Self, RecordingError> {
+        check_target(path)?;
         let run = run_metadata(info).map_err(|problem| RecordingError::Format {
             path: path.to_owned(),
             problem,
@@ -107,6 +111,9 @@ impl McapRecorder {
                 )
                 .map_err(mcap_error(&doing))?;
         }
+        writer
+            .flush()
+            .map_err(mcap_error("writing the header to the file"))?;
         Ok(Self {
             path: path.to_owned(),
             writer: Some(writer),
@@ -229,6 +236,66 @@ impl Drop for McapRecorder {
     fn drop(&mut self) {
         let _ = self.close();
     }
+}
+
+/// Whether a recording can be written at `path`, checked before anything starts: its directory
+/// exists, and it is a regular file or does not exist yet (a directory, a device such as
+/// `/dev/full`, a FIFO or a socket is refused), and it can be opened for writing. Creates
+/// nothing that stays: a file made for the check is removed.
+pub fn check_target(path: &Path) -> Result<(), RecordingError> {
+    use std::io::{Error, ErrorKind};
+    let refuse = |kind: ErrorKind, why: String| RecordingError::Io {
+        path: path.to_owned(),
+        source: Error::new(kind, why),
+    };
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_dir() => {
+            return Err(refuse(
+                ErrorKind::IsADirectory,
+                "is a directory: give a file name for the recording".to_owned(),
+            ));
+        }
+        Ok(m) if !m.is_file() => {
+            return Err(refuse(
+                ErrorKind::InvalidInput,
+                "is not a regular file (a device, FIFO or socket): a recording is written to a file"
+                    .to_owned(),
+            ));
+        }
+        Ok(_) => {}
+        Err(e) if e.kind() == ErrorKind::NotFound => {
+            let dir = match path.parent() {
+                Some(d) if !d.as_os_str().is_empty() => d,
+                _ => Path::new("."),
+            };
+            if !dir.is_dir() {
+                return Err(refuse(
+                    ErrorKind::NotFound,
+                    format!("its directory {} does not exist", dir.display()),
+                ));
+            }
+        }
+        Err(source) => {
+            return Err(RecordingError::Io {
+                path: path.to_owned(),
+                source,
+            });
+        }
+    }
+    let existed = path.exists();
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(path)
+        .map_err(|source| RecordingError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+    if !existed {
+        let _ = std::fs::remove_file(path);
+    }
+    Ok(())
 }
 
 fn described<M: JsonMessage>() -> (&'static str, &'static str, String) {

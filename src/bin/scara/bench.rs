@@ -143,7 +143,12 @@ fn realtime_bench(a: &RealtimeArgs) -> anyhow::Result<ExitCode> {
     }
     if let Some(f) = &s.failure {
         eprintln!("error: {f}");
-        return Ok(ExitCode::FAILURE);
+    }
+    if let Some(f) = &s.fault {
+        eprintln!("error: the plant side latched a fault: {}", f.describe());
+    }
+    if s.outcome.exit_code() != 0 {
+        return Ok(ExitCode::from(s.outcome.exit_code()));
     }
     let floor_overruns = s.floor.as_ref().map_or(0, |f| f.overruns);
     let allowed = (a.max_misses_per_floor_overrun * floor_overruns as f64).floor() as u64;
@@ -196,7 +201,10 @@ fn bridge_bench(a: &BridgeArgs) -> anyhow::Result<ExitCode> {
         let s = outcome.summary;
         match &s.failure {
             Some(f) => anyhow::bail!("{}: {f}", s.system),
-            None if s.outcome != "completed" => anyhow::bail!("{}: {}", s.system, s.outcome),
+            // A fault is reported below, after the figures: the comparison is void then.
+            None if !matches!(s.outcome, launch::Outcome::Completed | launch::Outcome::Faulted) => {
+                anyhow::bail!("{}: {}", s.system, s.outcome.name())
+            }
             None => Ok(s),
         }
     };
@@ -304,10 +312,11 @@ fn bridge_bench(a: &BridgeArgs) -> anyhow::Result<ExitCode> {
     for s in [&sim, &bridged] {
         if s.commands.plant_fault {
             eprintln!(
-                "error: {}: the plant side latched a fault during the run; the comparison is void",
-                s.system
+                "error: {}: the plant side latched a fault during the run ({}); the comparison is void",
+                s.system,
+                s.fault.as_ref().map_or_else(String::new, launch::FaultSummary::describe)
             );
-            return Ok(ExitCode::FAILURE);
+            return Ok(ExitCode::from(launch::EXIT_FAULTED));
         }
     }
     Ok(ExitCode::SUCCESS)

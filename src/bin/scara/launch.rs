@@ -91,9 +91,19 @@ pub fn launch(a: &LaunchArgs) -> anyhow::Result<ExitCode> {
             println!("wrote {}", dir.display());
         }
     }
-    if let Some(f) = &outcome.summary.failure {
+    let s = &outcome.summary;
+    if let Some(f) = &s.failure {
         eprintln!("error: {f}");
-        return Ok(ExitCode::FAILURE);
     }
-    Ok(ExitCode::SUCCESS)
+    if let Some(f) = &s.fault {
+        eprintln!("scara launch: the plant side latched a fault: {}", f.describe());
+    }
+    let code = s.outcome.exit_code();
+    if code != 0 {
+        eprintln!(
+            "scara launch: {}: exit code {code}",
+            s.outcome.name()
+        );
+    }
+    Ok(ExitCode::from(code))
 }

@@ -28,7 +28,7 @@ pub use children::signal;
 use children::{SetMember, describe};
 pub use recorder::record;
 pub use recorder::{LoopRow, Recorder};
-pub use summary::LaunchSummary;
+pub use summary::{EXIT_ERROR, EXIT_FAILED, EXIT_FAULTED, FaultSummary, LaunchSummary, Outcome};
 use summary::{CommandCounts, FloorSummary, LostCounts, ProcessSummary};
 
 /// Whether and how the launcher starts the monitor.
@@ -69,9 +69,12 @@ pub struct LaunchOutcome {
 }
 
 impl LaunchOutcome {
-    /// Whether the run went as planned (completed, or stopped by the user).
+    /// Whether the run went as planned (completed, or stopped by the user, without a fault).
     pub fn ok(&self) -> bool {
-        self.summary.failure.is_none()
+        matches!(
+            self.summary.outcome,
+            Outcome::Completed | Outcome::Stopped
+        )
     }
 }
 
@@ -80,6 +83,10 @@ const STOP_ORDER: [Role; 4] = [Role::Plant, Role::Controller, Role::Planner, Rol
 
 /// Runs the set described by `loaded` to its end.
 pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<LaunchOutcome> {
+    if let Some(path) = &options.record {
+        // Before anything starts: a recording that cannot be written refuses the launch.
+        crate::recording::check_target(path).map_err(|e| anyhow::anyhow!("--record {e}"))?;
+    }
     let cfg = loaded.config.clone();
     // While a terminal UI owns the screen, every log line goes to a file instead.
     let (log, log_path) = if options.monitor == MonitorMode::Terminal {
@@ -149,6 +156,22 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
             std::thread::sleep(Duration::from_millis(10));
         }
         if !peers.reached(Role::Monitor, LifeState::Ready) {
+            if let Some(path) = &options.record {
+                let m = &mut set[0];
+                let status = m.poll();
+                let tail = m.tail();
+                m.stop(Duration::from_secs(2));
+                anyhow::bail!(
+                    "the monitor, to record to {}, did not come up ({}){}",
+                    path.display(),
+                    status.map_or_else(|| "not ready within 5 s".to_owned(), |s| describe(&s)),
+                    if tail.is_empty() {
+                        String::new()
+                    } else {
+                        format!("; its last words: {}", tail.join(" | "))
+                    }
+                );
+            }
             tracing::warn!("launcher: the monitor is not up; the set runs without it");
         }
     }
@@ -164,8 +187,9 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
         )
     });
 
-    let failure = supervise(
+    let mut failure = supervise(
         &cfg,
+        options.record.as_deref(),
         &stop,
         &mut set,
         &mut peers,
@@ -185,6 +209,14 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
             }
             m.stop(Duration::from_secs(2));
         }
+    }
+    if let Some(path) = &options.record
+        && failure.is_none()
+        && let Some(m) = set.iter().find(|m| m.role == Role::Monitor)
+        && let Some(status) = m.exit.filter(|s| !s.success())
+    {
+        // It failed while finishing the recording.
+        failure = Some(monitor_failure(m, &status, path));
     }
     if let Some(path) = &log_path {
         eprintln!("logs of this run: {}", path.display());
@@ -322,8 +354,10 @@ fn spawn_set(
 }
 
 /// Watches the set until the run ends; returns the failure, if any, naming the process.
+#[allow(clippy::too_many_arguments)]
 fn supervise(
     cfg: &SystemConfig,
+    record: Option<&Path>,
     stop: &StopFlag,
     set: &mut [SetMember],
     peers: &mut Peers,
@@ -361,15 +395,22 @@ fn supervise(
         let plant_done = peers.reached(Role::Plant, LifeState::Finished);
         for m in set.iter_mut() {
             if m.role == Role::Monitor {
-                // A reader: its death never touches the loop. Said once.
+                // A reader: its death never touches the loop. Said once — unless it was
+                // recording: the recording asked for is lost, and the run fails.
                 if m.exit.is_none()
                     && let Some(status) = m.poll()
-                    && !plant_done
                 {
-                    tracing::warn!(
-                        "launcher: the monitor {}; the set runs on",
-                        describe(&status)
-                    );
+                    if let Some(path) = record
+                        && !status.success()
+                    {
+                        return Some(monitor_failure(m, &status, path));
+                    }
+                    if !plant_done {
+                        tracing::warn!(
+                            "launcher: the monitor {}; the set runs on",
+                            describe(&status)
+                        );
+                    }
                 }
                 continue;
             }
@@ -452,6 +493,43 @@ fn supervise(
     }
 }
 
+/// The failure of a monitor that was recording to `path`.
+fn monitor_failure(m: &SetMember, status: &std::process::ExitStatus, path: &Path) -> String {
+    let tail = m.tail();
+    let mut msg = format!(
+        "monitor (pid {}) {} while recording to {}",
+        m.pid(),
+        describe(status),
+        path.display()
+    );
+    if !tail.is_empty() {
+        msg.push_str(&format!("; its last words: {}", tail.join(" | ")));
+    }
+    msg
+}
+
+/// The plant side's latched fault, from its joint states (and its heartbeat's count of faulted
+/// ticks, should the states have been lost to the recorder).
+fn fault_summary(recorder: &Recorder, faulted_ticks: u64) -> Option<FaultSummary> {
+    let log = recorder.faults();
+    if log.latched > 0 {
+        return Some(FaultSummary {
+            causes: log.causes().into_iter().map(str::to_owned).collect(),
+            first_tick: log.first_tick,
+            latched: log.latched,
+            cleared: log.cleared,
+            latched_at_end: log.active,
+        });
+    }
+    (faulted_ticks > 0).then(|| FaultSummary {
+        causes: vec!["command timeout".to_owned()],
+        first_tick: None,
+        latched: 1,
+        cleared: 0,
+        latched_at_end: true,
+    })
+}
+
 #[allow(clippy::too_many_arguments)]
 fn summarise(
     cfg: &SystemConfig,
@@ -523,16 +601,10 @@ fn summarise(
             }
         })
         .collect();
-    let outcome = if failure.is_some() {
-        "failed"
-    } else if user_stop {
-        "stopped"
-    } else {
-        "completed"
-    };
+    let fault = fault_summary(recorder, plant[pk::FAULTED]);
     LaunchSummary {
         metrics,
-        outcome: outcome.to_owned(),
+        outcome: Outcome::of(failure.is_some(), fault.is_some(), user_stop),
         failure,
         system: cfg.system.name.clone(),
         mode: cfg.runtime.mode.name().to_owned(),
@@ -547,17 +619,17 @@ fn summarise(
             rejected_not_finite: plant[pk::REJECTED_NOT_FINITE],
             rejected_out_of_range: plant[pk::REJECTED_OUT_OF_RANGE],
             rejected_bad_tick: plant[pk::REJECTED_BAD_TICK],
+            rejected_late: plant[pk::REJECTED_LATE],
+            flooded_ticks: plant[pk::FLOODED_TICKS],
             faulted_ticks: plant[pk::FAULTED],
-            plant_fault: plant[pk::FAULTED] > 0
-                || recorder
-                    .last_state()
-                    .is_some_and(|s| s.status & bus::messages::plant_status::FAULT != 0),
+            plant_fault: fault.is_some(),
         },
         lost: LostCounts {
             controller_states_missed: ctl[cc::STATES_MISSED],
             reference_held_ticks: ctl[cc::REFERENCE_HELD],
             unanswered_states: recorder.counts().unanswered_states,
             out_of_order_commands: recorder.counts().out_of_order_commands,
+            impossible_tick_commands: recorder.counts().impossible_tick_commands,
             recorder_states_lost: recorder.counts().states_lost,
             recorder_orphan_commands: recorder.counts().orphan_commands,
         },
@@ -572,6 +644,7 @@ fn summarise(
             core: f.realtime.core,
             policy: f.realtime.policy_name(),
         }),
+        fault,
         link,
         processes,
         allocation_counting: bus::alloc_counter::is_counting(),

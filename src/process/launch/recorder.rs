@@ -7,7 +7,7 @@ use std::time::Duration;
 use bus::messages::{Command, JointState};
 use bus::{Bus, PortError};
 
-use crate::process::pairing::{Paired, StreamCounts, TickStreams};
+use crate::process::pairing::{FaultLog, Paired, StreamCounts, TickStreams};
 use monitor::TickRecord;
 use nalgebra::Vector2;
 use trajectory_planner::ScaraKinematics;
@@ -100,6 +100,11 @@ impl Recorder {
     /// What the streams counted.
     pub fn counts(&self) -> StreamCounts {
         self.streams.counts
+    }
+
+    /// The plant side's faults as its joint states showed them.
+    pub fn faults(&self) -> FaultLog {
+        self.streams.faults
     }
 
     fn store(&mut self, paired: &mut Vec<Paired>) {

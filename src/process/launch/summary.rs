@@ -8,16 +8,113 @@ use std::fmt::Write;
 use monitor::{Percentiles, RunMetrics};
 use serde::Serialize;
 
+/// How a run ended. Each outcome has its own exit code of `scara launch` (and `scara bench`):
+/// a script can tell a clean run from one in which the arm faulted or a process failed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Outcome {
+    /// Every tick of the run, no fault: exit 0.
+    Completed,
+    /// Stopped by the operator (Ctrl-C, SIGTERM) before its end, no fault: exit 0.
+    Stopped,
+    /// The plant side (simulated plant or hardware bridge) latched a fault during the run —
+    /// even one an operator reset afterwards: exit [`EXIT_FAULTED`].
+    Faulted,
+    /// A process died, hung or did not come up, the launcher lost the bus, or the monitor
+    /// failed while recording: exit [`EXIT_FAILED`]. A fault latched too is reported beside it.
+    Failed,
+}
+
+/// Exit code of a command refused before anything ran: bad input (a file, a key, a flag's
+/// value, an unwritable `--record` target), or a set of that name already running. (Arguments
+/// that do not parse exit with 2, as clap does.)
+pub const EXIT_ERROR: u8 = 1;
+/// Exit code of a run in which the plant side latched a fault ([`Outcome::Faulted`]).
+pub const EXIT_FAULTED: u8 = 3;
+/// Exit code of a run in which a process failed ([`Outcome::Failed`]).
+pub const EXIT_FAILED: u8 = 4;
+
+impl Outcome {
+    /// The name in the summary and in `--json`'s `outcome`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Completed => "completed",
+            Outcome::Stopped => "stopped",
+            Outcome::Faulted => "faulted",
+            Outcome::Failed => "failed",
+        }
+    }
+
+    /// The process exit code for this outcome.
+    pub fn exit_code(self) -> u8 {
+        match self {
+            Outcome::Completed | Outcome::Stopped => 0,
+            Outcome::Faulted => EXIT_FAULTED,
+            Outcome::Failed => EXIT_FAILED,
+        }
+    }
+
+    /// The outcome of a run: a failure first, then a fault, then an operator's stop.
+    pub fn of(failed: bool, faulted: bool, stopped: bool) -> Self {
+        match (failed, faulted, stopped) {
+            (true, _, _) => Outcome::Failed,
+            (false, true, _) => Outcome::Faulted,
+            (false, false, true) => Outcome::Stopped,
+            (false, false, false) => Outcome::Completed,
+        }
+    }
+}
+
+/// A fault the plant side latched during the run, as its joint states showed it.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize)]
+pub struct FaultSummary {
+    /// Every cause seen (`command timeout`, `position limit`, `link loss`, ...).
+    pub causes: Vec<String>,
+    /// The tick of the first faulted joint state.
+    pub first_tick: Option<u64>,
+    /// How many times a fault was latched.
+    pub latched: u64,
+    /// How many times an operator's reset cleared it.
+    pub cleared: u64,
+    /// Whether a fault was still latched at the end of the run.
+    pub latched_at_end: bool,
+}
+
+impl FaultSummary {
+    /// "command timeout at tick 1008, latched to the end" / "..., cleared by an operator's reset".
+    pub fn describe(&self) -> String {
+        let mut o = if self.causes.is_empty() {
+            "cause unknown".to_owned()
+        } else {
+            self.causes.join(", ")
+        };
+        if let Some(t) = self.first_tick {
+            let _ = write!(o, " at tick {t}");
+        }
+        if self.latched > 1 {
+            let _ = write!(o, " ({} times)", self.latched);
+        }
+        o.push_str(if self.latched_at_end {
+            ", latched to the end"
+        } else {
+            ", cleared by an operator's reset"
+        });
+        o
+    }
+}
+
 /// The summary of one launch.
 #[derive(Debug, Clone, Serialize)]
 pub struct LaunchSummary {
     /// Tracking and chattering metrics of the recorded trace (absent if nothing was recorded).
     #[serde(flatten)]
     pub metrics: Option<RunMetrics>,
-    /// `completed`, `stopped` (by the user) or `failed`.
-    pub outcome: String,
+    /// How the run ended: `completed`, `stopped` (by the operator), `faulted` or `failed`.
+    pub outcome: Outcome,
     /// What failed, naming the process.
     pub failure: Option<String>,
+    /// The fault the plant side latched, if one was (absent: none).
+    pub fault: Option<FaultSummary>,
     /// The system name.
     pub system: String,
     /// `realtime` or `lockstep`.
@@ -65,8 +162,12 @@ pub struct CommandCounts {
     pub rejected_not_finite: u64,
     /// Rejected: beyond the limit.
     pub rejected_out_of_range: u64,
-    /// Rejected: impossible tick.
+    /// Rejected: impossible tick (ahead of the newest sample, or a second one for a tick).
     pub rejected_bad_tick: u64,
+    /// Rejected: late (for a tick already past).
+    pub rejected_late: u64,
+    /// Ticks at which the plant's per-tick drain of commands was cut off (a flood).
+    pub flooded_ticks: u64,
     /// Ticks at zero volts under a latched fault.
     pub faulted_ticks: u64,
     /// Whether the plant latched a fault.
@@ -84,6 +185,8 @@ pub struct LostCounts {
     pub unanswered_states: u64,
     /// Commands that arrived older than one already seen.
     pub out_of_order_commands: u64,
+    /// Commands stamped for a tick no joint state had yet (dropped by the recorder).
+    pub impossible_tick_commands: u64,
     /// Joint states the recorder could not drain in time (overwritten in its buffer).
     pub recorder_states_lost: u64,
     /// Commands whose joint state the recorder never saw.
@@ -154,8 +257,16 @@ impl LaunchSummary {
         let _ = writeln!(
             o,
             "scara launch: system {}, {}, law {}, {} of {} ticks, {}",
-            self.system, self.mode, self.law, self.ticks, self.ticks_planned, self.outcome
+            self.system,
+            self.mode,
+            self.law,
+            self.ticks,
+            self.ticks_planned,
+            self.outcome.name()
         );
+        if let Some(f) = &self.fault {
+            let _ = writeln!(o, "  PLANT FAULT: {}", f.describe());
+        }
         if let Some(f) = &self.failure {
             let _ = writeln!(o, "  FAILURE: {f}");
         }
@@ -185,22 +296,29 @@ impl LaunchSummary {
         let c = &self.commands;
         let _ = writeln!(
             o,
-            "  deadline misses {} (command not at the plant by its tick); held {}; rejected {} (not finite {}, out of range {}, bad tick {}); plant fault {}",
+            "  deadline misses {} (command not at the plant by its tick); held {}; rejected {} (not finite {}, out of range {}, bad tick {}, late {}); flooded ticks {}; plant fault {}",
             self.deadline_misses,
             c.held,
-            c.rejected_not_finite + c.rejected_out_of_range + c.rejected_bad_tick,
+            c.rejected_not_finite + c.rejected_out_of_range + c.rejected_bad_tick + c.rejected_late,
             c.rejected_not_finite,
             c.rejected_out_of_range,
             c.rejected_bad_tick,
-            if c.plant_fault { "LATCHED" } else { "none" }
+            c.rejected_late,
+            c.flooded_ticks,
+            match &self.fault {
+                Some(f) if f.latched_at_end => "LATCHED",
+                Some(_) => "cleared",
+                None => "none",
+            }
         );
         let l = &self.lost;
         let _ = writeln!(
             o,
-            "  lost: controller missed {} states, {} unanswered, {} out of order; {} ticks on a held reference; recorder lost {} states, {} orphan commands",
+            "  lost: controller missed {} states, {} unanswered, {} out of order, {} for impossible ticks; {} ticks on a held reference; recorder lost {} states, {} orphan commands",
             l.controller_states_missed,
             l.unanswered_states,
             l.out_of_order_commands,
+            l.impossible_tick_commands,
             l.reference_held_ticks,
             l.recorder_states_lost,
             l.recorder_orphan_commands

@@ -98,6 +98,10 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
     } else {
         Display::Terminal
     };
+    if let Some(path) = &o.record {
+        // Before anything: a recording that cannot be written is refused, naming the file.
+        crate::recording::check_target(path).map_err(|e| anyhow::anyhow!("--record {e}"))?;
+    }
     let log_path = init_logging(display, o.system.as_deref())?;
     let stop = StopFlag::install().context("installing the SIGINT/SIGTERM handler")?;
     // Subscribe first, then look for the configuration: nothing the set sends meanwhile is lost.
@@ -156,7 +160,8 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
     let mut plant = PlantView::default();
     let mut recording_error: Option<String> = None;
 
-    while !stop.is_raised() && quit_reason.is_none() {
+    // A recording that fails to write ends the monitor with an error: it was asked to record.
+    while !stop.is_raised() && quit_reason.is_none() && recording_error.is_none() {
         streams.wait(Duration::from_millis(10))?;
         // Everything that arrived: recorded as it came, paired into ticks for the live core.
         streams.drain(
@@ -333,6 +338,10 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
             print!("{}", headless::final_text(&live, cfg.controller.law.name()))
         }
     }
+    if let Some(e) = recording_error {
+        health.set_state(LifeState::Finished)?;
+        anyhow::bail!("the recording failed: {e}");
+    }
     if let Some(mut r) = recorder {
         // Gaps in the recording: states lost to the monitor's buffer; ticks with no command in
         // it (never answered, or lost before the monitor drained them).
@@ -346,9 +355,6 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
             stats.of(Channel::Reference).messages,
             stats.of(Channel::Health).messages
         );
-    }
-    if let Some(e) = recording_error {
-        tracing::error!("monitor: the recording is incomplete: {e}");
     }
     if let Some(path) = log_path {
         eprintln!("monitor log: {}", path.display());
