@@ -234,10 +234,9 @@ fn a_loss_burst_longer_than_the_limit_faults_and_zeroes_the_output() {
         &["--loss-burst-at", "1500", "--loss-burst-ticks", "30"],
         |_, _| {},
     );
-    assert_eq!(
-        summary["outcome"], "completed",
-        "the set runs on, safe: {summary}"
-    );
+    // The set runs on, safe, to the end of the run; the run says it faulted (issue 9, item 4).
+    assert_eq!(summary["outcome"], "faulted", "{summary}");
+    assert_eq!(summary["fault"]["causes"], serde_json::json!(["link loss"]));
     let gap = states
         .windows(2)
         .find(|w| w[1].tick - w[0].tick > 20)
@@ -269,7 +268,9 @@ fn corrupted_datagrams_are_rejected_and_counted() {
     let _s = serial();
     let (summary, states, links) = run_watched(
         "br-crc",
-        "",
+        // Its subject is the corruption count, and its outcome must be `completed`: the link-loss
+        // limit and the board's watchdog far above this VM's stalls, as the other such tests.
+        STALL_TOLERANT,
         &["--corrupt-percent", "2", "--seed", "5"],
         |_, _| {},
     );
@@ -327,7 +328,12 @@ fn crossing_a_position_limit_zeroes_the_output_and_latches_the_fault() {
         &[],
         |_, _| {},
     );
-    assert_eq!(summary["outcome"], "completed", "the set runs on, safe");
+    // The set runs on, safe, to the end of the run; the run says it faulted (issue 9, item 4).
+    assert_eq!(summary["outcome"], "faulted", "{summary}");
+    assert_eq!(
+        summary["fault"]["causes"],
+        serde_json::json!(["position limit"])
+    );
     let tripped = states
         .iter()
         .find(|s| s.status & plant_status::FAULT != 0)
@@ -403,7 +409,10 @@ fn a_latched_fault_holds_until_scara_reset_and_then_the_drive_comes_back() {
         "scara reset reports the plant running again: {}",
         text(&o).0
     );
-    assert_eq!(summary["outcome"], "completed");
+    // A run that faulted says so, even when the operator's reset brought the drive back.
+    assert_eq!(summary["outcome"], "faulted", "{summary}");
+    assert_eq!(summary["fault"]["latched_at_end"], false, "{summary}");
+    assert_eq!(summary["fault"]["cleared"], 1, "{summary}");
     let faulted: Vec<_> = states
         .iter()
         .filter(|s| s.status & plant_status::FAULT != 0)
@@ -454,7 +463,10 @@ fn the_monitor_shows_and_logs_a_bridge_fault_and_the_link_counts() {
         .spawn()
         .unwrap();
     assert!(pid_of(&system, "monitor", Duration::from_secs(10)).is_some());
-    launch(&cfg, &[]);
+    // The burst faults the run: the launch exits with the faulted code (3).
+    let o = run(&["launch", cfg.to_str().unwrap(), "--json", "--no-monitor"]);
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o).1);
+    assert_eq!(json(&o)["outcome"], "faulted");
     let o = monitor.wait_with_output().unwrap();
     stop(device);
     let (out, err) = text(&o);
@@ -556,8 +568,10 @@ fn killing_the_controller_under_the_bridge_zeroes_the_output_within_the_hold() {
     }
     let last = after.last().unwrap();
     assert_eq!(last.applied_u_v, [0.0, 0.0]);
+    // Safe: faulted (the hold ran out) or stopped by the launcher first, at zero volts either
+    // way (a stop is no longer a fault: issue 9, item 17).
     assert_ne!(
-        last.status & plant_status::FAULT,
+        last.status & (plant_status::FAULT | plant_status::STOPPED),
         0,
         "ends safe: {:#x}",
         last.status
@@ -587,10 +601,8 @@ fn bench_bridge_runs_the_baseline_and_the_bridge_and_prints_both() {
     let (out, err) = text(&o);
     // On a host that stalls for tens of milliseconds the board's watchdog may trip: the bench
     // then says the comparison is void and exits non-zero, after printing everything.
-    assert!(
-        o.status.success() || err.contains("the comparison is void"),
-        "{err}"
-    );
+    let void = err.contains("the comparison is void");
+    assert!(o.status.success() || void, "{err}");
     for line in [
         "baseline: simulated arm",
         "hardware bridge",
@@ -614,7 +626,10 @@ fn bench_bridge_runs_the_baseline_and_the_bridge_and_prints_both() {
         bridge["link"]
     );
     for s in [sim, bridge] {
-        assert_eq!(s["outcome"], "completed");
+        // A run whose board's watchdog tripped is `faulted` (and the comparison void).
+        if !void {
+            assert_eq!(s["outcome"], "completed");
+        }
         assert_eq!(s["ticks"], 6001);
     }
     // A config without a bridge is refused, naming the file.

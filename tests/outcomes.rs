@@ -67,8 +67,8 @@ fn sigstop_of_the_controller_faults_the_run_and_exits_with_the_faulted_code() {
     let launch = spawn_launch(&[
         "--system",
         &system,
-        "--cycles",
-        "1",
+        "--duration",
+        "2.5",
         "--json",
         "--no-monitor",
     ]);
@@ -95,12 +95,12 @@ fn sigstop_of_the_controller_faults_the_run_and_exits_with_the_faulted_code() {
         "{summary}"
     );
     assert_eq!(summary["fault"]["latched_at_end"], true, "{summary}");
-    // The run went on to its end at zero volts.
-    assert_eq!(summary["ticks_planned"], 3001);
+    // The run went on to its end (tick 2500) at zero volts.
     while let Some(s) = states.receive().unwrap() {
         seen.push(s);
     }
     let last = seen.last().unwrap();
+    assert_eq!(last.tick, 2500);
     assert_ne!(last.status & plant_status::FINAL, 0);
     assert_ne!(last.status & plant_status::FAULT, 0, "latched to the end");
     assert_eq!(last.applied_u_v, [0.0, 0.0]);
@@ -133,7 +133,9 @@ fn a_stopped_run_reports_no_fault_and_ends_without_the_fault_bit() {
         "a stop is not a fault: {out}"
     );
     let deadline = Instant::now() + Duration::from_secs(2);
-    while seen.last().is_none_or(|s| s.status & plant_status::FINAL == 0)
+    while seen
+        .last()
+        .is_none_or(|s| s.status & plant_status::FINAL == 0)
         && Instant::now() < deadline
     {
         while let Some(s) = states.receive().unwrap() {
@@ -157,13 +159,7 @@ fn an_unwritable_record_target_refuses_the_launch_and_the_monitor_before_anythin
     for target in [missing.to_str().unwrap(), &here, "/dev/full"] {
         let system = system("rec-bad");
         let o = run(&[
-            "launch",
-            "--system",
-            &system,
-            "--mode",
-            "lockstep",
-            "--record",
-            target,
+            "launch", "--system", &system, "--mode", "lockstep", "--record", target,
         ]);
         let (out, err) = text(&o);
         assert_eq!(o.status.code(), Some(EXIT_ERROR), "{target}: {out}{err}");
@@ -194,43 +190,36 @@ fn an_unwritable_record_target_refuses_the_launch_and_the_monitor_before_anythin
 }
 
 #[test]
-fn a_recording_that_fails_mid_run_fails_the_launch_naming_the_file() {
+fn a_recording_monitor_that_dies_mid_run_fails_the_launch_naming_the_file() {
     let _s = serial();
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("run.mcap");
-    let system = system("rec-fsize");
-    // A file-size limit of 64 KiB (inherited by the monitor): the recording's first chunks fit,
-    // the rest of the run does not — a full disk, on a small scale.
-    let mut launch = scara();
-    launch
-        .args(["launch", "--system", &system, "--mode", "lockstep"])
-        .args(["--cycles", "2", "--json"])
-        .args(["--record", file.to_str().unwrap()])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    // SAFETY: setrlimit(2) between fork and exec, async-signal-safe.
-    #[allow(unsafe_code)]
-    unsafe {
-        use std::os::unix::process::CommandExt;
-        launch.pre_exec(|| {
-            let limit = libc::rlimit {
-                rlim_cur: 64 * 1024,
-                rlim_max: 64 * 1024,
-            };
-            if libc::setrlimit(libc::RLIMIT_FSIZE, &limit) != 0 {
-                return Err(std::io::Error::last_os_error());
-            }
-            Ok(())
-        });
-    }
-    let o = launch.output().unwrap();
+    let system = system("rec-kill");
+    let watcher = Bus::join(&system, "test-watch").unwrap();
+    let states = watcher.subscriber::<JointState>(4096).unwrap();
+    let launch = spawn_launch(&[
+        "--system",
+        &system,
+        "--cycles",
+        "1",
+        "--json",
+        "--record",
+        file.to_str().unwrap(),
+    ]);
+    let mut seen = Vec::new();
+    wait_for_tick(&states, 500, &mut seen);
+    let pid = pid_of(&system, "monitor", Duration::from_secs(1)).expect("monitor pid");
+    kill(pid, libc::SIGKILL);
+    let o = launch.wait_with_output().unwrap();
     let (out, err) = text(&o);
     assert_eq!(o.status.code(), Some(EXIT_FAILED), "{out}{err}");
     let summary: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
     assert_eq!(summary["outcome"], "failed");
     let failure = summary["failure"].as_str().unwrap();
     assert!(
-        failure.starts_with("monitor") && failure.contains(file.to_str().unwrap()),
+        failure.starts_with("monitor")
+            && failure.contains("SIGKILL")
+            && failure.contains(file.to_str().unwrap()),
         "names the monitor and the file: {failure}"
     );
 }
@@ -371,7 +360,11 @@ fn commands_far_ahead_at_the_last_tick_past_or_twice_are_counted_and_never_appli
         junk.far_ahead + junk.max_tick + junk.duplicate,
         "{junk:?} {c:?}"
     );
-    assert_eq!(c[plant_counters::REJECTED_LATE], junk.past, "{junk:?} {c:?}");
+    assert_eq!(
+        c[plant_counters::REJECTED_LATE],
+        junk.past,
+        "{junk:?} {c:?}"
+    );
     assert_eq!(c[plant_counters::ON_TIME], 3000);
     assert_eq!(c[plant_counters::DEADLINE_MISSES], 0);
     // The recorder paired every state with its answer, whatever else came.
@@ -393,4 +386,41 @@ fn commands_far_ahead_at_the_last_tick_past_or_twice_are_counted_and_never_appli
         recorder.records.iter().all(|r| r.u_v == [0.01, -0.01]),
         "the trace holds the answers the plant applied"
     );
+}
+
+#[test]
+fn a_flood_of_commands_is_cut_off_at_the_per_tick_bound_and_counted() {
+    use scara::process::due_command::{MAX_COMMANDS_PER_TICK, due_command};
+    let system = system("flood");
+    let me = Bus::join(&system, "test").unwrap();
+    let commands = me.publisher::<Command>().unwrap();
+    // A buffer larger than the plant's, so that more is queued than one tick takes.
+    let queue = me.subscriber::<Command>(64).unwrap();
+    let mut gate = plant_sim::CommandGate::new(plant_sim::CommandGateConfig {
+        hold_ticks: 5,
+        limit_v: 10.0,
+    });
+    let k = 100;
+    let command = |tick: u64, u: f64| Command {
+        layout_version: LAYOUT_VERSION,
+        tick,
+        u_v: [u, u],
+        ..Command::default()
+    };
+    commands.send(command(k - 1, 0.5)).unwrap();
+    let flood = 30;
+    for _ in 0..flood {
+        commands.send(command(k - 1, f64::NAN)).unwrap();
+    }
+    // One tick takes the bound and one more (to see the flood): the due command among them.
+    let due = due_command(&queue, &mut gate, k).unwrap();
+    assert_eq!(due.map(|c| c.u_v), Some([0.5, 0.5]));
+    let c = gate.counters();
+    assert_eq!(c.rejected_not_finite, MAX_COMMANDS_PER_TICK as u64);
+    assert_eq!(c.flooded_ticks, 1, "the cut is counted");
+    // The rest waits for the next tick, where each is counted too.
+    assert_eq!(due_command(&queue, &mut gate, k + 1).unwrap(), None);
+    let c = gate.counters();
+    assert_eq!(c.rejected_not_finite, flood);
+    assert_eq!(c.flooded_ticks, 1);
 }

@@ -122,10 +122,12 @@ fn killing_the_controller_zeroes_the_plant_within_the_hold_and_names_the_control
         }
     }
     let final_status: u32 = after.last().unwrap()["status"].parse().unwrap();
+    // Faulted (the hold ran out), or stopped by the launcher before it did: zero volts either
+    // way, checked above (a stop is no longer a fault: issue 9, item 17).
     assert_ne!(
-        final_status & plant_status::FAULT,
+        final_status & (plant_status::FAULT | plant_status::STOPPED),
         0,
-        "the plant ends safe, faulted"
+        "the plant ends safe, faulted or stopped: {final_status:#x}"
     );
     relaunch_cleanly(&system);
 }

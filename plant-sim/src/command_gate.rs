@@ -369,13 +369,21 @@ mod tests {
         let c = |tick: u64, u: f64| ArrivedCommand { tick, u_v: [u, u] };
         // Before tick 5 (due: the answer to sample 4).
         assert_eq!(g.screen(5, c(1004, 9.9)), None, "far ahead");
-        assert_eq!(g.screen(5, c(u64::MAX, 9.9)), None, "the last tick there is");
+        assert_eq!(
+            g.screen(5, c(u64::MAX, 9.9)),
+            None,
+            "the last tick there is"
+        );
         assert_eq!(g.screen(5, c(5, 9.9)), None, "sample 5 is not taken yet");
         assert_eq!(g.screen(5, c(2, 9.9)), None, "for a tick already past");
         assert_eq!(g.screen(5, c(4, 1.0)), Some(c(4, 1.0)));
         assert_eq!(g.screen(5, c(4, 9.9)), None, "a second answer to sample 4");
         assert_eq!(g.apply(5, Some(c(4, 1.0))).1, Applied::OnTime);
-        assert_eq!(g.screen(6, c(4, 9.9)), None, "a second answer, a tick later");
+        assert_eq!(
+            g.screen(6, c(4, 9.9)),
+            None,
+            "a second answer, a tick later"
+        );
         let n = g.counters();
         assert_eq!((n.rejected_bad_tick, n.rejected_late), (5, 1));
         // Nothing was kept: at tick 1005 the command stamped 1004 is not there.

@@ -202,7 +202,11 @@ fn bridge_bench(a: &BridgeArgs) -> anyhow::Result<ExitCode> {
         match &s.failure {
             Some(f) => anyhow::bail!("{}: {f}", s.system),
             // A fault is reported below, after the figures: the comparison is void then.
-            None if !matches!(s.outcome, launch::Outcome::Completed | launch::Outcome::Faulted) => {
+            None if !matches!(
+                s.outcome,
+                launch::Outcome::Completed | launch::Outcome::Faulted
+            ) =>
+            {
                 anyhow::bail!("{}: {}", s.system, s.outcome.name())
             }
             None => Ok(s),
@@ -314,7 +318,9 @@ fn bridge_bench(a: &BridgeArgs) -> anyhow::Result<ExitCode> {
             eprintln!(
                 "error: {}: the plant side latched a fault during the run ({}); the comparison is void",
                 s.system,
-                s.fault.as_ref().map_or_else(String::new, launch::FaultSummary::describe)
+                s.fault
+                    .as_ref()
+                    .map_or_else(String::new, launch::FaultSummary::describe)
             );
             return Ok(ExitCode::from(launch::EXIT_FAULTED));
         }

@@ -96,14 +96,14 @@ pub fn launch(a: &LaunchArgs) -> anyhow::Result<ExitCode> {
         eprintln!("error: {f}");
     }
     if let Some(f) = &s.fault {
-        eprintln!("scara launch: the plant side latched a fault: {}", f.describe());
+        eprintln!(
+            "scara launch: the plant side latched a fault: {}",
+            f.describe()
+        );
     }
     let code = s.outcome.exit_code();
     if code != 0 {
-        eprintln!(
-            "scara launch: {}: exit code {code}",
-            s.outcome.name()
-        );
+        eprintln!("scara launch: {}: exit code {code}", s.outcome.name());
     }
     Ok(ExitCode::from(code))
 }

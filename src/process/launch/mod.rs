@@ -28,8 +28,8 @@ pub use children::signal;
 use children::{SetMember, describe};
 pub use recorder::record;
 pub use recorder::{LoopRow, Recorder};
-pub use summary::{EXIT_ERROR, EXIT_FAILED, EXIT_FAULTED, FaultSummary, LaunchSummary, Outcome};
 use summary::{CommandCounts, FloorSummary, LostCounts, ProcessSummary};
+pub use summary::{EXIT_ERROR, EXIT_FAILED, EXIT_FAULTED, FaultSummary, LaunchSummary, Outcome};
 
 /// Whether and how the launcher starts the monitor.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -71,10 +71,7 @@ pub struct LaunchOutcome {
 impl LaunchOutcome {
     /// Whether the run went as planned (completed, or stopped by the user, without a fault).
     pub fn ok(&self) -> bool {
-        matches!(
-            self.summary.outcome,
-            Outcome::Completed | Outcome::Stopped
-        )
+        matches!(self.summary.outcome, Outcome::Completed | Outcome::Stopped)
     }
 }
 
