@@ -340,7 +340,7 @@ mod tests {
         assert_eq!(back.region, [3, 255]);
         let h = Health {
             core: -1,
-            counters: [1, 2, 3, 4, 5, 6, 7, u64::MAX],
+            counters: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, u64::MAX],
             ..Health::default()
         };
         assert_eq!(round_trip(&h), h);
