@@ -46,6 +46,17 @@ impl InvalidKey {
 /// Result of one validation rule.
 pub type Rule = Result<(), InvalidKey>;
 
+/// A number as a rule shows it: plainly in the everyday range, else in exponent form
+/// (`1e300`, not three hundred zeros).
+pub fn show(value: f64) -> String {
+    let magnitude = value.abs();
+    if magnitude == 0.0 || !value.is_finite() || (1e-4..1e9).contains(&magnitude) {
+        format!("{value}")
+    } else {
+        format!("{value:e}")
+    }
+}
+
 /// `value` must be a finite number.
 pub fn finite(key: &str, value: f64) -> Rule {
     if value.is_finite() {
@@ -53,7 +64,7 @@ pub fn finite(key: &str, value: f64) -> Rule {
     } else {
         Err(InvalidKey::new(
             key,
-            format!("must be a finite number (got {value})"),
+            format!("must be a finite number (got {})", show(value)),
         ))
     }
 }
@@ -66,7 +77,7 @@ pub fn positive(key: &str, value: f64) -> Rule {
     } else {
         Err(InvalidKey::new(
             key,
-            format!("must be positive (got {value})"),
+            format!("must be positive (got {})", show(value)),
         ))
     }
 }
@@ -79,7 +90,7 @@ pub fn non_negative(key: &str, value: f64) -> Rule {
     } else {
         Err(InvalidKey::new(
             key,
-            format!("must not be negative (got {value})"),
+            format!("must not be negative (got {})", show(value)),
         ))
     }
 }
@@ -92,9 +103,43 @@ pub fn in_range(key: &str, value: f64, lo: f64, hi: f64) -> Rule {
     } else {
         Err(InvalidKey::new(
             key,
-            format!("must lie in [{lo}, {hi}] (got {value})"),
+            format!(
+                "must lie in [{}, {}] (got {})",
+                show(lo),
+                show(hi),
+                show(value)
+            ),
         ))
     }
+}
+
+/// `value` must be positive and at most `hi`: the interval `(0, hi]`.
+pub fn positive_at_most(key: &str, value: f64, hi: f64) -> Rule {
+    finite(key, value)?;
+    if value > 0.0 && value <= hi {
+        Ok(())
+    } else {
+        Err(InvalidKey::new(
+            key,
+            format!("must lie in (0, {}] (got {})", show(hi), show(value)),
+        ))
+    }
+}
+
+/// Every element of a per-axis array must lie in `[lo, hi]`; the key names the element.
+pub fn each_in_range<const N: usize>(key: &str, values: &[f64; N], lo: f64, hi: f64) -> Rule {
+    for (i, v) in values.iter().enumerate() {
+        in_range(&format!("{key}[{i}]"), *v, lo, hi)?;
+    }
+    Ok(())
+}
+
+/// Every element of a per-axis array must lie in `(0, hi]`; the key names the element.
+pub fn each_positive_at_most<const N: usize>(key: &str, values: &[f64; N], hi: f64) -> Rule {
+    for (i, v) in values.iter().enumerate() {
+        positive_at_most(&format!("{key}[{i}]"), *v, hi)?;
+    }
+    Ok(())
 }
 
 /// An integer count must lie in `[lo, hi]`.
@@ -144,5 +189,28 @@ mod tests {
         assert!(count_in_range("n", 0u32, 1, 10).is_err());
         let e = each("gain", &[1.0, -1.0], positive).unwrap_err();
         assert_eq!(e.key, "gain[1]");
+        assert!(positive_at_most("k", 1.0, 1.0).is_ok());
+        assert!(positive_at_most("k", 0.0, 1.0).is_err());
+        let e = positive_at_most("k", 1e300, 100.0).unwrap_err();
+        assert_eq!(e.rule, "must lie in (0, 100] (got 1e300)");
+        assert_eq!(
+            each_in_range("q", &[0.0, 3.0], 0.0, 2.0).unwrap_err().key,
+            "q[1]"
+        );
+        assert_eq!(
+            each_positive_at_most("m", &[0.0, 1.0], 2.0)
+                .unwrap_err()
+                .key,
+            "m[0]"
+        );
+    }
+
+    #[test]
+    fn values_are_shown_compactly() {
+        assert_eq!(show(0.5), "0.5");
+        assert_eq!(show(-4.0), "-4");
+        assert_eq!(show(1e300), "1e300");
+        assert_eq!(show(-2.5e-9), "-2.5e-9");
+        assert_eq!(show(f64::NAN), "NaN");
     }
 }

@@ -3,7 +3,9 @@
 //! Every key is required unless its doc names a default. Every error names its key relative to
 //! `[controller]` (`axis1.sliding.c_per_s`); the loader adds the `controller.` prefix and the file.
 
-use config_rules::{InvalidKey, Rule, each, finite, non_negative, positive};
+use config_rules::{
+    InvalidKey, Rule, each_in_range, each_positive_at_most, in_range, positive_at_most, show,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::fuzzy::RuleBaseConfig;
@@ -45,6 +47,21 @@ impl std::fmt::Display for Law {
     }
 }
 
+/// Largest voltage any key accepts (V): far above a servo drive's ±10 V command input, below
+/// anything an amplifier of a two-axis SCARA arm delivers.
+pub const MAX_VOLTAGE_V: f64 = 100.0;
+/// Largest gain of the linear parts of the laws (α, β, γ, M2, PD, axis-2 proportional): 10⁴ V per
+/// rad (or rad/s, rad/s²); 1 mrad of error would already ask for 10 V.
+pub const MAX_GAIN: f64 = 1e4;
+/// Largest identified inertia (kg·m²): a 5 m, 100 kg link is 830 kg·m²; a SCARA is far below.
+pub const MAX_INERTIA_KG_M2: f64 = 100.0;
+/// Largest identified damping (kg·m²/s) and torque constant (N·m/V).
+pub const MAX_DAMPING_OR_TORQUE_GAIN: f64 = 1000.0;
+
+fn default_enforce() -> bool {
+    true
+}
+
 /// `[controller]`: the whole controller section.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -68,6 +85,11 @@ pub struct ControllerConfig {
     /// `[controller.fuzzy_rule_base]`: Table 1, Fig. 9, Eqs. 12-13; shared by both axes. The
     /// fuzzy-SMC feeds it exactly 2 inputs, `s_f` then `ṡ_f`; validated under every law.
     pub fuzzy_rule_base: RuleBaseConfig,
+    /// Whether a sliding law refuses gains that violate the existence conditions (Eqs. 5-9,
+    /// [`crate::existence`]). Default `true`; `false` is the explicit opt-out for experiments:
+    /// the gains run, and every violated condition is logged as a warning.
+    #[serde(default = "default_enforce")]
+    pub enforce_existence_conditions: bool,
 }
 
 /// `[controller.identified]`: the identified linear model `J θ̈ + B θ̇ + F = k u` (Eq. 1), per axis.
@@ -203,8 +225,12 @@ impl ControllerConfig {
 
     /// Checks every rule of the section; the error names the key relative to `[controller]`.
     pub fn validate(&self) -> Result<(), InvalidKey> {
-        positive("u_limit_v", self.u_limit_v)?;
-        positive("hold_deceleration_rad_s2", self.hold_deceleration_rad_s2)?;
+        positive_at_most("u_limit_v", self.u_limit_v, MAX_VOLTAGE_V)?;
+        positive_at_most(
+            "hold_deceleration_rad_s2",
+            self.hold_deceleration_rad_s2,
+            1000.0,
+        )?;
         self.identified
             .validate()
             .map_err(|e| e.within("identified"))?;
@@ -213,6 +239,10 @@ impl ControllerConfig {
             .map_err(|e| e.within("hierarchy"))?;
         self.axis1.validate().map_err(|e| e.within("axis1"))?;
         self.axis2.validate().map_err(|e| e.within("axis2"))?;
+        for (name, axis) in [("axis1", &self.axis1), ("axis2", &self.axis2)] {
+            axis.validate_against_clamp(self.u_limit_v)
+                .map_err(|e| e.within(name))?;
+        }
         self.fuzzy_rule_base
             .validate()
             .map_err(|e| e.within("fuzzy_rule_base"))?;
@@ -230,20 +260,30 @@ impl ControllerConfig {
 impl IdentifiedModel {
     /// Checks the model; keys relative to `[controller.identified]`.
     pub fn validate(&self) -> Rule {
-        each("inertia_kg_m2", &self.inertia_kg_m2, positive)?;
-        each("damping_kg_m2_s", &self.damping_kg_m2_s, positive)?;
-        each("gain_nm_per_v", &self.gain_nm_per_v, positive)
+        each_positive_at_most("inertia_kg_m2", &self.inertia_kg_m2, MAX_INERTIA_KG_M2)?;
+        each_positive_at_most(
+            "damping_kg_m2_s",
+            &self.damping_kg_m2_s,
+            MAX_DAMPING_OR_TORQUE_GAIN,
+        )?;
+        each_positive_at_most(
+            "gain_nm_per_v",
+            &self.gain_nm_per_v,
+            MAX_DAMPING_OR_TORQUE_GAIN,
+        )
     }
 }
 
 impl HierarchyConfig {
     /// Checks the hierarchy; keys relative to `[controller.hierarchy]`.
     pub fn validate(&self) -> Rule {
-        non_negative(
+        in_range(
             "axis2_proportional_gain_v_per_rad",
             self.axis2_proportional_gain_v_per_rad,
+            0.0,
+            MAX_GAIN,
         )?;
-        positive("axis1_sliding_entry_s", self.axis1_sliding_entry_s)
+        positive_at_most("axis1_sliding_entry_s", self.axis1_sliding_entry_s, 100.0)
     }
 }
 
@@ -257,17 +297,53 @@ impl AxisConfig {
         self.fuzzy.validate().map_err(|e| e.within("fuzzy"))?;
         self.pd.validate().map_err(|e| e.within("pd"))
     }
+
+    /// The switching gains in volts against the output clamp `u_limit_v`: a gain beyond it
+    /// never acts (the output saturates first). Keys relative to `[controller.axisN]`.
+    pub fn validate_against_clamp(&self, u_limit_v: f64) -> Rule {
+        for (key, value) in [
+            ("sliding.m1_v", self.sliding.m1_v),
+            ("fuzzy.k3_v", self.fuzzy.k3_v),
+        ] {
+            if value > u_limit_v {
+                return Err(InvalidKey::new(
+                    key,
+                    format!(
+                        "must not exceed the output clamp u_limit_v = {} V (got {})",
+                        show(u_limit_v),
+                        show(value)
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
 }
 
 impl SlidingConfig {
     /// Checks the switching line and gains; keys relative to `[controller.axisN.sliding]`.
     pub fn validate(&self) -> Rule {
-        positive("c_per_s", self.c_per_s)?;
-        each("alpha_v_per_rad", &self.alpha_v_per_rad, finite)?;
-        each("beta_v_s_per_rad", &self.beta_v_s_per_rad, finite)?;
-        each("gamma_v_s2_per_rad", &self.gamma_v_s2_per_rad, finite)?;
-        non_negative("m1_v", self.m1_v)?;
-        non_negative("m2_v_per_rad", self.m2_v_per_rad)
+        positive_at_most("c_per_s", self.c_per_s, MAX_GAIN)?;
+        each_in_range(
+            "alpha_v_per_rad",
+            &self.alpha_v_per_rad,
+            -MAX_GAIN,
+            MAX_GAIN,
+        )?;
+        each_in_range(
+            "beta_v_s_per_rad",
+            &self.beta_v_s_per_rad,
+            -MAX_GAIN,
+            MAX_GAIN,
+        )?;
+        each_in_range(
+            "gamma_v_s2_per_rad",
+            &self.gamma_v_s2_per_rad,
+            -MAX_GAIN,
+            MAX_GAIN,
+        )?;
+        in_range("m1_v", self.m1_v, 0.0, MAX_VOLTAGE_V)?;
+        in_range("m2_v_per_rad", self.m2_v_per_rad, 0.0, MAX_GAIN)
     }
 }
 
@@ -275,8 +351,8 @@ impl DeadZonesConfig {
     /// Checks the zones against the M1 outside them (`m1_v`); keys relative to
     /// `[controller.axisN.dead_zones]`.
     pub fn validate(&self, m1_v: f64) -> Rule {
-        positive("eps1", self.eps1)?;
-        positive("eps2", self.eps2)?;
+        positive_at_most("eps1", self.eps1, 10.0)?;
+        positive_at_most("eps2", self.eps2, 10.0)?;
         if self.eps2 >= self.eps1 {
             return Err(InvalidKey::new(
                 "eps2",
@@ -286,8 +362,8 @@ impl DeadZonesConfig {
                 ),
             ));
         }
-        non_negative("m1_eps1_v", self.m1_eps1_v)?;
-        non_negative("m1_eps2_v", self.m1_eps2_v)?;
+        in_range("m1_eps1_v", self.m1_eps1_v, 0.0, MAX_VOLTAGE_V)?;
+        in_range("m1_eps2_v", self.m1_eps2_v, 0.0, MAX_VOLTAGE_V)?;
         if self.m1_eps1_v > m1_v {
             return Err(InvalidKey::new(
                 "m1_eps1_v",
@@ -313,11 +389,11 @@ impl DeadZonesConfig {
 impl FuzzyScalingConfig {
     /// Checks the scaling factors; keys relative to `[controller.axisN.fuzzy]`.
     pub fn validate(&self) -> Rule {
-        positive("k1", self.k1)?;
-        positive("k2", self.k2)?;
-        positive("k3_v", self.k3_v)?;
+        positive_at_most("k1", self.k1, 1e6)?;
+        positive_at_most("k2", self.k2, 1e6)?;
+        positive_at_most("k3_v", self.k3_v, MAX_VOLTAGE_V)?;
         if let Some(zone_d) = self.zone_d {
-            positive("zone_d", zone_d)?;
+            positive_at_most("zone_d", zone_d, 10.0)?;
         }
         Ok(())
     }
@@ -326,8 +402,8 @@ impl FuzzyScalingConfig {
 impl PdConfig {
     /// Checks the gains; keys relative to `[controller.axisN.pd]`.
     pub fn validate(&self) -> Rule {
-        non_negative("kp_v_per_rad", self.kp_v_per_rad)?;
-        non_negative("kd_v_s_per_rad", self.kd_v_s_per_rad)
+        in_range("kp_v_per_rad", self.kp_v_per_rad, 0.0, MAX_GAIN)?;
+        in_range("kd_v_s_per_rad", self.kd_v_s_per_rad, 0.0, MAX_GAIN)
     }
 }
 
@@ -451,6 +527,30 @@ mod tests {
                     }]);
                 },
                 "fuzzy_rule_base.inputs",
+            ),
+        ];
+        for (break_it, key) in cases {
+            let mut cfg = paper_config(Law::Fsmc);
+            break_it(&mut cfg);
+            assert_eq!(key_of(&cfg), key);
+        }
+    }
+
+    #[test]
+    fn absurd_finite_values_are_out_of_range() {
+        type BreakIt = fn(&mut ControllerConfig);
+        let cases: [(BreakIt, &str); 6] = [
+            (|c| c.u_limit_v = 1e300, "u_limit_v"),
+            (|c| c.axis1.fuzzy.k3_v = 1e300, "axis1.fuzzy.k3_v"),
+            (|c| c.axis2.fuzzy.k3_v = 12.0, "axis2.fuzzy.k3_v"),
+            (|c| c.axis1.sliding.m1_v = 11.0, "axis1.sliding.m1_v"),
+            (
+                |c| c.axis2.sliding.beta_v_s_per_rad[1] = 1e300,
+                "axis2.sliding.beta_v_s_per_rad[1]",
+            ),
+            (
+                |c| c.identified.inertia_kg_m2[0] = 1e300,
+                "identified.inertia_kg_m2[0]",
             ),
         ];
         for (break_it, key) in cases {

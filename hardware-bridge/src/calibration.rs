@@ -8,7 +8,7 @@
 //! The inverse (angle → nearest count, rad/s → nearest count/s) is for the device emulator; it
 //! saturates at the `i32` range of the protocol's fields.
 
-use config_rules::{InvalidKey, Rule, count_in_range, positive};
+use config_rules::{InvalidKey, Rule, count_in_range};
 use serde::{Deserialize, Serialize};
 
 /// One axis's calibration (a table `[plant.bridge.axisN]`).
@@ -29,7 +29,7 @@ impl AxisCalibration {
     /// Checks every value; keys are relative to the axis table (`direction`).
     pub fn validate(&self) -> Rule {
         count_in_range("counts_per_rev", self.counts_per_rev, 1, u32::MAX)?;
-        positive("gear_ratio", self.gear_ratio)?;
+        config_rules::positive_at_most("gear_ratio", self.gear_ratio, 10_000.0)?;
         let counts_per_joint_rev = f64::from(self.counts_per_rev) * self.gear_ratio;
         if !counts_per_joint_rev.is_finite() {
             return Err(InvalidKey::new(

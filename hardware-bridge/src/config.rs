@@ -3,7 +3,9 @@
 
 use std::net::SocketAddr;
 
-use config_rules::{InvalidKey, Rule, count_in_range, each, finite, in_range, positive};
+use config_rules::{
+    InvalidKey, Rule, count_in_range, each_positive_at_most, in_range, positive_at_most,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::calibration::{AxisCalibration, Calibration};
@@ -17,6 +19,21 @@ pub const MAX_CONSECUTIVE_LOSSES: u32 = 1000;
 
 /// Largest accepted `emulator.delay_us`: 1 s, so the emulator's deadline arithmetic stays sane.
 pub const MAX_EMULATOR_DELAY_US: u64 = 1_000_000;
+
+/// Largest accepted `late_after_us`: 1 s.
+pub const MAX_LATE_AFTER_US: u64 = 1_000_000;
+
+/// Largest voltage limit (V).
+pub const MAX_VOLTAGE_V: f64 = 100.0;
+
+/// Largest velocity limit and encoder mismatch (rad/s): 100 rad/s is about 950 rpm at the joint.
+pub const MAX_VELOCITY_RAD_S: f64 = 100.0;
+
+/// Position limits lie within one turn either way (rad): a SCARA joint does not wind up.
+pub const MAX_POSITION_RAD: f64 = std::f64::consts::TAU;
+
+/// Largest `encoder_mismatch_ticks` and `enable_timeout_ticks`: 60 s at 1 kHz.
+pub const MAX_TICKS: u32 = 60_000;
 
 /// Largest accepted `emulator.core`: a Linux CPU set holds CPUs 0..=1023.
 pub const MAX_CORE: usize = 1023;
@@ -114,12 +131,12 @@ impl BridgeConfig {
                 ),
             ));
         }
-        if self.late_after_us <= DEVICE_PERIOD_US {
+        if self.late_after_us <= DEVICE_PERIOD_US || self.late_after_us > MAX_LATE_AFTER_US {
             return Err(InvalidKey::new(
                 "late_after_us",
                 format!(
                     "must be more than the device period of {DEVICE_PERIOD_US} µs, or every \
-                     datagram would count as missing (got {})",
+                     datagram would count as missing, and at most {MAX_LATE_AFTER_US} µs (got {})",
                     self.late_after_us
                 ),
             ));
@@ -130,11 +147,21 @@ impl BridgeConfig {
             0,
             MAX_CONSECUTIVE_LOSSES,
         )?;
-        each("voltage_limit_v", &self.voltage_limit_v, positive)?;
+        each_positive_at_most("voltage_limit_v", &self.voltage_limit_v, MAX_VOLTAGE_V)?;
         for (i, [min, max]) in self.position_limits_rad.iter().enumerate() {
             let key = format!("position_limits_rad[{i}]");
-            finite(&format!("{key}[0]"), *min)?;
-            finite(&format!("{key}[1]"), *max)?;
+            in_range(
+                &format!("{key}[0]"),
+                *min,
+                -MAX_POSITION_RAD,
+                MAX_POSITION_RAD,
+            )?;
+            in_range(
+                &format!("{key}[1]"),
+                *max,
+                -MAX_POSITION_RAD,
+                MAX_POSITION_RAD,
+            )?;
             if min >= max {
                 return Err(InvalidKey::new(
                     key,
@@ -142,19 +169,27 @@ impl BridgeConfig {
                 ));
             }
         }
-        each("velocity_limit_rad_s", &self.velocity_limit_rad_s, positive)?;
-        positive("encoder_mismatch_rad_s", self.encoder_mismatch_rad_s)?;
+        each_positive_at_most(
+            "velocity_limit_rad_s",
+            &self.velocity_limit_rad_s,
+            MAX_VELOCITY_RAD_S,
+        )?;
+        positive_at_most(
+            "encoder_mismatch_rad_s",
+            self.encoder_mismatch_rad_s,
+            MAX_VELOCITY_RAD_S,
+        )?;
         count_in_range(
             "encoder_mismatch_ticks",
             self.encoder_mismatch_ticks,
             1,
-            u32::MAX,
+            MAX_TICKS,
         )?;
         count_in_range(
             "enable_timeout_ticks",
             self.enable_timeout_ticks,
             1,
-            u32::MAX,
+            MAX_TICKS,
         )?;
         self.axis1.validate().map_err(|e| e.within("axis1"))?;
         self.axis2.validate().map_err(|e| e.within("axis2"))?;

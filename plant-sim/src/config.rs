@@ -1,6 +1,9 @@
 //! `[plant.sim]` and `[plant.sim.non_ideal]`: the simulated arm's configuration and its rules.
 
-use config_rules::{InvalidKey, Rule, count_in_range, each, non_negative, positive};
+use config_rules::{
+    InvalidKey, Rule, count_in_range, each_in_range, each_positive_at_most, in_range,
+    positive_at_most,
+};
 use serde::{Deserialize, Serialize};
 
 /// Largest accepted `non_ideal.extra_delay_ticks`: the delay line is a fixed array of this many
@@ -9,6 +12,29 @@ pub const MAX_EXTRA_DELAY_TICKS: u32 = 100;
 
 /// Largest accepted `substeps`: bounds the per-tick cost of [`crate::ScaraPlant::advance`].
 pub const MAX_SUBSTEPS: u32 = 1000;
+
+/// Largest link mass (kg): a SCARA link is a few kg to a few tens of kg.
+pub const MAX_MASS_KG: f64 = 1000.0;
+/// Largest payload at the tip (kg): industrial SCARA arms carry up to about 50 kg.
+pub const MAX_PAYLOAD_KG: f64 = 100.0;
+/// Largest rotor inertia reflected to the joint (kg·m²).
+pub const MAX_ROTOR_INERTIA_KG_M2: f64 = 100.0;
+/// Largest viscous damping (kg·m²/s).
+pub const MAX_DAMPING: f64 = 1000.0;
+/// Largest torque constant, torque per volt at the joint (N·m/V).
+pub const MAX_TORQUE_GAIN_NM_PER_V: f64 = 1000.0;
+/// Largest Coulomb friction torque (N·m).
+pub const MAX_COULOMB_NM: f64 = 1000.0;
+/// Largest input saturation (V).
+pub const MAX_VOLTAGE_V: f64 = 100.0;
+/// Smallest and largest encoder resolution when quantised (counts per joint revolution).
+pub const MIN_ENCODER_COUNTS: u32 = 64;
+/// See [`MIN_ENCODER_COUNTS`].
+pub const MAX_ENCODER_COUNTS: u32 = 1 << 30;
+/// Largest standard deviation of the angle noise (rad): 0.1 rad is 5.7°, already no sensor.
+pub const MAX_NOISE_Q_RAD: f64 = 0.1;
+/// Largest standard deviation of the velocity noise (rad/s).
+pub const MAX_NOISE_QD_RAD_S: f64 = 10.0;
 
 /// `[plant.sim]`: the nonlinear two-link arm in the horizontal plane (`design/model.md`, "Plant").
 ///
@@ -67,20 +93,29 @@ pub struct NonIdealConfig {
 impl SimConfig {
     /// Checks every value; keys are relative to `[plant.sim]` (`non_ideal.actuator_lag_s`).
     pub fn validate(&self) -> Result<(), InvalidKey> {
-        each("link_masses_kg", &self.link_masses_kg, positive)?;
-        positive("inertia_scale", self.inertia_scale)?;
-        each(
+        each_positive_at_most("link_masses_kg", &self.link_masses_kg, MAX_MASS_KG)?;
+        positive_at_most("inertia_scale", self.inertia_scale, 10.0)?;
+        each_in_range(
             "rotor_inertia_kg_m2",
             &self.rotor_inertia_kg_m2,
-            non_negative,
+            0.0,
+            MAX_ROTOR_INERTIA_KG_M2,
         )?;
-        each("damping_kg_m2_s", &self.damping_kg_m2_s, non_negative)?;
-        each("gain_nm_per_v", &self.gain_nm_per_v, positive)?;
-        each("coulomb_nm", &self.coulomb_nm, non_negative)?;
-        positive("coulomb_smoothing_rad_s", self.coulomb_smoothing_rad_s)?;
-        positive("u_max_v", self.u_max_v)?;
+        each_in_range("damping_kg_m2_s", &self.damping_kg_m2_s, 0.0, MAX_DAMPING)?;
+        each_positive_at_most(
+            "gain_nm_per_v",
+            &self.gain_nm_per_v,
+            MAX_TORQUE_GAIN_NM_PER_V,
+        )?;
+        each_in_range("coulomb_nm", &self.coulomb_nm, 0.0, MAX_COULOMB_NM)?;
+        positive_at_most(
+            "coulomb_smoothing_rad_s",
+            self.coulomb_smoothing_rad_s,
+            10.0,
+        )?;
+        positive_at_most("u_max_v", self.u_max_v, MAX_VOLTAGE_V)?;
         count_in_range("substeps", self.substeps, 1, MAX_SUBSTEPS)?;
-        non_negative("payload_kg", self.payload_kg)?;
+        in_range("payload_kg", self.payload_kg, 0.0, MAX_PAYLOAD_KG)?;
         self.non_ideal.validate().map_err(|e| e.within("non_ideal"))
     }
 }
@@ -89,9 +124,24 @@ impl NonIdealConfig {
     /// Checks every value; keys are relative to `[plant.sim.non_ideal]`.
     pub fn validate(&self) -> Rule {
         // Any count is a valid grid; 0 means off.
-        non_negative("actuator_lag_s", self.actuator_lag_s)?;
-        non_negative("noise_q_rad", self.noise_q_rad)?;
-        non_negative("noise_qd_rad_s", self.noise_qd_rad_s)?;
+        let counts = self.encoder_counts_per_rev;
+        if counts != 0 && !(MIN_ENCODER_COUNTS..=MAX_ENCODER_COUNTS).contains(&counts) {
+            return Err(InvalidKey::new(
+                "encoder_counts_per_rev",
+                format!(
+                    "must be 0 (exact angles) or lie in [{MIN_ENCODER_COUNTS}, \
+                     {MAX_ENCODER_COUNTS}] (got {counts})"
+                ),
+            ));
+        }
+        in_range("actuator_lag_s", self.actuator_lag_s, 0.0, 1.0)?;
+        in_range("noise_q_rad", self.noise_q_rad, 0.0, MAX_NOISE_Q_RAD)?;
+        in_range(
+            "noise_qd_rad_s",
+            self.noise_qd_rad_s,
+            0.0,
+            MAX_NOISE_QD_RAD_S,
+        )?;
         count_in_range(
             "extra_delay_ticks",
             self.extra_delay_ticks,
@@ -230,6 +280,15 @@ mod tests {
         assert_eq!(rejected_key(|c| c.substeps = 0), "substeps");
         assert_eq!(rejected_key(|c| c.substeps = MAX_SUBSTEPS + 1), "substeps");
         assert_eq!(rejected_key(|c| c.payload_kg = -4.0), "payload_kg");
+        assert_eq!(rejected_key(|c| c.payload_kg = 1e300), "payload_kg");
+        assert_eq!(
+            rejected_key(|c| c.non_ideal.noise_q_rad = 1e300),
+            "non_ideal.noise_q_rad"
+        );
+        assert_eq!(
+            rejected_key(|c| c.non_ideal.encoder_counts_per_rev = 1),
+            "non_ideal.encoder_counts_per_rev"
+        );
         assert_eq!(
             rejected_key(|c| c.non_ideal.actuator_lag_s = -0.001),
             "non_ideal.actuator_lag_s"

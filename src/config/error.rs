@@ -6,13 +6,15 @@ use std::path::PathBuf;
 /// key and the rule broken.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
-    /// The file cannot be read.
-    #[error("{file}: cannot read: {source}")]
+    /// The file cannot be read, or is not a file to read (a directory, a FIFO, a device, too
+    /// large).
+    #[error("{file}: {reason}")]
     Io {
         /// The file.
         file: PathBuf,
-        /// Why.
-        source: std::io::Error,
+        /// Why, in plain words, the OS's reason included once (`cannot read: No such file or
+        /// directory (os error 2)`).
+        reason: String,
     },
     /// The file is not valid TOML.
     #[error("{file}:{line}:{column}: not valid TOML: {message}")]

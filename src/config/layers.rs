@@ -20,41 +20,134 @@ pub enum Source {
     Embedded(&'static [(&'static str, &'static str)]),
 }
 
+/// Largest configuration file read (bytes): far above any real one (the shipped
+/// `paper-common.toml` is under 10 KiB), small enough that a wrong path costs nothing.
+pub const MAX_FILE_BYTES: u64 = 1 << 20;
+
 impl Source {
     fn read(&self, path: &Path) -> Result<String, ConfigError> {
         match self {
-            Source::Disk => std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
-                file: path.to_owned(),
-                source,
-            }),
+            Source::Disk => read_regular_file(path),
             Source::Embedded(files) => files
                 .iter()
                 .find(|(name, _)| Path::new(name) == normalise(path))
                 .map(|(_, text)| (*text).to_owned())
                 .ok_or_else(|| ConfigError::Io {
                     file: path.to_owned(),
-                    source: std::io::Error::new(
-                        std::io::ErrorKind::NotFound,
-                        "not among the embedded configuration files",
-                    ),
+                    reason: "cannot read: not among the embedded configuration files".into(),
                 }),
+        }
+    }
+
+    /// What identifies a file for the `extends` cycle check: on disk the path the OS resolves it
+    /// to (symbolic links and `..` followed), embedded the path with `.` and `..` folded.
+    fn identity(&self, path: &Path) -> PathBuf {
+        match self {
+            Source::Disk => std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned()),
+            Source::Embedded(_) => normalise(path),
         }
     }
 }
 
-/// `a/./b/../c` → `a/c`, without touching the file system (embedded paths have none).
+/// Reads a configuration from disk: a regular file (a FIFO would block, a device never end) of
+/// at most [`MAX_FILE_BYTES`]. The file is opened non-blocking, so that a FIFO cannot block the
+/// open; the checks are made on the opened file.
+fn read_regular_file(path: &Path) -> Result<String, ConfigError> {
+    use std::io::Read;
+    use std::os::unix::fs::OpenOptionsExt;
+    let io = |e: std::io::Error| ConfigError::Io {
+        file: path.to_owned(),
+        reason: format!("cannot read: {e}"),
+    };
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK)
+        .open(path)
+        .map_err(io)?;
+    let meta = file.metadata().map_err(io)?;
+    if !meta.is_file() {
+        return Err(ConfigError::Io {
+            file: path.to_owned(),
+            reason: format!(
+                "is not a regular file ({}): a configuration is read only from a regular file",
+                file_kind(&meta.file_type())
+            ),
+        });
+    }
+    let too_big = || ConfigError::Io {
+        file: path.to_owned(),
+        reason: format!("is larger than the {MAX_FILE_BYTES} bytes a configuration file may have"),
+    };
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(too_big());
+    }
+    let mut bytes = Vec::new();
+    file.take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(too_big());
+    }
+    String::from_utf8(bytes).map_err(|e| ConfigError::Io {
+        file: path.to_owned(),
+        reason: format!(
+            "is not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        ),
+    })
+}
+
+fn file_kind(t: &std::fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    if t.is_dir() {
+        "a directory"
+    } else if t.is_fifo() {
+        "a FIFO"
+    } else if t.is_char_device() {
+        "a character device"
+    } else if t.is_block_device() {
+        "a block device"
+    } else if t.is_socket() {
+        "a socket"
+    } else {
+        "not a file"
+    }
+}
+
+/// `a/./b/../c` → `a/c`, without touching the file system: for the embedded files only, which
+/// have no file system (and so no symbolic links). A `..` with nothing to cancel is kept
+/// (`../a` stays `../a`; `/..` is `/`).
 fn normalise(path: &Path) -> PathBuf {
+    use std::path::Component;
     let mut out = PathBuf::new();
     for part in path.components() {
         match part {
-            std::path::Component::CurDir => {}
-            std::path::Component::ParentDir => {
-                out.pop();
-            }
+            Component::CurDir => {}
+            Component::ParentDir => match out.components().next_back() {
+                Some(Component::Normal(_)) => {
+                    out.pop();
+                }
+                Some(Component::RootDir | Component::Prefix(_)) => {}
+                _ => out.push(".."),
+            },
             other => out.push(other),
         }
     }
     out
+}
+
+/// The path to show and open: `.` components dropped (they never change what the OS opens),
+/// `..` kept for the OS to resolve (after a symbolic link it is not the lexical parent).
+fn tidy(path: &Path) -> PathBuf {
+    let tidy: PathBuf = path
+        .components()
+        .filter(|c| !matches!(c, std::path::Component::CurDir))
+        .collect();
+    if tidy.as_os_str().is_empty() {
+        PathBuf::from(".")
+    } else {
+        tidy
+    }
 }
 
 /// The merged table and, for every key path, the file it came from.
@@ -66,20 +159,26 @@ pub struct Layered {
     pub origins: BTreeMap<String, PathBuf>,
     /// The files read, outermost (the one named by the user) first.
     pub files: Vec<PathBuf>,
+    /// The origins of the overlays (command-line flags), which are not files.
+    pub overlays: Vec<PathBuf>,
 }
 
 impl Layered {
-    /// The file a key came from: the key itself, else its nearest ancestor that some file set,
-    /// else the outermost file (the one to add a missing key to).
+    /// The file a key came from: the key itself (a file or a flag), else its nearest ancestor
+    /// that some file set, else the outermost file (the one to add a missing key to). A flag
+    /// that set a sibling key (`--mode` sets `runtime.mode`) does not own its table: a key
+    /// missing from `[runtime]` belongs in a file.
     pub fn origin_of(&self, key: &str) -> PathBuf {
+        if let Some(origin) = self.origins.get(key) {
+            return origin.clone();
+        }
         let mut probe = key.to_owned();
-        loop {
-            if let Some(file) = self.origins.get(&probe) {
+        while let Some(cut) = probe.rfind(['.', '[']) {
+            probe.truncate(cut);
+            if let Some(file) = self.origins.get(&probe)
+                && !self.overlays.contains(file)
+            {
                 return file.clone();
-            }
-            match probe.rfind(['.', '[']) {
-                Some(cut) => probe.truncate(cut),
-                None => break,
             }
         }
         self.files.first().cloned().unwrap_or_default()
@@ -87,18 +186,26 @@ impl Layered {
 
     /// Lays `overlay` (from `origin`, e.g. a command-line flag) on top.
     pub fn overlay(&mut self, overlay: Table, origin: &Path) {
+        self.overlays.push(origin.to_owned());
         merge(&mut self.table, overlay, "", origin, &mut self.origins);
     }
 }
 
-/// Reads `path` and everything it extends, and merges them.
+/// Reads `path` and everything it extends, and merges them. A relative `extends` is relative to
+/// the directory of the file that holds it, resolved as the OS resolves it (`..` after a symbolic
+/// link is the link target's parent).
 pub fn load(path: &Path, source: Source) -> Result<Layered, ConfigError> {
     let mut chain: Vec<PathBuf> = Vec::new();
+    let mut identities: Vec<PathBuf> = Vec::new();
     let mut layers: Vec<(PathBuf, Table)> = Vec::new();
     let mut next = Some(path.to_owned());
     while let Some(file) = next.take() {
-        let file = normalise(&file);
-        if chain.contains(&file) {
+        let file = match source {
+            Source::Disk => tidy(&file),
+            Source::Embedded(_) => normalise(&file),
+        };
+        let identity = source.identity(&file);
+        if identities.contains(&identity) {
             chain.push(file.clone());
             return Err(ConfigError::ExtendsCycle {
                 file,
@@ -109,7 +216,15 @@ pub fn load(path: &Path, source: Source) -> Result<Layered, ConfigError> {
                     .join(" → "),
             });
         }
-        let text = source.read(&file)?;
+        let text = source.read(&file).map_err(|e| match (&e, layers.last()) {
+            // An extended file that cannot be read is the extending file's `extends` at fault.
+            (ConfigError::Io { reason, .. }, Some((by, _))) => ConfigError::Invalid {
+                file: by.clone(),
+                key: "extends".into(),
+                rule: format!("names {}: {reason}", file.display()),
+            },
+            _ => e,
+        })?;
         let mut table = parse(&file, &text)?;
         if let Some(parent) = table.remove("extends") {
             let Value::String(parent) = parent else {
@@ -119,10 +234,18 @@ pub fn load(path: &Path, source: Source) -> Result<Layered, ConfigError> {
                     rule: "must be a string: the path of the file this one extends".into(),
                 });
             };
+            if parent.is_empty() {
+                return Err(ConfigError::Invalid {
+                    file,
+                    key: "extends".into(),
+                    rule: "must name a file (got \"\")".into(),
+                });
+            }
             let base = file.parent().unwrap_or_else(|| Path::new(""));
             next = Some(base.join(parent));
         }
         chain.push(file.clone());
+        identities.push(identity);
         layers.push((file, table));
     }
     let mut out = Layered {
@@ -256,6 +379,32 @@ mod tests {
         }
         let e = load(Path::new("cfg/missing.toml"), Source::Embedded(FILES)).unwrap_err();
         assert_eq!(e.file(), Path::new("cfg/missing.toml"));
+    }
+
+    #[test]
+    fn normalise_keeps_a_leading_parent_and_folds_the_rest() {
+        assert_eq!(
+            normalise(Path::new("../a/b.toml")),
+            Path::new("../a/b.toml")
+        );
+        assert_eq!(normalise(Path::new("../../a")), Path::new("../../a"));
+        assert_eq!(normalise(Path::new("a/../../b")), Path::new("../b"));
+        assert_eq!(normalise(Path::new("a/./b/../c")), Path::new("a/c"));
+        assert_eq!(normalise(Path::new("/../a")), Path::new("/a"));
+        assert_eq!(tidy(Path::new("./a/../b")), Path::new("a/../b"));
+        assert_eq!(tidy(Path::new(".")), Path::new("."));
+    }
+
+    #[test]
+    fn a_flag_does_not_own_the_keys_missing_beside_it() {
+        let mut l = load(Path::new("cfg/child.toml"), Source::Embedded(FILES)).unwrap();
+        let t = Table::from_iter([(
+            "c".to_owned(),
+            Value::Table(Table::from_iter([("x".into(), Value::Integer(1))])),
+        )]);
+        l.overlay(t, Path::new("--flag"));
+        assert_eq!(l.origin_of("c.x"), Path::new("--flag"));
+        assert_eq!(l.origin_of("c.missing"), Path::new("cfg/child.toml"));
     }
 
     #[test]

@@ -2,6 +2,7 @@
 //! that uses it; this module reads the layers (`extends`), applies command-line overrides, and
 //! turns every failure into an error naming the file, the key and the rule.
 
+mod cross_checks;
 mod embedded;
 mod error;
 mod layers;
@@ -9,12 +10,13 @@ mod system;
 
 use std::path::{Path, PathBuf};
 
+use controller::existence::Condition;
 use serde::{Deserialize, Serialize};
 use toml::{Table, Value};
 
 pub use embedded::{DEFAULT as EMBEDDED_DEFAULT, FILES as EMBEDDED_FILES};
 pub use error::ConfigError;
-pub use layers::{Layered, Source};
+pub use layers::{Layered, MAX_FILE_BYTES, Source};
 pub use system::{PlantKind, PlantSection, SystemSection};
 
 /// The whole configuration of a process set.
@@ -46,6 +48,9 @@ pub struct LoadedConfig {
     pub config: SystemConfig,
     /// The layers, for error messages and for writing the effective configuration.
     pub layers: Layered,
+    /// What the user opted out of and must be told (each a sentence naming file and key): the
+    /// existence conditions violated under `controller.enforce_existence_conditions = false`.
+    pub warnings: Vec<String>,
 }
 
 impl LoadedConfig {
@@ -127,8 +132,50 @@ pub fn load_or_default(
     }
 }
 
-/// Reads, merges, overrides and validates a configuration from `source`.
+/// Reads, merges, overrides and validates a configuration from `source`: every rule, the
+/// existence conditions of a sliding law included (unless the configuration opts out, when each
+/// violated condition becomes one of [`LoadedConfig::warnings`]).
 pub fn load_from(
+    path: &Path,
+    source: Source,
+    overrides: &Overrides,
+) -> Result<LoadedConfig, ConfigError> {
+    let mut loaded = load_unenforced(path, source, overrides)?;
+    let violated = existence_violations(&loaded.config.controller);
+    if let Some(first) = violated.first()
+        && loaded.config.controller.enforce_existence_conditions
+    {
+        return Err(invalid(&loaded.layers, violation_error(first)));
+    }
+    let opt_out = loaded.layers.origin_of(OPT_OUT_KEY);
+    loaded.warnings = violated
+        .iter()
+        .map(|c| {
+            format!(
+                "{}: running gains that violate the existence conditions, because `{OPT_OUT_KEY}` \
+                 = false ({}): {}",
+                loaded
+                    .layers
+                    .origin_of(&format!("controller.{}", c.gain_key))
+                    .display(),
+                opt_out.display(),
+                violation_error(c)
+            )
+        })
+        .collect();
+    Ok(loaded)
+}
+
+/// The key of the experiment opt-out from the existence conditions.
+pub const OPT_OUT_KEY: &str = "controller.enforce_existence_conditions";
+
+/// [`load_from`] from disk without the existence conditions, for `scara check`, which evaluates
+/// and reports them itself (and so agrees with every other command).
+pub fn load_for_check(path: &Path) -> Result<LoadedConfig, ConfigError> {
+    load_unenforced(path, Source::Disk, &Overrides::default())
+}
+
+fn load_unenforced(
     path: &Path,
     source: Source,
     overrides: &Overrides,
@@ -146,12 +193,52 @@ pub fn load_from(
                 rule,
             }
         })?;
-    validate(&config).map_err(|e| ConfigError::Invalid {
+    validate(&config).map_err(|e| invalid(&layers, e))?;
+    Ok(LoadedConfig {
+        config,
+        layers,
+        warnings: Vec::new(),
+    })
+}
+
+/// A broken rule, with the file that holds its key.
+fn invalid(layers: &Layered, e: config_rules::InvalidKey) -> ConfigError {
+    ConfigError::Invalid {
         file: layers.origin_of(&e.key),
         key: e.key,
         rule: e.rule,
-    })?;
-    Ok(LoadedConfig { config, layers })
+    }
+}
+
+/// The existence conditions (Eqs. 5-9) that the gains violate, when the law is a sliding law
+/// (the PD baseline does not use the sliding gains).
+pub fn existence_violations(cfg: &controller::ControllerConfig) -> Vec<Condition> {
+    if !cfg.law.is_sliding() {
+        return Vec::new();
+    }
+    controller::existence::evaluate(cfg)
+        .into_iter()
+        .filter(|c| !c.holds)
+        .collect()
+}
+
+/// A violated condition as a rule broken by its gain's key.
+pub fn violation_error(c: &Condition) -> config_rules::InvalidKey {
+    let side = match c.relation {
+        controller::existence::Relation::Less => "below",
+        controller::existence::Relation::Greater => "above",
+    };
+    config_rules::InvalidKey::new(
+        format!("controller.{}", c.gain_key),
+        format!(
+            "violates Eq. {}: must be {side} {:.4} (got {}): {}; `{OPT_OUT_KEY} = false` runs it \
+             anyway, as an experiment",
+            c.equation,
+            c.limit,
+            config_rules::show(c.value),
+            c.description
+        ),
+    )
 }
 
 /// Key and rule from a deserialisation error: unknown keys, missing keys, wrong types.
@@ -195,7 +282,14 @@ pub fn validate(cfg: &SystemConfig) -> Result<(), config_rules::InvalidKey> {
         .map_err(|e| e.within("metrics"))?;
     // The path must be feasible for this arm: the plan is built once here to say so early.
     let kin = trajectory_planner::ScaraKinematics::new(&cfg.arm).map_err(|e| e.within("arm"))?;
-    trajectory_planner::ContinuousPathPlan::new(&cfg.planner, &kin, cfg.system.tick_period_s)
-        .map_err(|e| config_rules::InvalidKey::from(e).within("planner"))?;
+    let plan =
+        trajectory_planner::ContinuousPathPlan::new(&cfg.planner, &kin, cfg.system.tick_period_s)
+            .map_err(|e| config_rules::InvalidKey::from(e).within("planner"))?;
+    cross_checks::commands_pass_the_plant(cfg)?;
+    if cfg.plant.kind == PlantKind::Bridge {
+        let bridge = cfg.plant.bridge().map_err(|e| e.within("plant"))?;
+        cross_checks::path_inside_the_bridge_limits(&plan, bridge)
+            .map_err(|e| e.within("plant.bridge"))?;
+    }
     Ok(())
 }

@@ -17,25 +17,32 @@ impl SystemSection {
     /// Longest system name accepted (it becomes part of shared-memory file names).
     pub const MAX_NAME_LEN: usize = 40;
 
-    /// Checks the section; keys relative to `[system]`.
-    pub fn validate(&self) -> Rule {
-        let ok_chars = self
-            .name
+    /// Whether `name` is a valid system name: 1 to [`MAX_NAME_LEN`](Self::MAX_NAME_LEN)
+    /// characters of A-Z, a-z, 0-9, `-` and `_` (it becomes part of shared-memory service and file
+    /// names: no `/`, no `.`, nothing a shell or the file system reads specially). The error is
+    /// the rule with the name given, for `system.name` and every `--system` flag alike.
+    pub fn check_name(name: &str) -> Result<(), String> {
+        let ok_chars = name
             .chars()
             .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
-        if self.name.is_empty() || self.name.len() > Self::MAX_NAME_LEN || !ok_chars {
-            return Err(InvalidKey::new(
-                "name",
-                format!(
-                    "must be 1 to {} characters of A-Z, a-z, 0-9, '-' or '_' (got {:?})",
-                    Self::MAX_NAME_LEN,
-                    self.name
-                ),
+        if name.is_empty() || name.len() > Self::MAX_NAME_LEN || !ok_chars {
+            return Err(format!(
+                "must be 1 to {} characters of A-Z, a-z, 0-9, '-' or '_' (got {name:?})",
+                Self::MAX_NAME_LEN,
             ));
         }
+        Ok(())
+    }
+
+    /// Checks the section; keys relative to `[system]`.
+    pub fn validate(&self) -> Rule {
+        Self::check_name(&self.name).map_err(|rule| InvalidKey::new("name", rule))?;
         in_range("tick_period_s", self.tick_period_s, 1e-4, 0.1)
     }
 }
+
+/// Largest `plant.command_limit_v` (V), as every other voltage of the configuration.
+pub const MAX_COMMAND_V: f64 = 100.0;
 
 /// Which plant answers the controller.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -102,7 +109,7 @@ impl PlantSection {
             0,
             1000,
         )?;
-        config_rules::positive("command_limit_v", self.command_limit_v)?;
+        config_rules::positive_at_most("command_limit_v", self.command_limit_v, MAX_COMMAND_V)?;
         if let Some(sim) = &self.sim {
             sim.validate().map_err(|e| e.within("sim"))?;
         }

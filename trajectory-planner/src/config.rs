@@ -3,7 +3,7 @@
 //! Rules that need the arm (is the path reachable, does it stay clear of the singularity) are
 //! checked when the plan is built, [`crate::LinePlan::new`], and reported as [`crate::PlanError`].
 
-use config_rules::{InvalidKey, each, finite, positive};
+use config_rules::{InvalidKey, each_in_range, finite, positive_at_most, show};
 use serde::{Deserialize, Serialize};
 
 use crate::{Elbow, Profile, TimeScaling};
@@ -16,10 +16,21 @@ pub struct ArmConfig {
     pub link_lengths_m: [f64; 2],
 }
 
+/// Shortest and longest link accepted (m): a SCARA link is centimetres to about a metre.
+pub const LINK_LENGTH_RANGE_M: [f64; 2] = [0.01, 5.0];
+
+/// Largest |x| or |y| of a path point (m); reachability by the arm is checked with the plan.
+pub const MAX_XY_M: f64 = 10.0;
+
+/// Longest move and run accepted (s): the planner precomputes every sample of the run (600 000
+/// at 1 kHz). Longer runs repeat the path (`--cycles`) or hold its end (`--duration`).
+pub const MAX_RUN_S: f64 = 600.0;
+
 impl ArmConfig {
-    /// Both links must be positive and finite.
+    /// Each link in [`LINK_LENGTH_RANGE_M`].
     pub fn validate(&self) -> Result<(), InvalidKey> {
-        each("link_lengths_m", &self.link_lengths_m, positive)
+        let [lo, hi] = LINK_LENGTH_RANGE_M;
+        each_in_range("link_lengths_m", &self.link_lengths_m, lo, hi)
     }
 }
 
@@ -60,10 +71,24 @@ impl PlannerConfig {
 
     /// The validated time scaling of the move; also checks the points and `duration_s`.
     pub fn time_scaling(&self) -> Result<TimeScaling, InvalidKey> {
-        each("start_xy_m", &self.start_xy_m, finite)?;
-        each("end_xy_m", &self.end_xy_m, finite)?;
+        each_in_range("start_xy_m", &self.start_xy_m, -MAX_XY_M, MAX_XY_M)?;
+        each_in_range("end_xy_m", &self.end_xy_m, -MAX_XY_M, MAX_XY_M)?;
+        finite("move_s", self.move_s)?;
+        if self.move_s > MAX_RUN_S {
+            positive_at_most("move_s", self.move_s, MAX_RUN_S)?;
+        }
         let scaling = TimeScaling::new(self.profile, self.move_s, self.accel_fraction)?;
         finite("duration_s", self.duration_s)?;
+        if self.duration_s > MAX_RUN_S {
+            return Err(InvalidKey::new(
+                "duration_s",
+                format!(
+                    "must not exceed {MAX_RUN_S} s: the planner precomputes the whole run; \
+                     repeat the path or hold its end for longer runs (got {})",
+                    show(self.duration_s)
+                ),
+            ));
+        }
         if self.duration_s < self.move_s {
             return Err(InvalidKey::new(
                 "duration_s",

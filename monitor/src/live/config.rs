@@ -1,6 +1,6 @@
 //! `[monitor]`: the live monitor's windows, refresh rate and alarm thresholds.
 
-use config_rules::{InvalidKey, Rule, in_range, positive};
+use config_rules::{InvalidKey, Rule, in_range, positive_at_most};
 use serde::{Deserialize, Serialize};
 
 /// The `[monitor]` section.
@@ -40,11 +40,12 @@ impl MonitorConfig {
         in_range("window_s", self.window_s, 0.05, 60.0)?;
         in_range("history_s", self.history_s, 0.1, 600.0)?;
         in_range("refresh_hz", self.refresh_hz, 0.2, 60.0)?;
-        positive("alarm_hp_rms_u_mv", self.alarm_hp_rms_u_mv)?;
-        positive("alarm_latency_p99_us", self.alarm_latency_p99_us)?;
-        positive(
+        positive_at_most("alarm_hp_rms_u_mv", self.alarm_hp_rms_u_mv, 1e5)?;
+        positive_at_most("alarm_latency_p99_us", self.alarm_latency_p99_us, 1e6)?;
+        positive_at_most(
             "alarm_deadline_misses_per_s",
             self.alarm_deadline_misses_per_s,
+            1000.0,
         )?;
         if self.history_s < self.window_s {
             return Err(InvalidKey::new(

@@ -65,8 +65,10 @@ pub struct RealtimeArgs {
 /// Arguments of `scara bench offline`.
 #[derive(Args)]
 pub struct OfflineArgs {
-    /// Repetitions of each measurement.
-    #[arg(long, default_value_t = 30)]
+    /// Repetitions of each measurement (at least 1).
+    #[arg(long, default_value_t = 30,
+          value_parser = clap::builder::TypedValueParser::map(
+              clap::value_parser!(u64).range(1..=100_000), |n| n as usize))]
     runs: usize,
     /// Exit non-zero when the fuzzy-SMC run is less than this many times faster than real time.
     #[arg(long, default_value_t = 300.0)]

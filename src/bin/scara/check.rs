@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use clap::Args;
 
 use controller::existence::{self, Relation};
-use scara::config::{self, Overrides};
+use scara::config;
 
 /// Arguments of `scara check`.
 #[derive(Args)]
@@ -17,7 +17,9 @@ pub struct CheckArgs {
 }
 
 pub fn check(a: &CheckArgs) -> anyhow::Result<ExitCode> {
-    let loaded = config::load(&a.file, &Overrides::default())?;
+    // Every rule but the existence conditions, which are evaluated and reported below (as every
+    // other command enforces them).
+    let loaded = config::load_for_check(&a.file)?;
     let cfg = &loaded.config;
     let law = cfg.controller.law;
     println!(
@@ -55,7 +57,8 @@ pub fn check(a: &CheckArgs) -> anyhow::Result<ExitCode> {
         println!("every condition holds");
         return Ok(ExitCode::SUCCESS);
     }
-    let uses_sliding = !matches!(law, controller::Law::Pd);
+    let uses_sliding = law.is_sliding();
+    let enforced = cfg.controller.enforce_existence_conditions;
     for c in &failed {
         let rel = match c.relation {
             Relation::Less => "below",
@@ -63,7 +66,11 @@ pub fn check(a: &CheckArgs) -> anyhow::Result<ExitCode> {
         };
         eprintln!(
             "{}{}: `controller.{}` = {} violates Eq. {}: it must be {rel} {:.4} ({})",
-            if uses_sliding { "error: " } else { "note: " },
+            match (uses_sliding, enforced) {
+                (true, true) => "error: ",
+                (true, false) => "warning: ",
+                (false, _) => "note: ",
+            },
             loaded
                 .layers
                 .origin_of(&format!("controller.{}", c.gain_key))
@@ -75,8 +82,15 @@ pub fn check(a: &CheckArgs) -> anyhow::Result<ExitCode> {
             c.description
         );
     }
-    if uses_sliding {
+    if uses_sliding && enforced {
         Ok(ExitCode::FAILURE)
+    } else if uses_sliding {
+        println!(
+            "`{}` = false in {}: simulate and launch run these gains anyway, as an experiment",
+            config::OPT_OUT_KEY,
+            loaded.layers.origin_of(config::OPT_OUT_KEY).display()
+        );
+        Ok(ExitCode::SUCCESS)
     } else {
         println!(
             "law {} does not use the sliding gains: not an error",

@@ -13,11 +13,12 @@ pub struct EmulatorArgs {
     /// The configuration ([plant.bridge] for the protocol and faults, [plant.sim] for the model).
     #[arg(long)]
     config: PathBuf,
-    /// Listen address (default: plant.bridge.device_addr).
-    #[arg(long, value_name = "ADDR")]
+    /// Listen address (default: plant.bridge.device_addr); a port other than 0, for the bridge
+    /// sends there.
+    #[arg(long, value_name = "ADDR", value_parser = super::args::socket_addr)]
     listen: Option<String>,
-    /// Where to send state datagrams (default: plant.bridge.bind_addr).
-    #[arg(long, value_name = "ADDR")]
+    /// Where to send state datagrams (default: plant.bridge.bind_addr); a port other than 0.
+    #[arg(long, value_name = "ADDR", value_parser = super::args::socket_addr)]
     peer: Option<String>,
     /// Share of state datagrams not sent (%).
     #[arg(long, value_name = "P")]
@@ -32,8 +33,9 @@ pub struct EmulatorArgs {
     /// Share of state datagrams with a flipped byte (%).
     #[arg(long, value_name = "P")]
     corrupt_percent: Option<f64>,
-    /// Send every state datagram this late (µs).
-    #[arg(long, value_name = "US")]
+    /// Send every state datagram this late (µs, at most 1 s).
+    #[arg(long, value_name = "US",
+          value_parser = clap::value_parser!(u64).range(0..=hardware_bridge::config::MAX_EMULATOR_DELAY_US))]
     delay_us: Option<u64>,
     /// Freeze this axis's encoder (1 or 2) from --stuck-from on.
     #[arg(long, value_name = "AXIS", requires = "stuck_from")]
@@ -44,8 +46,8 @@ pub struct EmulatorArgs {
     /// Seed of the fault injection.
     #[arg(long)]
     seed: Option<u64>,
-    /// Stop after this long (s).
-    #[arg(long, value_name = "S")]
+    /// Stop after this long (s, at most a week).
+    #[arg(long, value_name = "S", value_parser = super::args::duration_s)]
     duration: Option<f64>,
 }
 

@@ -19,17 +19,15 @@ pub struct FuzzySurfaceArgs {
     /// Axis (1 or 2).
     #[arg(long)]
     axis: usize,
-    /// Points per input over [-1, 1].
-    #[arg(long, default_value_t = 21)]
-    grid: usize,
+    /// Points per input over [-1, 1], 2 to 1001 (at most a million rows).
+    #[arg(long, default_value_t = 21,
+          value_parser = clap::value_parser!(u32).range(2..=1001))]
+    grid: u32,
 }
 
 pub fn fuzzy_surface(a: &FuzzySurfaceArgs) -> anyhow::Result<ExitCode> {
     if !(1..=2).contains(&a.axis) {
         bail!("--axis must be 1 or 2 (got {})", a.axis);
-    }
-    if a.grid < 2 {
-        bail!("--grid must be at least 2 (got {})", a.grid);
     }
     let loaded = config::load(&a.config, &Overrides::default())?;
     let engine = FuzzyEngine::from_config(loaded.config.controller.rule_base_for_axis(a.axis - 1))
@@ -43,7 +41,7 @@ pub fn fuzzy_surface(a: &FuzzySurfaceArgs) -> anyhow::Result<ExitCode> {
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
     writeln!(out, "s_f,sdot_f,y")?;
-    let at = |i: usize| -1.0 + 2.0 * i as f64 / (a.grid - 1) as f64;
+    let at = |i: u32| -1.0 + 2.0 * f64::from(i) / f64::from(a.grid - 1);
     for i in 0..a.grid {
         for j in 0..a.grid {
             let (s_f, sdot_f) = (at(i), at(j));

@@ -19,14 +19,15 @@ pub struct LaunchArgs {
     /// `realtime` (wall clock, the default of the configuration) or `lockstep` (deterministic).
     #[arg(long, value_parser = parse_mode)]
     mode: Option<bus::Mode>,
-    /// Run this long (s): the path, then held at its end.
-    #[arg(long, value_name = "S")]
+    /// Run this long (s, at most a week): the path, then held at its end.
+    #[arg(long, value_name = "S", value_parser = super::args::duration_s, conflicts_with = "cycles")]
     duration: Option<f64>,
-    /// Run the path back and forth N times.
-    #[arg(long, value_name = "N")]
+    /// Run the path back and forth N times (1 to 100 000).
+    #[arg(long, value_name = "N",
+          value_parser = clap::value_parser!(u32).range(1..=super::args::MAX_CYCLES))]
     cycles: Option<u32>,
     /// System name (prefix of every bus service), to run beside another set.
-    #[arg(long, value_name = "NAME")]
+    #[arg(long, value_name = "NAME", value_parser = super::args::system_name)]
     system: Option<String>,
     /// Write the per-tick trace, metrics, loop timing and summary into DIR.
     #[arg(long, value_name = "DIR")]
@@ -51,20 +52,15 @@ fn parse_mode(s: &str) -> Result<bus::Mode, String> {
 }
 
 pub fn launch(a: &LaunchArgs) -> anyhow::Result<ExitCode> {
-    if let Some(d) = a.duration
-        && !(d.is_finite() && d > 0.0)
-    {
-        anyhow::bail!("--duration must be a positive number of seconds (got {d})");
-    }
-    if a.cycles == Some(0) {
-        anyhow::bail!("--cycles must be at least 1");
-    }
     let overrides = Overrides {
         system_name: a.system.clone(),
         mode: a.mode,
         ..Overrides::default()
     };
     let loaded = config::load_or_default(a.config.as_deref(), &overrides)?;
+    for w in &loaded.warnings {
+        eprintln!("warning: {w}");
+    }
     let outcome = launch::launch(
         loaded,
         &LaunchOptions {

@@ -1,6 +1,7 @@
 //! The `scara` command: parses arguments and hands each subcommand to the library. No control
 //! logic lives here.
 
+mod args;
 mod bench;
 mod check;
 mod emulator;

@@ -14,7 +14,7 @@ pub struct MonitorArgs {
     #[arg(long, conflicts_with = "system")]
     config: Option<PathBuf>,
     /// The system name of the set to attach to.
-    #[arg(long, value_name = "NAME")]
+    #[arg(long, value_name = "NAME", value_parser = super::args::system_name)]
     system: Option<String>,
     /// One line per second instead of the terminal UI (automatic when stdout is not a terminal).
     #[arg(long)]
@@ -28,8 +28,8 @@ pub struct MonitorArgs {
     /// Keep watching after the run ends, for the next one.
     #[arg(long)]
     follow: bool,
-    /// Stop after this long (s).
-    #[arg(long, value_name = "S")]
+    /// Stop after this long (s, at most a week).
+    #[arg(long, value_name = "S", value_parser = super::args::duration_s)]
     duration: Option<f64>,
 }
 

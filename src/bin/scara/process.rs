@@ -21,11 +21,12 @@ pub struct ProcessArgs {
 pub struct PlannerArgs {
     #[command(flatten)]
     common: ProcessArgs,
-    /// Run the path back and forth this many times.
-    #[arg(long)]
+    /// Run the path back and forth this many times (1 to 100 000).
+    #[arg(long,
+          value_parser = clap::value_parser!(u32).range(1..=super::args::MAX_CYCLES))]
     cycles: Option<u32>,
-    /// Run exactly this many ticks (holding at the end of the path).
-    #[arg(long)]
+    /// Run exactly this many ticks (holding at the end of the path); at least 1.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     ticks: Option<u64>,
 }
 

@@ -13,10 +13,11 @@ use bus::messages::{Control, Health, LAYOUT_VERSION, LifeState, Role, control_re
 #[derive(Args)]
 pub struct ResetArgs {
     /// The system name of the set.
-    #[arg(long, value_name = "NAME", default_value = "scara")]
+    #[arg(long, value_name = "NAME", default_value = "scara",
+          value_parser = super::args::system_name)]
     system: String,
-    /// How long to wait for the plant side to come back (s).
-    #[arg(long, default_value_t = 2.0)]
+    /// How long to wait for the plant side to come back (s, 0 to 600).
+    #[arg(long, default_value_t = 2.0, value_parser = super::args::wait_s)]
     wait: f64,
 }
 
@@ -34,7 +35,7 @@ pub fn reset(a: &ResetArgs) -> anyhow::Result<ExitCode> {
         })
         .map_err(|e| anyhow::anyhow!("sending the reset: {e}"))?;
     // The publisher stays alive while we wait: its sample is readable only as long as it is.
-    let deadline = Instant::now() + Duration::from_secs_f64(a.wait.max(0.0));
+    let deadline = Instant::now() + Duration::from_secs_f64(a.wait);
     let mut last = None;
     while Instant::now() < deadline {
         while let Some(h) = health.receive().map_err(|e| anyhow::anyhow!("{e}"))? {

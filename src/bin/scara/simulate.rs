@@ -46,6 +46,9 @@ pub fn simulate(a: &SimulateArgs) -> anyhow::Result<ExitCode> {
         ..Overrides::default()
     };
     let loaded = config::load_or_default(a.config.as_deref(), &overrides)?;
+    for w in &loaded.warnings {
+        eprintln!("warning: {w}");
+    }
     let run = offline::simulate(&loaded.config)?;
     let info = run_dir::RunInfo::new(&loaded, "simulate", &run.trace);
     if let Some(dir) = &a.out {
@@ -75,6 +78,9 @@ pub fn compare(a: &CompareArgs) -> anyhow::Result<ExitCode> {
     let mut cases = Vec::new();
     for file in &a.files {
         let loaded = config::load(file, &overrides)?;
+        for w in &loaded.warnings {
+            eprintln!("warning: {w}");
+        }
         let run = offline::simulate(&loaded.config)?;
         let info = run_dir::RunInfo::new(&loaded, "simulate", &run.trace);
         cases.push((info, run));

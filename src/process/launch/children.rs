@@ -52,6 +52,10 @@ impl SetMember {
         command
             .args(args)
             .env("SCARA_SUPERVISED", "1")
+            .env(
+                crate::process::startup::LOG_COLOUR_ENV,
+                crate::process::startup::child_log_colour(),
+            )
             .stderr(Stdio::piped());
         if io.terminal {
             // The UI needs the terminal's foreground group to read keys: stay in ours.
