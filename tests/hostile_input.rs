@@ -317,6 +317,26 @@ fn the_path_must_stay_inside_the_bridge_position_limits() {
         "{}",
         stderr(&o)
     );
+    // A path that crosses a limit mid-move is a run the safety layer will fault (what a safety
+    // test wants): valid, with a warning naming the file and the key, from `check` as from
+    // `launch`. Axis 1 runs from -0.41 to -1.127 rad.
+    let (_d2, crossing) = case(
+        "extends = 'bridge.toml'\n[plant.bridge]\nposition_limits_rad = [[-1.0, 2.6], [0.3, 2.8]]\n",
+    );
+    let loaded = config::load(&crossing, &Overrides::default()).unwrap();
+    assert_eq!(loaded.warnings.len(), 1, "{:?}", loaded.warnings);
+    let w = &loaded.warnings[0];
+    assert!(
+        w.contains("plant.bridge.position_limits_rad[0]") && w.contains(crossing.to_str().unwrap()),
+        "{w}"
+    );
+    let o = common::run(&["check", crossing.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("warning:") && stderr(&o).contains("position_limits_rad[0]"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]

@@ -115,8 +115,8 @@ pub fn in_range(key: &str, value: f64, lo: f64, hi: f64) -> Rule {
 
 /// `value` must be positive and at most `hi`: the interval `(0, hi]`.
 pub fn positive_at_most(key: &str, value: f64, hi: f64) -> Rule {
-    finite(key, value)?;
-    if value > 0.0 && value <= hi {
+    positive(key, value)?;
+    if value <= hi {
         Ok(())
     } else {
         Err(InvalidKey::new(
@@ -190,7 +190,10 @@ mod tests {
         let e = each("gain", &[1.0, -1.0], positive).unwrap_err();
         assert_eq!(e.key, "gain[1]");
         assert!(positive_at_most("k", 1.0, 1.0).is_ok());
-        assert!(positive_at_most("k", 0.0, 1.0).is_err());
+        assert_eq!(
+            positive_at_most("k", -1.0, 1.0).unwrap_err().rule,
+            "must be positive (got -1)"
+        );
         let e = positive_at_most("k", 1e300, 100.0).unwrap_err();
         assert_eq!(e.rule, "must lie in (0, 100] (got 1e300)");
         assert_eq!(

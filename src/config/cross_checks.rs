@@ -23,46 +23,67 @@ pub fn commands_pass_the_plant(cfg: &SystemConfig) -> Rule {
     Ok(())
 }
 
-/// Every sample of the path must lie inside the bridge's position limits and below its velocity
-/// limits, or the bridge would fault mid-run on a path the planner was told to follow. Keys
-/// relative to `[plant.bridge]`.
-pub fn path_inside_the_bridge_limits(
+/// Where the path first leaves the bridge's position limits or exceeds its velocity limits, as
+/// the tick and the broken rule (keys relative to `[plant.bridge]`); `None` if it never does.
+/// At tick 0 the run cannot start (the bridge faults before the first move: an error); later,
+/// the bridge's safety layer will fault the run there (zero volts, latched), which a safety
+/// test may want: a warning.
+pub fn path_against_the_bridge(
     plan: &ContinuousPathPlan,
     bridge: &hardware_bridge::BridgeConfig,
-) -> Rule {
+) -> Option<(usize, InvalidKey)> {
     let period_s = plan.period_s();
+    let consequence = |tick: usize| {
+        if tick == 0 {
+            "the bridge faults before the run starts".to_owned()
+        } else {
+            format!(
+                "the bridge's safety layer will fault the run there (t = {:.3} s: zero volts, \
+                 latched until scara reset)",
+                tick as f64 * period_s
+            )
+        }
+    };
     for (tick, r) in plan.samples().iter().enumerate() {
         for axis in 0..2 {
             let [min, max] = bridge.position_limits_rad[axis];
             let q = r.q_rad[axis];
             if !(min..=max).contains(&q) {
-                return Err(InvalidKey::new(
-                    format!("position_limits_rad[{axis}]"),
-                    format!(
-                        "the path leaves [{}, {}] rad: joint {} is at {q:.4} rad at t = {:.3} s \
-                         (planner start_xy_m → end_xy_m); widen the limits or change the path",
-                        show(min),
-                        show(max),
-                        axis + 1,
-                        tick as f64 * period_s
-                    ),
+                let rule = format!(
+                    "the path (planner.start_xy_m → end_xy_m) leaves [{}, {}] rad: joint {} at \
+                     {q:.4} rad; {}",
+                    show(min),
+                    show(max),
+                    axis + 1,
+                    consequence(tick)
+                );
+                return Some((
+                    tick,
+                    InvalidKey::new(format!("position_limits_rad[{axis}]"), rule),
                 ));
             }
             let limit = bridge.velocity_limit_rad_s[axis];
             let qd = r.qd_rad_s[axis];
             if qd.abs() > limit {
-                return Err(InvalidKey::new(
-                    format!("velocity_limit_rad_s[{axis}]"),
-                    format!(
-                        "the path is faster: joint {} moves at {qd:.4} rad/s at t = {:.3} s, above \
-                         the limit {} rad/s; raise the limit or lengthen planner.move_s",
-                        axis + 1,
-                        tick as f64 * period_s,
-                        show(limit)
-                    ),
+                let rule = format!(
+                    "the path moves joint {} at {qd:.4} rad/s, above the limit {} rad/s \
+                     (lengthen planner.move_s or raise the limit); {}",
+                    axis + 1,
+                    show(limit),
+                    consequence(tick)
+                );
+                return Some((
+                    tick,
+                    InvalidKey::new(format!("velocity_limit_rad_s[{axis}]"), rule),
                 ));
             }
         }
     }
-    Ok(())
+    None
+}
+
+/// The plan of a validated configuration (the loader built it once already).
+pub fn plan_of(cfg: &SystemConfig) -> Option<ContinuousPathPlan> {
+    let kin = trajectory_planner::ScaraKinematics::new(&cfg.arm).ok()?;
+    ContinuousPathPlan::new(&cfg.planner, &kin, cfg.system.tick_period_s).ok()
 }

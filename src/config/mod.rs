@@ -48,8 +48,9 @@ pub struct LoadedConfig {
     pub config: SystemConfig,
     /// The layers, for error messages and for writing the effective configuration.
     pub layers: Layered,
-    /// What the user opted out of and must be told (each a sentence naming file and key): the
-    /// existence conditions violated under `controller.enforce_existence_conditions = false`.
+    /// What a valid configuration must still be told (each a sentence naming file and key): a
+    /// path that leaves the bridge's limits after its start, and the existence conditions
+    /// violated under `controller.enforce_existence_conditions = false`.
     pub warnings: Vec<String>,
 }
 
@@ -148,7 +149,7 @@ pub fn load_from(
         return Err(invalid(&loaded.layers, violation_error(first)));
     }
     let opt_out = loaded.layers.origin_of(OPT_OUT_KEY);
-    loaded.warnings = violated
+    let existence = violated
         .iter()
         .map(|c| {
             format!(
@@ -162,7 +163,8 @@ pub fn load_from(
                 violation_error(c)
             )
         })
-        .collect();
+        .collect::<Vec<_>>();
+    loaded.warnings.extend(existence);
     Ok(loaded)
 }
 
@@ -194,10 +196,11 @@ fn load_unenforced(
             }
         })?;
     validate(&config).map_err(|e| invalid(&layers, e))?;
+    let warnings = path_warnings(&config, &layers);
     Ok(LoadedConfig {
         config,
         layers,
-        warnings: Vec::new(),
+        warnings,
     })
 }
 
@@ -288,8 +291,38 @@ pub fn validate(cfg: &SystemConfig) -> Result<(), config_rules::InvalidKey> {
     cross_checks::commands_pass_the_plant(cfg)?;
     if cfg.plant.kind == PlantKind::Bridge {
         let bridge = cfg.plant.bridge().map_err(|e| e.within("plant"))?;
-        cross_checks::path_inside_the_bridge_limits(&plan, bridge)
-            .map_err(|e| e.within("plant.bridge"))?;
+        if let Some((0, e)) = cross_checks::path_against_the_bridge(&plan, bridge) {
+            return Err(e.within("plant.bridge"));
+        }
     }
     Ok(())
+}
+
+/// What a valid configuration must still be told: a path that leaves the bridge's limits
+/// after its start (the safety layer will fault the run there), as a sentence naming the file
+/// and the key.
+fn path_warnings(cfg: &SystemConfig, layers: &Layered) -> Vec<String> {
+    let Some(bridge) = cfg
+        .plant
+        .bridge
+        .as_ref()
+        .filter(|_| cfg.plant.kind == PlantKind::Bridge)
+    else {
+        return Vec::new();
+    };
+    let Some(plan) = cross_checks::plan_of(cfg) else {
+        return Vec::new();
+    };
+    cross_checks::path_against_the_bridge(&plan, bridge)
+        .map(|(_, e)| {
+            let e = e.within("plant.bridge");
+            format!(
+                "{}: `{}`: {}",
+                layers.origin_of(&e.key).display(),
+                e.key,
+                e.rule
+            )
+        })
+        .into_iter()
+        .collect()
 }

@@ -28,6 +28,9 @@ pub fn check(a: &CheckArgs) -> anyhow::Result<ExitCode> {
         loaded.layers.files.len(),
         law.name()
     );
+    for w in &loaded.warnings {
+        eprintln!("warning: {w}");
+    }
     let conditions = existence::evaluate(&cfg.controller);
     println!(
         "sliding-mode existence conditions (Eq. 5 split into Eqs. 6-9) on [controller.identified]:"
