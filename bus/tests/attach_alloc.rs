@@ -1,0 +1,120 @@
+//! Peers joining and leaving a loop's services mid-run: the loop's ports update their
+//! connections inside their next send, notify or receive, and iceoryx2 allocates for that. The
+//! loop thread's pool must serve all of it: no heap allocation, with every subscriber slot of a
+//! stream taken and released again and again.
+#![allow(clippy::unwrap_used)] // tests: a failed unwrap is a failed test
+
+use std::sync::{Arc, Barrier};
+
+use bus::Bus;
+use bus::alloc_counter::{
+    BLOCKS_PER_CLASS, CLASS_BYTES, CountingAllocator, enable_pool, pool_high_water, pool_in_use,
+    thread_allocations, thread_pooled,
+};
+use bus::messages::{Control, Health, JointState};
+use bus::services::MAX_SUBSCRIBERS;
+
+#[global_allocator]
+static A: CountingAllocator = CountingAllocator;
+
+/// Attach and detach rounds.
+const ROUNDS: usize = 5;
+
+/// What the loop does each tick: publish a state and a heartbeat, wake the readers, read every
+/// operator request. Returns (heap allocations, pooled allocations) it made.
+fn one_tick(
+    states: &bus::Publisher<JointState>,
+    health: &bus::Publisher<Health>,
+    control: &bus::Subscriber<Control>,
+) -> (u64, u64) {
+    let (heap, pooled) = (thread_allocations(), thread_pooled());
+    states.send(JointState::default()).unwrap();
+    health.send(Health::default()).unwrap();
+    while control.receive().unwrap().is_some() {}
+    (thread_allocations() - heap, thread_pooled() - pooled)
+}
+
+/// The tool's side: every free subscriber slot of the state stream (with its listener), a
+/// heartbeat subscriber, and an operator's request publisher that sends one request.
+fn attach(tool: &Bus) -> Box<dyn std::any::Any> {
+    let states: Vec<_> = (0..MAX_SUBSCRIBERS)
+        .map(|_| tool.subscriber::<JointState>(4).unwrap())
+        .collect();
+    let health = tool.subscriber::<Health>(4).unwrap();
+    let requests = tool.publisher::<Control>().unwrap();
+    requests.send(Control::default()).unwrap();
+    Box::new((states, health, requests))
+}
+
+#[test]
+fn peers_joining_and_leaving_cost_the_loop_no_heap_allocation() {
+    let sys = format!("test-attach-{}", std::process::id());
+    let step = Arc::new(Barrier::new(2));
+    let tool_step = Arc::clone(&step);
+    let tool_sys = sys.clone();
+    let loop_thread = std::thread::spawn(move || {
+        // As a process does: its node and ports first, then the loop thread's pool.
+        let node = Bus::join(&sys, "plant").unwrap();
+        let states = node.publisher::<JointState>().unwrap();
+        let health = node.publisher::<Health>().unwrap();
+        let control = node.subscriber::<Control>(4).unwrap();
+        assert!(enable_pool());
+        for _ in 0..10 {
+            one_tick(&states, &health, &control);
+        }
+        let mut heap_per_round = Vec::with_capacity(2 * ROUNDS);
+        let mut pooled_on_attach = 0;
+        let mut in_use_after_detach = Vec::with_capacity(ROUNDS);
+        for _ in 0..ROUNDS {
+            step.wait(); // the tool attaches
+            step.wait();
+            let (heap, pooled) = one_tick(&states, &health, &control);
+            let (again, _) = one_tick(&states, &health, &control);
+            heap_per_round.push(heap + again);
+            pooled_on_attach += pooled;
+            step.wait(); // the tool detaches
+            step.wait();
+            let (heap, _) = one_tick(&states, &health, &control);
+            let (again, _) = one_tick(&states, &health, &control);
+            heap_per_round.push(heap + again);
+            in_use_after_detach.push(pool_in_use());
+        }
+        (
+            heap_per_round,
+            pooled_on_attach,
+            in_use_after_detach,
+            pool_high_water(),
+        )
+    });
+    let tool = Bus::join(&tool_sys, "tool").unwrap();
+    for _ in 0..ROUNDS {
+        step_wait(&tool_step);
+        let attached = attach(&tool);
+        step_wait(&tool_step);
+        step_wait(&tool_step);
+        drop(attached);
+        step_wait(&tool_step);
+    }
+    let (heap_per_round, pooled_on_attach, in_use, high_water) = loop_thread.join().unwrap();
+    eprintln!("pool high-water marks per class {CLASS_BYTES:?} B: {high_water:?}");
+    assert!(
+        heap_per_round.iter().all(|&n| n == 0),
+        "heap allocations in the loop per attach/detach: {heap_per_round:?}"
+    );
+    assert!(
+        pooled_on_attach > 2 * ROUNDS as u64,
+        "the attaches did reach the pool: {pooled_on_attach} pooled blocks"
+    );
+    assert!(
+        in_use.iter().all(|n| *n == in_use[0]),
+        "what an attach keeps is given back when it leaves (no slow drain): {in_use:?}"
+    );
+    assert!(
+        high_water.iter().all(|&n| n <= BLOCKS_PER_CLASS / 2),
+        "each class keeps half its blocks spare: {high_water:?}"
+    );
+}
+
+fn step_wait(b: &Barrier) {
+    b.wait();
+}
