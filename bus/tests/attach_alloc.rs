@@ -22,28 +22,39 @@ const ROUNDS: usize = 5;
 
 /// What the loop does each tick: publish a state and a heartbeat, wake the readers, read every
 /// operator request. Returns (heap allocations, pooled allocations) it made.
-fn one_tick(
-    states: &bus::Publisher<JointState>,
-    health: &bus::Publisher<Health>,
-    control: &bus::Subscriber<Control>,
-) -> (u64, u64) {
+fn one_tick(ports: &LoopPorts) -> (u64, u64) {
     let (heap, pooled) = (thread_allocations(), thread_pooled());
-    states.send(JointState::default()).unwrap();
-    health.send(Health::default()).unwrap();
-    while control.receive().unwrap().is_some() {}
+    ports.states.send(JointState::default()).unwrap();
+    ports.health.send(Health::default()).unwrap();
+    while ports.control.receive().unwrap().is_some() {}
+    while ports.peers.receive().unwrap().is_some() {}
     (thread_allocations() - heap, thread_pooled() - pooled)
 }
 
-/// The tool's side: every free subscriber slot of the state stream (with its listener), a
-/// heartbeat subscriber, and an operator's request publisher that sends one request.
+/// The ports of a plant-side loop: its states (with their event), its heartbeat, the operators'
+/// requests and everyone's heartbeats.
+struct LoopPorts {
+    states: bus::Publisher<JointState>,
+    health: bus::Publisher<Health>,
+    control: bus::Subscriber<Control>,
+    peers: bus::Subscriber<Health>,
+}
+
+/// The tools' side, all at once: every subscriber slot of the state stream (with its
+/// listener), every free heartbeat subscriber slot, a heartbeat publisher (as a monitor has) and
+/// an operator's request publisher (as `scara reset` has), each sending once.
 fn attach(tool: &Bus) -> Box<dyn std::any::Any> {
     let states: Vec<_> = (0..MAX_SUBSCRIBERS)
         .map(|_| tool.subscriber::<JointState>(4).unwrap())
         .collect();
-    let health = tool.subscriber::<Health>(4).unwrap();
+    let health: Vec<_> = (1..MAX_SUBSCRIBERS)
+        .map(|_| tool.subscriber::<Health>(4).unwrap())
+        .collect();
+    let heartbeat = tool.publisher::<Health>().unwrap();
+    heartbeat.send(Health::default()).unwrap();
     let requests = tool.publisher::<Control>().unwrap();
     requests.send(Control::default()).unwrap();
-    Box::new((states, health, requests))
+    Box::new((states, health, heartbeat, requests))
 }
 
 #[test]
@@ -55,12 +66,15 @@ fn peers_joining_and_leaving_cost_the_loop_no_heap_allocation() {
     let loop_thread = std::thread::spawn(move || {
         // As a process does: its node and ports first, then the loop thread's pool.
         let node = Bus::join(&sys, "plant").unwrap();
-        let states = node.publisher::<JointState>().unwrap();
-        let health = node.publisher::<Health>().unwrap();
-        let control = node.subscriber::<Control>(4).unwrap();
+        let ports = LoopPorts {
+            states: node.publisher::<JointState>().unwrap(),
+            health: node.publisher::<Health>().unwrap(),
+            control: node.subscriber::<Control>(4).unwrap(),
+            peers: node.subscriber::<Health>(64).unwrap(),
+        };
         assert!(enable_pool());
         for _ in 0..10 {
-            one_tick(&states, &health, &control);
+            one_tick(&ports);
         }
         let mut heap_per_round = Vec::with_capacity(2 * ROUNDS);
         let mut pooled_on_attach = 0;
@@ -68,14 +82,14 @@ fn peers_joining_and_leaving_cost_the_loop_no_heap_allocation() {
         for _ in 0..ROUNDS {
             step.wait(); // the tool attaches
             step.wait();
-            let (heap, pooled) = one_tick(&states, &health, &control);
-            let (again, _) = one_tick(&states, &health, &control);
+            let (heap, pooled) = one_tick(&ports);
+            let (again, _) = one_tick(&ports);
             heap_per_round.push(heap + again);
             pooled_on_attach += pooled;
             step.wait(); // the tool detaches
             step.wait();
-            let (heap, _) = one_tick(&states, &health, &control);
-            let (again, _) = one_tick(&states, &health, &control);
+            let (heap, _) = one_tick(&ports);
+            let (again, _) = one_tick(&ports);
             heap_per_round.push(heap + again);
             in_use_after_detach.push(pool_in_use());
         }

@@ -49,8 +49,8 @@ fn the_pool_serves_small_blocks_and_takes_them_back_from_any_thread() {
         let (extra, heap) = count(|| Box::new([2u8; 32]));
         assert_eq!(heap, 1, "a dry pool falls back to the heap, counted");
         assert!(held.iter().all(|b| b[0] == 1) && extra[0] == 2);
-        // Large blocks never come from the pool.
-        let (_v, heap) = count(|| vec![0u8; 1000]);
+        // Blocks beyond the largest class never come from the pool.
+        let (_v, heap) = count(|| vec![0u8; bus::alloc_counter::MAX_POOLED_BYTES + 1]);
         assert_eq!(heap, 1);
     })
     .join()
