@@ -132,3 +132,58 @@ fn peers_joining_and_leaving_cost_the_loop_no_heap_allocation() {
 fn step_wait(b: &Barrier) {
     b.wait();
 }
+
+#[test]
+fn every_class_serves_its_sizes_aligned_and_a_dry_class_counts_as_heap() {
+    std::thread::spawn(|| {
+        assert!(enable_pool());
+        for (class, &bytes) in CLASS_BYTES.iter().enumerate() {
+            let before = pool_in_use();
+            let (heap, pooled) = (thread_allocations(), thread_pooled());
+            // The largest size of the class, at the class's own alignment.
+            let layout = std::alloc::Layout::from_size_align(bytes, bytes).unwrap();
+            // SAFETY: a non-zero-size layout, freed below with the same layout.
+            #[allow(unsafe_code)]
+            let p = unsafe { std::alloc::alloc(layout) };
+            assert!(!p.is_null() && p as usize % bytes == 0, "{bytes} B aligned");
+            assert_eq!(
+                (thread_allocations() - heap, thread_pooled() - pooled),
+                (0, 1),
+                "{bytes} B pooled"
+            );
+            assert_eq!(pool_in_use()[class], before[class] + 1, "{bytes} B class");
+            // Freed on another thread: back to this pool.
+            let addr = p as usize;
+            std::thread::spawn(move || {
+                // SAFETY: allocated above with this layout, freed once.
+                #[allow(unsafe_code)]
+                unsafe {
+                    std::alloc::dealloc(addr as *mut u8, layout)
+                };
+            })
+            .join()
+            .unwrap();
+            assert_eq!(pool_in_use(), before, "{bytes} B given back");
+        }
+        // A vector growing through the classes stays pooled and keeps its contents.
+        let heap = thread_allocations();
+        let mut v: Vec<u8> = Vec::with_capacity(16);
+        for i in 0..4000u32 {
+            v.push(i as u8);
+        }
+        assert_eq!(thread_allocations() - heap, 0, "grown within the pool");
+        assert!(v.iter().enumerate().all(|(i, &b)| b == i as u8));
+        drop(v);
+        // A dry class does not borrow from a larger one: the heap, counted.
+        let held: Vec<Box<[u8; 2000]>> =
+            std::iter::repeat_with(|| std::hint::black_box(Box::new([3u8; 2000])))
+                .take(BLOCKS_PER_CLASS)
+                .collect();
+        let heap = thread_allocations();
+        let extra = std::hint::black_box(Box::new([4u8; 2000]));
+        assert_eq!(thread_allocations() - heap, 1, "the 2 KiB class ran dry");
+        assert!(held.iter().all(|b| b[1999] == 3) && extra[1999] == 4);
+    })
+    .join()
+    .unwrap();
+}
