@@ -23,10 +23,10 @@
 //! - every change of a port's peers. A publisher, notifier or subscriber updates its connections
 //!   inside the next send, notify or receive after a subscriber, listener or publisher joins or
 //!   leaves the service: opening a connection builds its name, clones configuration strings and
-//!   formats an error context (about twenty blocks of 16 B to 1.2 KiB each, most freed at once;
-//!   measured in `bus/tests/attach_alloc.rs`, which also shows the pool's high-water marks stay
-//!   far below [`BLOCKS_PER_CLASS`] with every subscriber slot of a stream taken and released
-//!   repeatedly). With `ipc::Service` the ports are single-threaded, so this cannot be moved to
+//!   formats an error context: tens of blocks of up to 1 KiB per attach, nearly all freed before
+//!   the call returns. `bus/tests/attach_alloc.rs` shows the pool's high-water marks stay far
+//!   below [`BLOCKS_PER_CLASS`] (at most 5 of 64 in any class) with every subscriber slot of a
+//!   stream taken and released again and again. With `ipc::Service` the ports are single-threaded, so this cannot be moved to
 //!   another thread without the mutex of `ipc_threadsafe::Service`, which the loop could then
 //!   block on.
 
