@@ -181,11 +181,12 @@ fn pool_take(class: usize) -> Option<*mut u8> {
 /// Where `ptr` lies in a pool: (slot, class, block), if it is a pool block.
 fn pool_block_of(ptr: *mut u8) -> Option<(usize, usize, usize)> {
     let addr = ptr as usize;
-    for slot in 0..MAX_POOLS {
-        let base = POOL_BASE[slot].load(Ordering::Acquire);
+    for (slot, pool_base) in POOL_BASE.iter().enumerate() {
+        let base = pool_base.load(Ordering::Acquire);
         let offset = addr.wrapping_sub(base);
         if base != 0 && offset < POOL_BYTES {
-            // Classes lie largest first: the block's class is the last one starting at or below.
+            // The largest class lies first, so the classes' starts fall as their index rises: the
+            // block's class is the first one that starts at or below its offset.
             let class = (0..CLASSES).find(|&c| CLASS_OFFSET[c] <= offset)?;
             let block = (offset - CLASS_OFFSET[class]) / CLASS_BYTES[class];
             return Some((slot, class, block));

@@ -145,7 +145,10 @@ fn every_class_serves_its_sizes_aligned_and_a_dry_class_counts_as_heap() {
             // SAFETY: a non-zero-size layout, freed below with the same layout.
             #[allow(unsafe_code)]
             let p = unsafe { std::alloc::alloc(layout) };
-            assert!(!p.is_null() && p as usize % bytes == 0, "{bytes} B aligned");
+            assert!(
+                !p.is_null() && (p as usize).is_multiple_of(bytes),
+                "{bytes} B aligned"
+            );
             assert_eq!(
                 (thread_allocations() - heap, thread_pooled() - pooled),
                 (0, 1),
