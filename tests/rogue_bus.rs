@@ -288,3 +288,120 @@ fn a_service_pre_created_by_a_foreign_process_with_the_sets_own_settings_is_refu
     assert!(seen.is_empty(), "nothing may start: {seen:?} came up");
     assert_eq!((states, driven), (0, 0));
 }
+
+/// The ids that name a running set's iceoryx2 resources: its nodes', their ports', its services'
+/// hashes (from the tags in the nodes' directories) and its services' ids.
+fn resource_ids(system: &str, root: &std::path::Path) -> std::collections::HashSet<String> {
+    use iceoryx2::node::NodeView;
+    let prefix = format!("{system}-");
+    let mut ids = std::collections::HashSet::new();
+    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+        if let NodeState::Alive(view) = &state
+            && view
+                .details()
+                .as_ref()
+                .is_some_and(|d| d.name().as_str().starts_with(&prefix))
+        {
+            ids.insert(view.id().value().to_string());
+        }
+        CallbackProgression::Continue
+    });
+    for node in ids.clone() {
+        for entry in std::fs::read_dir(root.join("nodes").join(&node)).unwrap() {
+            let file = entry.unwrap().file_name().to_string_lossy().into_owned();
+            if let Some(id) = file.strip_prefix("iox2_").and_then(|f| f.split('.').next()) {
+                ids.insert(id.to_owned());
+            }
+        }
+    }
+    let services = format!("scara/{system}/");
+    let _ = ipc::Service::list(Config::global_config(), |s| {
+        if s.static_details.name().as_str().starts_with(&services) {
+            ids.insert(s.static_details.unique_service_id().value().to_string());
+        }
+        CallbackProgression::Continue
+    });
+    ids
+}
+
+#[test]
+fn the_sets_shared_memory_is_readable_and_writable_by_its_own_user_only() {
+    use std::os::unix::fs::MetadataExt;
+    let _s = serial();
+    let system = system("perm");
+    let mut launcher = scara()
+        .args([
+            "launch",
+            "--system",
+            &system,
+            "--duration",
+            "20",
+            "--no-monitor",
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    assert!(pid_of(&system, "plant", Duration::from_secs(10)).is_some());
+    let root = std::path::PathBuf::from(Config::global_config().global.root_path().to_string());
+    let ids = resource_ids(&system, &root);
+    // SAFETY: geteuid(2) cannot fail.
+    #[allow(unsafe_code)]
+    let uid = unsafe { libc::geteuid() };
+    let mut checked: Vec<String> = Vec::new();
+    let mut dirs = vec![
+        std::path::PathBuf::from("/dev/shm"),
+        root.clone(),
+        root.join("services"),
+        root.join("nodes"),
+    ];
+    dirs.extend(ids.iter().map(|id| root.join("nodes").join(id)));
+    for dir in dirs.iter().filter(|d| d.is_dir()) {
+        let in_node_dir = dir.parent() == Some(root.join("nodes").as_path());
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let entry = entry.unwrap();
+            let file = entry.file_name().to_string_lossy().into_owned();
+            let stem = file
+                .strip_prefix("iox2_")
+                .and_then(|f| f.split('.').next())
+                .unwrap_or_default();
+            let ours = in_node_dir || stem.split('_').any(|part| ids.contains(part));
+            let meta = entry.metadata().unwrap();
+            if !ours || meta.is_dir() {
+                continue;
+            }
+            assert_eq!(
+                meta.uid(),
+                uid,
+                "{}: owned by another user",
+                entry.path().display()
+            );
+            assert_eq!(
+                meta.mode() & 0o077,
+                0,
+                "{}: mode {:o} lets the group or others in",
+                entry.path().display(),
+                meta.mode() & 0o777
+            );
+            checked.push(file);
+        }
+    }
+    kill(launcher.id(), libc::SIGTERM);
+    assert!(launcher.wait().unwrap().success());
+    // Every kind of resource the set has was seen and checked.
+    for kind in [
+        ".service",
+        ".dynamic",
+        ".data",
+        ".connection",
+        ".event_mgmt",
+        ".event",
+        ".node_monitor",
+        ".port_tag",
+    ] {
+        assert!(
+            checked.iter().any(|f| f.ends_with(kind)),
+            "no {kind} file of the set found among {checked:?}"
+        );
+    }
+}

@@ -77,52 +77,355 @@ pub fn event_name(system: &str, spec: &StreamSpec) -> String {
     format!("scara/{system}/{}/event", spec.name)
 }
 
+/// Most samples a subscriber may hold at once (iceoryx2's default, fixed here so that every
+/// participant's service has the same static configuration).
+pub const MAX_BORROWED_SAMPLES: usize = 2;
+/// Largest event id of an event service (iceoryx2's default, fixed here for the same reason).
+pub const EVENT_ID_MAX: usize = 255;
+
 /// An opened stream of `T`.
 pub struct Stream<T: ZeroCopySend + Copy + core::fmt::Debug + 'static> {
     pub(crate) pubsub: PubSubFactory<ipc::Service, T, ()>,
     pub(crate) event: Option<EventFactory<ipc::Service>>,
 }
 
+use iceoryx2::service::static_config::messaging_pattern::MessagingPattern as Pattern;
+
+type PubSubBuilder<T> = iceoryx2::service::builder::publish_subscribe::Builder<T, (), ipc::Service>;
+type EventBuilder = iceoryx2::service::builder::event::Builder<ipc::Service>;
+
+fn iox_name(name: &str) -> Result<ServiceName, BusError> {
+    name.try_into()
+        .map_err(|e| BusError::new(name, format!("invalid service name: {e:?}")))
+}
+
+/// The publish/subscribe service `name` with every setting of the set's (docs/messages.md).
+fn pubsub_builder<T: ZeroCopySend + Copy + core::fmt::Debug + 'static>(
+    node: &Node<ipc::Service>,
+    name: &ServiceName,
+    spec: &StreamSpec,
+) -> PubSubBuilder<T> {
+    node.service_builder(name)
+        .publish_subscribe::<T>()
+        .max_publishers(spec.max_publishers)
+        .max_subscribers(MAX_SUBSCRIBERS)
+        .max_nodes(MAX_NODES)
+        .subscriber_max_buffer_size(MAX_BUFFER)
+        .subscriber_max_borrowed_samples(MAX_BORROWED_SAMPLES)
+        .history_size(0)
+        .enable_safe_overflow(true)
+}
+
+/// The event service `name` with every setting of the set's.
+fn event_builder(node: &Node<ipc::Service>, name: &ServiceName, spec: &StreamSpec) -> EventBuilder {
+    node.service_builder(name)
+        .event()
+        .max_notifiers(spec.max_publishers)
+        .max_listeners(MAX_SUBSCRIBERS)
+        .max_nodes(MAX_NODES)
+        .event_id_max_value(EVENT_ID_MAX)
+        .disable_deadline()
+        .disable_notifier_created_event()
+        .disable_notifier_dropped_event()
+        .disable_notifier_dead_event()
+}
+
+/// Opens `spec`'s services (creating them if they do not exist: a process started by hand) and
+/// checks that their static configuration is exactly the set's: iceoryx2's own check on opening
+/// accepts a service with *more* publishers, subscribers or buffer than asked for.
 pub(crate) fn open<T: ZeroCopySend + Copy + core::fmt::Debug + 'static>(
     node: &Node<ipc::Service>,
     system: &str,
     spec: &StreamSpec,
 ) -> Result<Stream<T>, BusError> {
     let name = service_name(system, spec);
-    let service_name: ServiceName = name
-        .as_str()
-        .try_into()
-        .map_err(|e| BusError::new(&name, format!("invalid service name: {e:?}")))?;
-    let pubsub = node
-        .service_builder(&service_name)
-        .publish_subscribe::<T>()
-        .max_publishers(spec.max_publishers)
-        .max_subscribers(MAX_SUBSCRIBERS)
-        .max_nodes(MAX_NODES)
-        .subscriber_max_buffer_size(MAX_BUFFER)
-        .history_size(0)
-        .enable_safe_overflow(true)
+    let pubsub = pubsub_builder::<T>(node, &iox_name(&name)?, spec)
         .open_or_create()
         .map_err(|e| BusError::new(&name, format!("{e:?}")))?;
+    check_pubsub::<T>(&name, spec, pubsub.static_config(), pubsub.attributes())?;
     let event = if spec.has_event {
         let ename = event_name(system, spec);
-        let event_service: ServiceName = ename
-            .as_str()
-            .try_into()
-            .map_err(|e| BusError::new(&ename, format!("invalid service name: {e:?}")))?;
-        Some(
-            node.service_builder(&event_service)
-                .event()
-                .max_notifiers(spec.max_publishers)
-                .max_listeners(MAX_SUBSCRIBERS)
-                .max_nodes(MAX_NODES)
-                .open_or_create()
-                .map_err(|e| BusError::new(&ename, format!("{e:?}")))?,
-        )
+        let event = event_builder(node, &iox_name(&ename)?, spec)
+            .open_or_create()
+            .map_err(|e| BusError::new(&ename, format!("{e:?}")))?;
+        check_event(&ename, spec, event.static_config(), event.attributes())?;
+        Some(event)
     } else {
         None
     };
     Ok(Stream { pubsub, event })
+}
+
+/// What is known of a process (an iceoryx2 node) registered on a service.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Holder {
+    /// The node's name (`<system>-<process>` for the set's own).
+    pub name: String,
+    /// Its process id.
+    pub pid: u32,
+    /// Its executable's file name, as iceoryx2 recorded it.
+    pub executable: String,
+}
+
+impl core::fmt::Display for Holder {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "node `{}` (pid {}, {})",
+            self.name, self.pid, self.executable
+        )
+    }
+}
+
+/// The services of a set, created by its launcher and held for the run.
+pub struct SetServices {
+    _joint_state: Stream<JointState>,
+    _reference: Stream<Reference>,
+    _command: Stream<Command>,
+    _health: Stream<Health>,
+    _link: Stream<LinkStatus>,
+    _control: Stream<Control>,
+}
+
+/// Creates every service of `system` with the set's settings. A service that already exists is
+/// refused — it was not created by this set — unless its static configuration is exactly the
+/// set's and every process registered on it is one `may_hold` accepts (a monitor of the set
+/// started before it, waiting). Call after removing what dead nodes left.
+pub(crate) fn claim_all(
+    node: &Node<ipc::Service>,
+    system: &str,
+    may_hold: &dyn Fn(&Holder) -> bool,
+) -> Result<SetServices, BusError> {
+    Ok(SetServices {
+        _joint_state: claim(node, system, may_hold)?,
+        _reference: claim(node, system, may_hold)?,
+        _command: claim(node, system, may_hold)?,
+        _health: claim(node, system, may_hold)?,
+        _link: claim(node, system, may_hold)?,
+        _control: claim(node, system, may_hold)?,
+    })
+}
+
+fn claim<T: OnStream>(
+    node: &Node<ipc::Service>,
+    system: &str,
+    may_hold: &dyn Fn(&Holder) -> bool,
+) -> Result<Stream<T>, BusError> {
+    let spec = T::SPEC;
+    let name = service_name(system, &spec);
+    let iox = iox_name(&name)?;
+    let pubsub = match existing(node, &name, &iox, MessagingPattern::PublishSubscribe)? {
+        None => pubsub_builder::<T>(node, &iox, &spec)
+            .create()
+            .map_err(|e| not_created(&name, &format!("{e:?}")))?,
+        Some(details) => {
+            match details.static_details.messaging_pattern() {
+                Pattern::PublishSubscribe(cfg) => {
+                    check_pubsub::<T>(&name, &spec, cfg, details.static_details.attributes())?
+                }
+                _ => return Err(other_pattern(&name)),
+            }
+            check_holders(&name, &details, may_hold)?;
+            pubsub_builder::<T>(node, &iox, &spec)
+                .open()
+                .map_err(|e| BusError::new(&name, format!("{e:?}")))?
+        }
+    };
+    check_pubsub::<T>(&name, &spec, pubsub.static_config(), pubsub.attributes())?;
+    let event = if spec.has_event {
+        let ename = event_name(system, &spec);
+        let eiox = iox_name(&ename)?;
+        let event = match existing(node, &ename, &eiox, MessagingPattern::Event)? {
+            None => event_builder(node, &eiox, &spec)
+                .create()
+                .map_err(|e| not_created(&ename, &format!("{e:?}")))?,
+            Some(details) => {
+                match details.static_details.messaging_pattern() {
+                    Pattern::Event(cfg) => {
+                        check_event(&ename, &spec, cfg, details.static_details.attributes())?;
+                    }
+                    _ => return Err(other_pattern(&ename)),
+                }
+                check_holders(&ename, &details, may_hold)?;
+                event_builder(node, &eiox, &spec)
+                    .open()
+                    .map_err(|e| BusError::new(&ename, format!("{e:?}")))?
+            }
+        };
+        check_event(&ename, &spec, event.static_config(), event.attributes())?;
+        Some(event)
+    } else {
+        None
+    };
+    Ok(Stream { pubsub, event })
+}
+
+/// A service whose static configuration names another messaging pattern than its name says.
+fn other_pattern(name: &str) -> BusError {
+    BusError::new(
+        name,
+        "its static configuration is of another messaging pattern: the service was not created by this set; refusing to run on it".to_owned(),
+    )
+}
+
+/// Creating `name` failed: another process created it between the look and the creation.
+fn not_created(name: &str, why: &str) -> BusError {
+    BusError::new(
+        name,
+        format!(
+            "cannot create it ({why}): another process created it first, so it was not created by this set; refusing to run on it"
+        ),
+    )
+}
+
+/// The details of service `name`, if it exists.
+fn existing(
+    node: &Node<ipc::Service>,
+    name: &str,
+    iox: &ServiceName,
+    pattern: MessagingPattern,
+) -> Result<Option<ServiceDetails<ipc::Service>>, BusError> {
+    <ipc::Service as Service>::details(iox, node.config(), pattern)
+        .map_err(|e| BusError::new(name, format!("cannot look the service up: {e:?}")))
+}
+
+/// An error if anything but a process `may_hold` accepts is registered on service `name`.
+fn check_holders(
+    name: &str,
+    details: &ServiceDetails<ipc::Service>,
+    may_hold: &dyn Fn(&Holder) -> bool,
+) -> Result<(), BusError> {
+    let foreign: Vec<String> = match &details.dynamic_details {
+        None => vec!["processes this user cannot see".to_owned()],
+        Some(dynamic) => dynamic
+            .nodes
+            .iter()
+            .filter_map(|state| foreign_holder(state, may_hold))
+            .collect(),
+    };
+    if foreign.is_empty() {
+        return Ok(());
+    }
+    Err(BusError::new(
+        name,
+        format!(
+            "the service already exists and was not created by this set: it is held by {}; refusing to run on it (stop that process, or give this set another name with --system NAME)",
+            foreign.join(", ")
+        ),
+    ))
+}
+
+/// A description of the process behind `state` unless it is one `may_hold` accepts.
+fn foreign_holder(
+    state: &NodeState<ipc::Service>,
+    may_hold: &dyn Fn(&Holder) -> bool,
+) -> Option<String> {
+    use iceoryx2::node::NodeView;
+    match state {
+        NodeState::Alive(view) => match view.details() {
+            Some(d) => {
+                let holder = Holder {
+                    name: d.name().as_str().to_owned(),
+                    pid: d.process_id().value() as u32,
+                    executable: d.executable().to_string(),
+                };
+                (!may_hold(&holder)).then(|| holder.to_string())
+            }
+            None => Some(format!("an unnamed node {:?}", view.id())),
+        },
+        NodeState::Dead(view) => Some(format!(
+            "a dead process's node {:?} that could not be cleaned up",
+            view.id()
+        )),
+        NodeState::Inaccessible(id) => Some(format!("node {id:?} of another user")),
+        NodeState::Undefined(id) => Some(format!("node {id:?} in an undefined state")),
+    }
+}
+
+/// One static setting of a service that differs from the set's: (key, the set's, the service's).
+type Mismatch = (&'static str, String, String);
+
+fn differs<V: PartialEq + core::fmt::Debug>(
+    key: &'static str,
+    ours: V,
+    theirs: V,
+) -> Option<Mismatch> {
+    (ours != theirs).then(|| (key, format!("{ours:?}"), format!("{theirs:?}")))
+}
+
+fn refuse_mismatches(name: &str, mismatches: Vec<Mismatch>) -> Result<(), BusError> {
+    if mismatches.is_empty() {
+        return Ok(());
+    }
+    let list: Vec<String> = mismatches
+        .iter()
+        .map(|(key, ours, theirs)| format!("its {key} is {theirs}, the set's is {ours}"))
+        .collect();
+    Err(BusError::new(
+        name,
+        format!(
+            "{}: the service was not created by this set with its settings (docs/messages.md); refusing to use it (stop the process that created it, or give this set another name with --system NAME)",
+            list.join("; ")
+        ),
+    ))
+}
+
+/// Checks that a publish/subscribe service's static configuration is exactly the set's for `T`.
+fn check_pubsub<T: ZeroCopySend + Copy + core::fmt::Debug + 'static>(
+    name: &str,
+    spec: &StreamSpec,
+    cfg: &iceoryx2::service::static_config::publish_subscribe::StaticConfig,
+    attributes: &AttributeSet,
+) -> Result<(), BusError> {
+    let payload = &cfg.message_type_details().payload;
+    let user_header = &cfg.message_type_details().user_header;
+    let mismatches = [
+        differs("max_publishers", spec.max_publishers, cfg.max_publishers()),
+        differs("max_subscribers", MAX_SUBSCRIBERS, cfg.max_subscribers()),
+        differs("max_nodes", MAX_NODES, cfg.max_nodes()),
+        differs(
+            "subscriber_max_buffer_size",
+            MAX_BUFFER,
+            cfg.subscriber_max_buffer_size(),
+        ),
+        differs(
+            "subscriber_max_borrowed_samples",
+            MAX_BORROWED_SAMPLES,
+            cfg.subscriber_max_borrowed_samples(),
+        ),
+        differs("history_size", 0, cfg.history_size()),
+        differs("enable_safe_overflow", true, cfg.has_safe_overflow()),
+        differs("payload size", core::mem::size_of::<T>(), payload.size()),
+        differs(
+            "payload alignment",
+            core::mem::align_of::<T>(),
+            payload.alignment(),
+        ),
+        differs("user header size", 0, user_header.size()),
+        differs("attributes", 0, attributes.number_of_attributes()),
+    ];
+    refuse_mismatches(name, mismatches.into_iter().flatten().collect())
+}
+
+/// Checks that an event service's static configuration is exactly the set's.
+fn check_event(
+    name: &str,
+    spec: &StreamSpec,
+    cfg: &iceoryx2::service::static_config::event::StaticConfig,
+    attributes: &AttributeSet,
+) -> Result<(), BusError> {
+    let mismatches = [
+        differs("max_notifiers", spec.max_publishers, cfg.max_notifiers()),
+        differs("max_listeners", MAX_SUBSCRIBERS, cfg.max_listeners()),
+        differs("max_nodes", MAX_NODES, cfg.max_nodes()),
+        differs("event_id_max_value", EVENT_ID_MAX, cfg.event_id_max_value()),
+        differs("deadline", None, cfg.deadline()),
+        differs("notifier_created_event", None, cfg.notifier_created_event()),
+        differs("notifier_dropped_event", None, cfg.notifier_dropped_event()),
+        differs("notifier_dead_event", None, cfg.notifier_dead_event()),
+        differs("attributes", 0, attributes.number_of_attributes()),
+    ];
+    refuse_mismatches(name, mismatches.into_iter().flatten().collect())
 }
 
 /// Type-level association of each message with its stream.

@@ -8,6 +8,7 @@ mod children;
 mod floor;
 mod link;
 mod recorder;
+mod services;
 mod summary;
 
 use std::path::Path;
@@ -111,6 +112,8 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
             "launcher: removed what {cleaned} dead nodes of an earlier run left ({failed} could not be removed)"
         );
     }
+    // Held to the end of the run: the set runs only on services it created itself.
+    let _services = services::claim(&bus)?;
     let (_, warnings) = bus::realtime::apply(&cfg.runtime.request(&cfg.runtime.launcher));
     for w in warnings {
         tracing::warn!("launcher: {w}");
