@@ -309,7 +309,11 @@ fn resource_ids(system: &str, root: &std::path::Path) -> std::collections::HashS
     for node in ids.clone() {
         for entry in std::fs::read_dir(root.join("nodes").join(&node)).unwrap() {
             let file = entry.unwrap().file_name().to_string_lossy().into_owned();
-            if let Some(id) = file.strip_prefix("iox2_").and_then(|f| f.split('.').next()) {
+            // `iox2_<port id>.port_tag`, `iox2_<service hash>.service_tag`.
+            if let Some(id) = file.strip_prefix("iox2_").and_then(|f| {
+                f.strip_suffix(".port_tag")
+                    .or_else(|| f.strip_suffix(".service_tag"))
+            }) {
                 ids.insert(id.to_owned());
             }
         }
