@@ -73,13 +73,11 @@ impl Bus {
     /// Creates every service of the system with the set's settings and holds them while the
     /// returned value lives (the launcher's, before any process of the set starts). Refused,
     /// naming the service, if one already exists and was not created by this set: other settings,
-    /// or a process registered on it that `may_hold` does not accept. Call it after
-    /// [`Self::clean_dead_nodes`], so that nothing a crashed run left counts.
-    pub fn claim_services(
-        &self,
-        may_hold: &dyn Fn(&services::Holder) -> bool,
-    ) -> Result<services::SetServices, BusError> {
-        services::claim_all(&self.node, &self.system, may_hold)
+    /// or a publisher already on a stream whose one publisher is the set's own process (see
+    /// [`services::SetServices`]). Call it after [`Self::clean_dead_nodes`], so that nothing a
+    /// crashed run left counts.
+    pub fn claim_services(&self) -> Result<services::SetServices, BusError> {
+        services::claim_all(&self.node, &self.system)
     }
 
     fn stream<T: OnStream>(&self) -> Result<Stream<T>, BusError> {

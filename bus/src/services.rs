@@ -156,27 +156,6 @@ pub(crate) fn open<T: ZeroCopySend + Copy + core::fmt::Debug + 'static>(
     Ok(Stream { pubsub, event })
 }
 
-/// What is known of a process (an iceoryx2 node) registered on a service.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Holder {
-    /// The node's name (`<system>-<process>` for the set's own).
-    pub name: String,
-    /// Its process id.
-    pub pid: u32,
-    /// Its executable's file name, as iceoryx2 recorded it.
-    pub executable: String,
-}
-
-impl core::fmt::Display for Holder {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(
-            f,
-            "node `{}` (pid {}, {})",
-            self.name, self.pid, self.executable
-        )
-    }
-}
-
 /// The services of a set, created by its launcher and held for the run.
 pub struct SetServices {
     _joint_state: Stream<JointState>,
@@ -188,76 +167,152 @@ pub struct SetServices {
 }
 
 /// Creates every service of `system` with the set's settings. A service that already exists is
-/// refused — it was not created by this set — unless its static configuration is exactly the
-/// set's and every process registered on it is one `may_hold` accepts (a monitor of the set
-/// started before it, waiting). Call after removing what dead nodes left.
-pub(crate) fn claim_all(
-    node: &Node<ipc::Service>,
-    system: &str,
-    may_hold: &dyn Fn(&Holder) -> bool,
-) -> Result<SetServices, BusError> {
+/// accepted only if its static configuration is exactly the set's and, on a stream whose one
+/// publisher is the set's own process (joint states, references, commands, link status and their
+/// events), nothing publishes or notifies on it yet: readers may wait for the set (a monitor,
+/// a recorder, the Python example), a publisher there can only be foreign. Call it after
+/// removing what dead nodes left.
+pub(crate) fn claim_all(node: &Node<ipc::Service>, system: &str) -> Result<SetServices, BusError> {
+    // Every service is looked at before any is created: a refused launch leaves nothing behind.
+    inspect::<JointState>(node, system)?;
+    inspect::<Reference>(node, system)?;
+    inspect::<Command>(node, system)?;
+    inspect::<Health>(node, system)?;
+    inspect::<LinkStatus>(node, system)?;
+    inspect::<Control>(node, system)?;
     Ok(SetServices {
-        _joint_state: claim(node, system, may_hold)?,
-        _reference: claim(node, system, may_hold)?,
-        _command: claim(node, system, may_hold)?,
-        _health: claim(node, system, may_hold)?,
-        _link: claim(node, system, may_hold)?,
-        _control: claim(node, system, may_hold)?,
+        _joint_state: claim(node, system)?,
+        _reference: claim(node, system)?,
+        _command: claim(node, system)?,
+        _health: claim(node, system)?,
+        _link: claim(node, system)?,
+        _control: claim(node, system)?,
     })
 }
 
-fn claim<T: OnStream>(
+/// Checks `T`'s services where they exist: an error if one exists that this set may not run on.
+fn inspect<T: OnStream>(node: &Node<ipc::Service>, system: &str) -> Result<(), BusError> {
+    // A service another process removes meanwhile (the inner error) is no reason to refuse.
+    let _ = try_pubsub::<T>(node, &service_name(system, &T::SPEC), false)?;
+    if T::SPEC.has_event {
+        let _ = try_event(node, &event_name(system, &T::SPEC), &T::SPEC, false)?;
+    }
+    Ok(())
+}
+
+/// A look that another process overtook (it created or removed the service meanwhile): retried.
+type Overtaken = String;
+
+/// One look at pub/sub service `name`: opened and checked if it exists, created if it does not
+/// and `create` says so (`Ok(None)` otherwise).
+fn try_pubsub<T: OnStream>(
     node: &Node<ipc::Service>,
-    system: &str,
-    may_hold: &dyn Fn(&Holder) -> bool,
-) -> Result<Stream<T>, BusError> {
+    name: &str,
+    create: bool,
+) -> Result<Result<Option<PubSubFactory<ipc::Service, T, ()>>, Overtaken>, BusError> {
+    let spec = T::SPEC;
+    let iox = iox_name(name)?;
+    let Some(details) = existing(node, name, MessagingPattern::PublishSubscribe)? else {
+        if !create {
+            return Ok(Ok(None));
+        }
+        let created = pubsub_builder::<T>(node, &iox, &spec).create();
+        return Ok(created.map(Some).map_err(|e| format!("{e:?}")));
+    };
+    match details.static_details.messaging_pattern() {
+        Pattern::PublishSubscribe(cfg) => {
+            check_pubsub::<T>(name, &spec, cfg, details.static_details.attributes())?
+        }
+        _ => return Err(other_pattern(name)),
+    }
+    let factory = match pubsub_builder::<T>(node, &iox, &spec).open() {
+        Ok(f) => f,
+        Err(e) => return Ok(Err(format!("{e:?}"))),
+    };
+    if spec.max_publishers == 1 {
+        let mut publishers = Vec::new();
+        factory.dynamic_config().list_publishers(|p| {
+            publishers.push(p.node_id);
+            CallbackProgression::Continue
+        });
+        refuse_publishers(name, "publishes", &publishers, &details)?;
+    }
+    Ok(Ok(Some(factory)))
+}
+
+/// One look at event service `name`, as [`try_pubsub`].
+fn try_event(
+    node: &Node<ipc::Service>,
+    name: &str,
+    spec: &StreamSpec,
+    create: bool,
+) -> Result<Result<Option<EventFactory<ipc::Service>>, Overtaken>, BusError> {
+    let iox = iox_name(name)?;
+    let Some(details) = existing(node, name, MessagingPattern::Event)? else {
+        if !create {
+            return Ok(Ok(None));
+        }
+        let created = event_builder(node, &iox, spec).create();
+        return Ok(created.map(Some).map_err(|e| format!("{e:?}")));
+    };
+    match details.static_details.messaging_pattern() {
+        Pattern::Event(cfg) => check_event(name, spec, cfg, details.static_details.attributes())?,
+        _ => return Err(other_pattern(name)),
+    }
+    let factory = match event_builder(node, &iox, spec).open() {
+        Ok(f) => f,
+        Err(e) => return Ok(Err(format!("{e:?}"))),
+    };
+    if spec.max_publishers == 1 {
+        let mut notifiers = Vec::new();
+        factory.dynamic_config().list_notifiers(|n| {
+            notifiers.push(n.node_id);
+            CallbackProgression::Continue
+        });
+        refuse_publishers(name, "notifies", &notifiers, &details)?;
+    }
+    Ok(Ok(Some(factory)))
+}
+
+/// How often the claim of one service looks again when another process created or removed it
+/// between the look and the creation, and how long it waits between looks.
+const CLAIM_ATTEMPTS: u32 = 50;
+const CLAIM_RETRY: core::time::Duration = core::time::Duration::from_millis(10);
+
+/// Creates `T`'s services, or opens them where a reader created them first, and checks them.
+fn claim<T: OnStream>(node: &Node<ipc::Service>, system: &str) -> Result<Stream<T>, BusError> {
     let spec = T::SPEC;
     let name = service_name(system, &spec);
-    let iox = iox_name(&name)?;
-    let pubsub = match existing(node, &name, &iox, MessagingPattern::PublishSubscribe)? {
-        None => pubsub_builder::<T>(node, &iox, &spec)
-            .create()
-            .map_err(|e| not_created(&name, &format!("{e:?}")))?,
-        Some(details) => {
-            match details.static_details.messaging_pattern() {
-                Pattern::PublishSubscribe(cfg) => {
-                    check_pubsub::<T>(&name, &spec, cfg, details.static_details.attributes())?
-                }
-                _ => return Err(other_pattern(&name)),
-            }
-            check_holders(&name, &details, may_hold)?;
-            pubsub_builder::<T>(node, &iox, &spec)
-                .open()
-                .map_err(|e| BusError::new(&name, format!("{e:?}")))?
-        }
-    };
+    let pubsub = with_retries(&name, || try_pubsub::<T>(node, &name, true))?;
     check_pubsub::<T>(&name, &spec, pubsub.static_config(), pubsub.attributes())?;
     let event = if spec.has_event {
         let ename = event_name(system, &spec);
-        let eiox = iox_name(&ename)?;
-        let event = match existing(node, &ename, &eiox, MessagingPattern::Event)? {
-            None => event_builder(node, &eiox, &spec)
-                .create()
-                .map_err(|e| not_created(&ename, &format!("{e:?}")))?,
-            Some(details) => {
-                match details.static_details.messaging_pattern() {
-                    Pattern::Event(cfg) => {
-                        check_event(&ename, &spec, cfg, details.static_details.attributes())?;
-                    }
-                    _ => return Err(other_pattern(&ename)),
-                }
-                check_holders(&ename, &details, may_hold)?;
-                event_builder(node, &eiox, &spec)
-                    .open()
-                    .map_err(|e| BusError::new(&ename, format!("{e:?}")))?
-            }
-        };
+        let event = with_retries(&ename, || try_event(node, &ename, &spec, true))?;
         check_event(&ename, &spec, event.static_config(), event.attributes())?;
         Some(event)
     } else {
         None
     };
     Ok(Stream { pubsub, event })
+}
+
+/// Runs `attempt` until it opens or creates the service. Its outer error (a service this set may
+/// not run on) ends the claim at once; an overtaken look is retried, [`CLAIM_ATTEMPTS`] times
+/// at most.
+fn with_retries<F>(
+    name: &str,
+    mut attempt: impl FnMut() -> Result<Result<Option<F>, Overtaken>, BusError>,
+) -> Result<F, BusError> {
+    let mut last = String::new();
+    for _ in 0..CLAIM_ATTEMPTS {
+        match attempt()? {
+            Ok(Some(factory)) => return Ok(factory),
+            Ok(None) => last = "it vanished".to_owned(),
+            Err(e) => last = e,
+        }
+        std::thread::sleep(CLAIM_RETRY);
+    }
+    Err(not_created(name, &last))
 }
 
 /// A service whose static configuration names another messaging pattern than its name says.
@@ -268,12 +323,12 @@ fn other_pattern(name: &str) -> BusError {
     )
 }
 
-/// Creating `name` failed: another process created it between the look and the creation.
+/// Creating or opening `name` kept failing: other processes keep creating and removing it.
 fn not_created(name: &str, why: &str) -> BusError {
     BusError::new(
         name,
         format!(
-            "cannot create it ({why}): another process created it first, so it was not created by this set; refusing to run on it"
+            "cannot create or open it ({why}): another process keeps creating or removing it, so it was not created by this set; refusing to run on it"
         ),
     )
 }
@@ -282,64 +337,65 @@ fn not_created(name: &str, why: &str) -> BusError {
 fn existing(
     node: &Node<ipc::Service>,
     name: &str,
-    iox: &ServiceName,
     pattern: MessagingPattern,
 ) -> Result<Option<ServiceDetails<ipc::Service>>, BusError> {
-    <ipc::Service as Service>::details(iox, node.config(), pattern)
+    <ipc::Service as Service>::details(&iox_name(name)?, node.config(), pattern)
         .map_err(|e| BusError::new(name, format!("cannot look the service up: {e:?}")))
 }
 
-/// An error if anything but a process `may_hold` accepts is registered on service `name`.
-fn check_holders(
+/// An error if any node `publishers` (which `does` on service `name`: "publishes", "notifies")
+/// is there before the set: the set's own process is to be the stream's one publisher.
+fn refuse_publishers(
     name: &str,
+    does: &str,
+    publishers: &[iceoryx2::identifiers::UniqueNodeId],
     details: &ServiceDetails<ipc::Service>,
-    may_hold: &dyn Fn(&Holder) -> bool,
 ) -> Result<(), BusError> {
-    let foreign: Vec<String> = match &details.dynamic_details {
-        None => vec!["processes this user cannot see".to_owned()],
-        Some(dynamic) => dynamic
-            .nodes
-            .iter()
-            .filter_map(|state| foreign_holder(state, may_hold))
-            .collect(),
-    };
-    if foreign.is_empty() {
+    if publishers.is_empty() {
         return Ok(());
     }
+    let who: Vec<String> = publishers
+        .iter()
+        .map(|id| describe_node(id, details))
+        .collect();
     Err(BusError::new(
         name,
         format!(
-            "the service already exists and was not created by this set: it is held by {}; refusing to run on it (stop that process, or give this set another name with --system NAME)",
-            foreign.join(", ")
+            "the service already exists and was not created by this set: {} {does} on it, where the set's own process must be the only one; refusing to run on it (stop that process, or give this set another name with --system NAME)",
+            who.join(", ")
         ),
     ))
 }
 
-/// A description of the process behind `state` unless it is one `may_hold` accepts.
-fn foreign_holder(
-    state: &NodeState<ipc::Service>,
-    may_hold: &dyn Fn(&Holder) -> bool,
-) -> Option<String> {
+/// Node `id` of service `details`, by name, pid and executable where iceoryx2 knows them.
+fn describe_node(
+    id: &iceoryx2::identifiers::UniqueNodeId,
+    details: &ServiceDetails<ipc::Service>,
+) -> String {
     use iceoryx2::node::NodeView;
-    match state {
-        NodeState::Alive(view) => match view.details() {
-            Some(d) => {
-                let holder = Holder {
-                    name: d.name().as_str().to_owned(),
-                    pid: d.process_id().value() as u32,
-                    executable: d.executable().to_string(),
-                };
-                (!may_hold(&holder)).then(|| holder.to_string())
+    let nodes = details
+        .dynamic_details
+        .as_ref()
+        .map_or(&[][..], |d| &d.nodes[..]);
+    for state in nodes {
+        match state {
+            NodeState::Alive(view) if view.id() == id => {
+                if let Some(d) = view.details() {
+                    return format!(
+                        "node `{}` (pid {}, {})",
+                        d.name().as_str(),
+                        d.process_id().value(),
+                        d.executable()
+                    );
+                }
             }
-            None => Some(format!("an unnamed node {:?}", view.id())),
-        },
-        NodeState::Dead(view) => Some(format!(
-            "a dead process's node {:?} that could not be cleaned up",
-            view.id()
-        )),
-        NodeState::Inaccessible(id) => Some(format!("node {id:?} of another user")),
-        NodeState::Undefined(id) => Some(format!("node {id:?} in an undefined state")),
+            NodeState::Dead(view) if view.id() == id => {
+                return format!("the node {id:?} of a dead process that could not be cleaned up");
+            }
+            _ => {}
+        }
     }
+    format!("node {id:?}")
 }
 
 /// One static setting of a service that differs from the set's: (key, the set's, the service's).

@@ -4,7 +4,7 @@
 
 use bus::Bus;
 use bus::messages::{Command, JointState};
-use bus::services::{self, Holder};
+use bus::services;
 use iceoryx2::prelude::*;
 
 fn system(tag: &str) -> String {
@@ -84,40 +84,47 @@ fn an_event_service_with_other_settings_is_refused() {
 fn the_claim_creates_every_service_and_processes_then_open_them() {
     let sys = system("claim");
     let launcher = Bus::join(&sys, "launcher").unwrap();
-    let held = launcher.claim_services(&|_| false).unwrap();
+    let held = launcher.claim_services().unwrap();
     let plant = Bus::join(&sys, "plant").unwrap();
     let publisher = plant.publisher::<JointState>().unwrap();
     let sub = launcher.subscriber::<JointState>(4).unwrap();
     publisher.send(JointState::default()).unwrap();
     assert!(sub.receive().unwrap().is_some());
     drop(held);
-    // A second claim while the first set's services live is refused, naming who holds them.
+    // A second claim while the first set's plant publishes is refused, naming the plant.
     let again = Bus::join(&sys, "launcher-2").unwrap();
-    let err = again.claim_services(&|_| false).err().expect("refused");
+    let err = again.claim_services().err().expect("refused");
+    assert_eq!(
+        err.resource,
+        services::service_name(&sys, &services::JOINT_STATE)
+    );
     assert!(err.problem.contains("not created by this set"), "{err}");
     assert!(err.problem.contains(&format!("`{sys}-plant`")), "{err}");
 }
 
 #[test]
-fn the_claim_accepts_a_waiting_reader_it_trusts_and_refuses_anyone_else() {
+fn the_claim_accepts_readers_waiting_for_the_set_and_refuses_a_publisher() {
     let sys = system("reader");
     let monitor = Bus::join(&sys, "monitor").unwrap();
-    let _health = monitor.subscriber::<JointState>(4).unwrap();
+    let _states = monitor.subscriber::<JointState>(4).unwrap();
+    let _commands = monitor.subscriber::<Command>(4).unwrap();
+    let _heartbeat = monitor.publisher::<bus::messages::Health>().unwrap();
     let launcher = Bus::join(&sys, "launcher").unwrap();
-    let trusted = format!("{sys}-monitor");
-    let refused = launcher
-        .claim_services(&|_: &Holder| false)
-        .err()
-        .expect("refused");
+    let held = launcher
+        .claim_services()
+        .expect("readers (and heartbeats) may wait");
+    drop(held);
+    drop(launcher);
+    let rogue = Bus::join(&sys, "rogue").unwrap();
+    let _out = rogue.publisher::<Command>().unwrap();
+    let launcher = Bus::join(&sys, "launcher").unwrap();
+    let err = launcher.claim_services().err().expect("refused");
     assert_eq!(
-        refused.resource,
-        services::service_name(&sys, &services::JOINT_STATE)
+        err.resource,
+        services::service_name(&sys, &services::COMMAND)
     );
     assert!(
-        refused.problem.contains(&format!("`{trusted}`")),
-        "{refused}"
+        err.problem.contains(&format!("`{sys}-rogue`")) && err.problem.contains("publishes"),
+        "{err}"
     );
-    let _held = launcher
-        .claim_services(&|h: &Holder| h.name == trusted)
-        .unwrap();
 }

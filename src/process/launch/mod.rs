@@ -8,7 +8,6 @@ mod children;
 mod floor;
 mod link;
 mod recorder;
-mod services;
 mod summary;
 
 use std::path::Path;
@@ -113,7 +112,7 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
         );
     }
     // Held to the end of the run: the set runs only on services it created itself.
-    let _services = services::claim(&bus)?;
+    let _services = bus.claim_services()?;
     let (_, warnings) = bus::realtime::apply(&cfg.runtime.request(&cfg.runtime.launcher));
     for w in warnings {
         tracing::warn!("launcher: {w}");
