@@ -6,6 +6,7 @@
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::event::PortFactory as EventFactory;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
+use iceoryx2::service::static_config::messaging_pattern::MessagingPattern as Pattern;
 
 use crate::BusError;
 use crate::messages::{Command, Control, Health, JointState, LinkStatus, Reference};
@@ -88,8 +89,6 @@ pub struct Stream<T: ZeroCopySend + Copy + core::fmt::Debug + 'static> {
     pub(crate) pubsub: PubSubFactory<ipc::Service, T, ()>,
     pub(crate) event: Option<EventFactory<ipc::Service>>,
 }
-
-use iceoryx2::service::static_config::messaging_pattern::MessagingPattern as Pattern;
 
 type PubSubBuilder<T> = iceoryx2::service::builder::publish_subscribe::Builder<T, (), ipc::Service>;
 type EventBuilder = iceoryx2::service::builder::event::Builder<ipc::Service>;
