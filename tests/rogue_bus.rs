@@ -157,7 +157,7 @@ fn send<T: ZeroCopySend + Copy + core::fmt::Debug + 'static>(
 }
 
 fn rogue_command(tick: u64) -> Command {
-    let u = if tick % 2 == 0 { 9.9 } else { -9.9 };
+    let u = if tick.is_multiple_of(2) { 9.9 } else { -9.9 };
     Command {
         layout_version: LAYOUT_VERSION,
         tick,

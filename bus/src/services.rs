@@ -202,13 +202,17 @@ fn inspect<T: OnStream>(node: &Node<ipc::Service>, system: &str) -> Result<(), B
 /// A look that another process overtook (it created or removed the service meanwhile): retried.
 type Overtaken = String;
 
+/// One look at a service: its factory (`None`: it does not exist and was not to be created), an
+/// overtaken look, or (outer) a service this set may not run on.
+type Look<F> = Result<Result<Option<F>, Overtaken>, BusError>;
+
 /// One look at pub/sub service `name`: opened and checked if it exists, created if it does not
 /// and `create` says so (`Ok(None)` otherwise).
 fn try_pubsub<T: OnStream>(
     node: &Node<ipc::Service>,
     name: &str,
     create: bool,
-) -> Result<Result<Option<PubSubFactory<ipc::Service, T, ()>>, Overtaken>, BusError> {
+) -> Look<PubSubFactory<ipc::Service, T, ()>> {
     let spec = T::SPEC;
     let iox = iox_name(name)?;
     let Some(details) = existing(node, name, MessagingPattern::PublishSubscribe)? else {
@@ -245,7 +249,7 @@ fn try_event(
     name: &str,
     spec: &StreamSpec,
     create: bool,
-) -> Result<Result<Option<EventFactory<ipc::Service>>, Overtaken>, BusError> {
+) -> Look<EventFactory<ipc::Service>> {
     let iox = iox_name(name)?;
     let Some(details) = existing(node, name, MessagingPattern::Event)? else {
         if !create {
@@ -298,10 +302,7 @@ fn claim<T: OnStream>(node: &Node<ipc::Service>, system: &str) -> Result<Stream<
 /// Runs `attempt` until it opens or creates the service. Its outer error (a service this set may
 /// not run on) ends the claim at once; an overtaken look is retried, [`CLAIM_ATTEMPTS`] times
 /// at most.
-fn with_retries<F>(
-    name: &str,
-    mut attempt: impl FnMut() -> Result<Result<Option<F>, Overtaken>, BusError>,
-) -> Result<F, BusError> {
+fn with_retries<F>(name: &str, mut attempt: impl FnMut() -> Look<F>) -> Result<F, BusError> {
     let mut last = String::new();
     for _ in 0..CLAIM_ATTEMPTS {
         match attempt()? {

@@ -1,6 +1,7 @@
 //! The set's services: a participant opens a service only if its static configuration is exactly
 //! the set's (iceoryx2 itself accepts one with more publishers than asked for), and the
 //! launcher's claim refuses a service it did not create.
+#![allow(clippy::unwrap_used)] // tests: a failed unwrap is a failed test
 
 use bus::Bus;
 use bus::messages::{Command, JointState};
