@@ -19,6 +19,7 @@ pub mod timing;
 pub mod trace;
 
 pub use live::{LiveMonitor, MonitorConfig, TickTiming};
+pub use metrics::accumulate::RunAccumulator;
 pub use metrics::chattering::{
     RegionShare, dead_zone_share, mean_in_dead_zone, region_shares, sign_changes,
     sign_changes_per_s, total_variation_per_s,

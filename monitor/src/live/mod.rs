@@ -16,17 +16,15 @@ use serde::{Deserialize, Serialize};
 pub use alarms::{AlarmEvent, AlarmKind, Alarms};
 pub use config::MonitorConfig;
 
+use crate::metrics::accumulate::RunAccumulator;
 use crate::metrics::{
     AxisColumns, AxisMetrics, RunMetrics, axis_metrics, config::MetricsConfig, highpass::HighPass,
 };
 use crate::timing::{Durations, Percentiles};
-use crate::trace::{TickRecord, Trace};
+use crate::trace::TickRecord;
 
 /// Region codes the monitor keeps time for (controller region codes are below this).
 pub const REGION_SLOTS: usize = 8;
-
-/// Most ticks kept for the whole-run figures (10 minutes at 1 kHz).
-pub const MAX_RUN_TICKS: usize = 600_000;
 
 /// The timestamps and plant status that travel with one tick.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -96,7 +94,7 @@ pub struct LiveMonitor {
     history: VecDeque<(TickRecord, TickTiming)>,
     history_len: usize,
     window_len: usize,
-    run: Vec<TickRecord>,
+    run: RunAccumulator,
     region_ticks: [[u64; REGION_SLOTS]; 2],
     totals: Totals,
     latency_total: Durations,
@@ -124,7 +122,7 @@ impl LiveMonitor {
             history: VecDeque::with_capacity(ticks(cfg.history_s) + 1),
             history_len: ticks(cfg.history_s),
             window_len: ticks(cfg.window_s),
-            run: Vec::new(),
+            run: RunAccumulator::new(metrics, period_s, move_end_tick),
             region_ticks: [[0; REGION_SLOTS]; 2],
             totals: Totals::default(),
             latency_total: Durations::new(),
@@ -162,9 +160,7 @@ impl LiveMonitor {
             self.jitter_total
                 .record_ns(timing.t_sample_ns.saturating_sub(timing.t_deadline_ns));
         }
-        if self.run.len() < MAX_RUN_TICKS {
-            self.run.push(record);
-        }
+        self.run.push(record);
         if self.history.len() == self.history_len {
             self.history.pop_front();
         }
@@ -248,17 +244,30 @@ impl LiveMonitor {
                 );
             }
         }
-        events.extend(self.alarms.check(
-            AlarmKind::Latency,
-            self.window.latency_us.p99_us,
-            self.cfg.alarm_latency_p99_us,
-        ));
+        if self.warmed_up(start) {
+            events.extend(self.alarms.check(
+                AlarmKind::Latency,
+                self.window.latency_us.p99_us,
+                self.cfg.alarm_latency_p99_us,
+            ));
+        }
         events.extend(self.alarms.check(
             AlarmKind::DeadlineMisses,
             self.window.deadline_misses_per_s,
             self.cfg.alarm_deadline_misses_per_s,
         ));
         events
+    }
+
+    /// Whether the window starting at `history[start]` is past the run's warm-up: its oldest tick
+    /// is at least one window (`window_s`) into the run, counted in the run's own ticks. The first
+    /// window of a fresh set holds its cold start (page faults, cold caches: ~1 ms latencies for
+    /// the first commands); the latency alarm does not judge it. Its figures are still shown, and a
+    /// monitor that attaches mid-run judges from its first window.
+    fn warmed_up(&self, start: usize) -> bool {
+        self.history
+            .get(start)
+            .is_some_and(|(r, _)| r.tick >= self.window_len as u64)
     }
 
     /// The latest window's figures (as of the last [`Self::refresh`]).
@@ -281,19 +290,11 @@ impl LiveMonitor {
             .collect()
     }
 
-    /// The whole run so far as a trace (the first [`MAX_RUN_TICKS`] ticks).
-    pub fn trace(&self) -> Trace {
-        Trace {
-            period_s: self.period_s,
-            move_end_tick: self.move_end_tick,
-            records: self.run.clone(),
-        }
-    }
-
-    /// The metrics of the whole run so far — the same function as `scara simulate`'s.
+    /// The metrics of the whole run so far, in bounded memory: for a run that fits one chunk
+    /// (61 s at 1 kHz) the same function as `scara simulate`'s, bit for bit; for a longer run
+    /// combined per chunk ([`RunAccumulator`]).
     pub fn run_metrics(&self) -> Option<RunMetrics> {
-        (!self.run.is_empty())
-            .then(|| crate::metrics::run_metrics(&self.trace(), &self.metrics_cfg))
+        self.run.metrics()
     }
 
     /// Sample→command latency since the monitor started.
@@ -330,6 +331,7 @@ impl LiveMonitor {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::trace::Trace;
 
     fn record(tick: u64, u: f64, region: u8) -> TickRecord {
         TickRecord {
@@ -406,7 +408,8 @@ mod tests {
     #[test]
     fn gaps_misses_and_alarms_are_counted() {
         let mut m = monitor();
-        for k in (0..1000).filter(|k| k % 100 != 99) {
+        // Past the run's first second: the latency alarm judges warmed-up windows only.
+        for k in (1000..2000).filter(|k| k % 100 != 99) {
             m.push(record(k, 0.0, 0), timing(k, 600_000, k % 10 == 0));
         }
         let events = m.refresh();
@@ -425,6 +428,63 @@ mod tests {
         );
         assert!(m.alarms().is_active(AlarmKind::Latency));
         assert!(m.refresh().is_empty(), "still raised: no new event");
+    }
+
+    #[test]
+    fn the_cold_first_window_shows_its_latency_but_does_not_raise_the_alarm() {
+        let mut m = monitor();
+        // A fresh set: the first commands take ~1 ms, then the loop settles at 40 µs.
+        let latency_ns = |k: u64| if k < 200 { 1_100_000 } else { 40_000 };
+        let mut events = Vec::new();
+        for k in 0..1000 {
+            m.push(record(k, 0.0, 0), timing(k, latency_ns(k), false));
+            if k % 100 == 99 {
+                events.extend(m.refresh());
+            }
+        }
+        assert!(
+            m.window().latency_us.p99_us > 1000.0,
+            "the first window's figures are shown: {:?}",
+            m.window().latency_us
+        );
+        for k in 1000..1100 {
+            m.push(record(k, 0.0, 0), timing(k, latency_ns(k), false));
+        }
+        events.extend(m.refresh());
+        assert!(
+            m.window().latency_us.p99_us > 1000.0,
+            "cold ticks still in the window"
+        );
+        assert!(
+            !events.iter().any(|e| e.kind == AlarmKind::Latency),
+            "{events:?}"
+        );
+        assert_eq!(m.alarms().raised(AlarmKind::Latency), 0);
+        // A real latency problem later in the run still raises it.
+        for k in 1100..3000 {
+            let ns = if k >= 2000 { 800_000 } else { 40_000 };
+            m.push(record(k, 0.0, 0), timing(k, ns, false));
+            if k % 100 == 99 {
+                events.extend(m.refresh());
+            }
+        }
+        assert!(
+            events
+                .iter()
+                .any(|e| e.kind == AlarmKind::Latency && e.raised),
+            "{events:?}"
+        );
+        assert_eq!(m.alarms().raised(AlarmKind::Latency), 1);
+    }
+
+    #[test]
+    fn a_monitor_attached_mid_run_judges_its_first_window() {
+        let mut m = monitor();
+        for k in 50_000..51_000 {
+            m.push(record(k, 0.0, 0), timing(k, 800_000, false));
+        }
+        m.refresh();
+        assert!(m.alarms().is_active(AlarmKind::Latency));
     }
 
     #[test]
@@ -460,6 +520,6 @@ mod tests {
         }
         m.push(record(0, 0.0, 0), timing(0, 30_000, false));
         assert_eq!(m.totals().ticks, 1);
-        assert_eq!(m.trace().records.len(), 1);
+        assert_eq!(m.run.ticks(), 1);
     }
 }

@@ -14,6 +14,7 @@
 //! | `dead_zone_share`, `region_shares` | share of ticks in the dead zone, in each region | 1 |
 //! | `end_error_mm_move`, `end_error_mm_final` | \|xy − xy_ref\| at the move's end tick, at the last tick | mm |
 
+pub mod accumulate;
 pub mod chattering;
 pub mod config;
 pub mod highpass;
