@@ -153,6 +153,17 @@ pub fn write(
     let mut out = BufWriter::new(file);
     crate::trace_csv::write(&mut out, &trace.records).map_err(io(&trace_path))?;
     out.flush().map_err(io(&trace_path))?;
+    write_beside_trace(dir, loaded, info, metrics)
+}
+
+/// Writes everything of a run but `trace.csv` into `dir`, which exists: for a run whose trace was
+/// written to `dir/trace.csv` as it went (`scara launch --out`).
+pub fn write_beside_trace(
+    dir: &Path,
+    loaded: &LoadedConfig,
+    info: &RunInfo,
+    metrics: &RunMetrics,
+) -> Result<(), RunDirError> {
     write_json(&dir.join("metrics.json"), metrics)?;
     write_json(&dir.join("run.json"), info)?;
     let cfg_path = dir.join("config.toml");

@@ -64,18 +64,24 @@ pub enum TraceCsvError {
 
 /// Writes the header and every record.
 pub fn write(out: &mut impl Write, records: &[TickRecord]) -> std::io::Result<()> {
-    writeln!(out, "{}", COLUMNS.join(","))?;
+    write_header(out)?;
     for r in records {
         write_row(out, r)?;
     }
     Ok(())
 }
 
+/// Writes the header line (for a trace written as the run goes: then one [`write_row`] per tick).
+pub fn write_header(out: &mut impl Write) -> std::io::Result<()> {
+    writeln!(out, "{}", COLUMNS.join(","))
+}
+
 fn region_name(code: u8) -> &'static str {
     Region::from_code(code).map_or("unknown", Region::name)
 }
 
-fn write_row(out: &mut impl Write, r: &TickRecord) -> std::io::Result<()> {
+/// Writes one record as one line, as [`write`] does.
+pub fn write_row(out: &mut impl Write, r: &TickRecord) -> std::io::Result<()> {
     writeln!(
         out,
         "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",

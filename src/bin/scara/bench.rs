@@ -13,6 +13,8 @@ use controller::{Controller, FuzzyEngine};
 use scara::config::{self, EMBEDDED_FILES, Overrides, Source};
 use scara::offline::{self, OfflineSet};
 
+mod soak;
+
 /// Subcommands of `scara bench`.
 #[derive(Subcommand)]
 pub enum BenchCommand {
@@ -23,6 +25,36 @@ pub enum BenchCommand {
     /// The set on the simulated arm, then through the hardware bridge to the device emulator:
     /// what the bridge adds to the loop's latency, and whether it tracks alike.
     Bridge(BridgeArgs),
+    /// A long run of the set (with the monitor): every process's memory and the loop's latency per
+    /// interval; fails when a process's memory grows after the warm-up.
+    Soak(SoakArgs),
+}
+
+/// Arguments of `scara bench soak`.
+#[derive(Args)]
+pub struct SoakArgs {
+    /// How long the set runs (s): the path, then held at its end.
+    #[arg(long, value_name = "S")]
+    duration: f64,
+    /// Configuration file (default: the embedded paper fuzzy-SMC configuration).
+    #[arg(long)]
+    config: Option<std::path::PathBuf>,
+    /// Sampling interval (s) [default: 60, or a tenth of a run shorter than 10 minutes].
+    #[arg(long, value_name = "S")]
+    interval: Option<f64>,
+    /// Memory growth is measured from the first sample at or after this (s) [default: 60, or a
+    /// fifth of a run shorter than 5 minutes].
+    #[arg(long, value_name = "S")]
+    warmup: Option<f64>,
+    /// Most memory growth allowed per process after the warm-up (bytes).
+    #[arg(long, default_value_t = 1_000_000)]
+    max_growth_bytes: u64,
+    /// System name (prefix of every bus service) [default: soak-<pid>].
+    #[arg(long, value_name = "NAME")]
+    system: Option<String>,
+    /// Print the samples and the verdict as one JSON object (the table goes to standard error).
+    #[arg(long)]
+    json: bool,
 }
 
 /// Arguments of `scara bench bridge`.
@@ -115,6 +147,7 @@ pub fn run(cmd: &BenchCommand) -> anyhow::Result<ExitCode> {
         BenchCommand::Offline(a) => offline_bench(a),
         BenchCommand::Realtime(a) => realtime_bench(a),
         BenchCommand::Bridge(a) => bridge_bench(a),
+        BenchCommand::Soak(a) => soak::run(a),
     }
 }
 
@@ -134,14 +167,20 @@ fn realtime_bench(a: &RealtimeArgs) -> anyhow::Result<ExitCode> {
             // The monitor runs too, headless: its cost is part of the figures.
             monitor: launch::MonitorMode::Headless,
             record: None,
+            out: None,
         },
     )?;
     let s = &outcome.summary;
-    print!("{}", s.render());
+    // With --json, standard output carries the JSON object alone; the table goes to stderr.
     if a.json {
-        println!("{}", serde_json::to_string(s)?);
+        eprint!("{}", s.render());
+    } else {
+        print!("{}", s.render());
     }
     if let Some(f) = &s.failure {
+        if a.json {
+            println!("{}", serde_json::to_string(s)?);
+        }
         eprintln!("error: {f}");
         return Ok(ExitCode::FAILURE);
     }
@@ -149,7 +188,17 @@ fn realtime_bench(a: &RealtimeArgs) -> anyhow::Result<ExitCode> {
     let allowed = (a.max_misses_per_floor_overrun * floor_overruns as f64).floor() as u64;
     let latency_ok = s.latency_us.p50_us < a.max_latency_p50_us;
     let misses_ok = s.deadline_misses <= allowed;
-    println!(
+    if a.json {
+        let mut value = serde_json::to_value(s)?;
+        value["targets"] = serde_json::json!({
+            "latency_p50_us_below": a.max_latency_p50_us,
+            "latency_met": latency_ok,
+            "deadline_misses_allowed": allowed,
+            "misses_met": misses_ok,
+        });
+        println!("{value}");
+    }
+    let line = format!(
         "\ntargets: sample→command p50 {:.1} µs < {} µs: {}; deadline misses {} ≤ {}× floor overruns ({} → {allowed}): {}",
         s.latency_us.p50_us,
         a.max_latency_p50_us,
@@ -159,6 +208,11 @@ fn realtime_bench(a: &RealtimeArgs) -> anyhow::Result<ExitCode> {
         floor_overruns,
         if misses_ok { "met" } else { "MISSED" },
     );
+    if a.json {
+        eprintln!("{line}");
+    } else {
+        println!("{line}");
+    }
     Ok(if latency_ok && misses_ok {
         ExitCode::SUCCESS
     } else {
@@ -190,6 +244,7 @@ fn bridge_bench(a: &BridgeArgs) -> anyhow::Result<ExitCode> {
         duration_s: None,
         monitor: launch::MonitorMode::Off,
         record: None,
+        out: None,
     };
     let run = |loaded| -> anyhow::Result<LaunchSummary> {
         let outcome = launch::launch(loaded, &options)?;

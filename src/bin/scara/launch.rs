@@ -78,6 +78,7 @@ pub fn launch(a: &LaunchArgs) -> anyhow::Result<ExitCode> {
                 MonitorMode::Headless
             },
             record: a.record.clone(),
+            out: a.out.clone(),
         },
     )?;
     if let Some(dir) = &a.out {

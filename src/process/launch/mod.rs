@@ -27,7 +27,7 @@ use crate::config::{LoadedConfig, PlantKind, SystemConfig};
 pub use children::signal;
 use children::{SetMember, describe};
 pub use recorder::record;
-pub use recorder::{LoopRow, Recorder};
+pub use recorder::{LoopRow, Recorder, RecorderSetup};
 pub use summary::LaunchSummary;
 use summary::{CommandCounts, FloorSummary, LostCounts, ProcessSummary};
 
@@ -54,14 +54,20 @@ pub struct LaunchOptions {
     pub monitor: MonitorMode,
     /// Have the monitor record every channel to this MCAP file.
     pub record: Option<std::path::PathBuf>,
+    /// `--out DIR`: the run's `trace.csv` and `loop.csv` are written there as it goes; the rest
+    /// by [`write_run`] at the end.
+    pub out: Option<std::path::PathBuf>,
 }
 
 /// How a launch ended, with everything recorded.
 pub struct LaunchOutcome {
     /// The summary.
     pub summary: LaunchSummary,
-    /// The recorded trace rows and loop rows.
+    /// What the recorder kept (bounded: metrics, histograms, counts).
     pub recorder: Recorder,
+    /// With `--out`: the directory `trace.csv` and `loop.csv` were written to as the run went,
+    /// or why they are incomplete.
+    pub files: Option<Result<std::path::PathBuf, String>>,
     /// The configuration the set ran.
     pub loaded: LoadedConfig,
     /// The tick the first move ends at.
@@ -118,7 +124,7 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
     let kin = ScaraKinematics::new(&cfg.arm).map_err(|e| e.within("arm"))?;
     let length = run_length(&cfg, options);
     let schedule = planner::schedule(&cfg, length)?;
-    let mut recorder = Recorder::new(&bus, kin, cfg.system.tick_period_s)?;
+    let mut recorder = Recorder::new(&bus, kin, &recorder_setup(&cfg, options))?;
     let mut peers = Peers::new(bus.subscriber::<Health>(256)?);
     let mut link = match cfg.plant.kind {
         PlantKind::Bridge => Some(link::LinkWatch::new(&bus)?),
@@ -197,6 +203,7 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
     if let Some(l) = link.as_mut() {
         l.update()?;
     }
+    let files = recorder.finish_files();
     let floor = floor.and_then(floor::Floor::finish);
     let summary = summarise(
         &cfg,
@@ -214,9 +221,22 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
     Ok(LaunchOutcome {
         summary,
         recorder,
+        files,
         loaded,
         move_end_tick: schedule.move_end_tick(),
     })
+}
+
+/// The whole-run metrics take the end of the first move as `scara simulate` does.
+fn recorder_setup(cfg: &SystemConfig, options: &LaunchOptions) -> RecorderSetup {
+    RecorderSetup {
+        period_s: cfg.system.tick_period_s,
+        move_end_tick: planner::schedule(cfg, RunLength::default())
+            .map_or(0, |s| s.move_end_tick()),
+        metrics: cfg.metrics,
+        realtime: cfg.runtime.mode == Mode::Realtime,
+        out: options.out.clone(),
+    }
 }
 
 fn run_length(cfg: &SystemConfig, options: &LaunchOptions) -> RunLength {
@@ -469,23 +489,7 @@ fn summarise(
     let counters = |role: Role| peers.get(role).map_or([0; HEALTH_COUNTERS], |h| h.counters);
     let plant = counters(Role::Plant);
     let ctl = counters(Role::Controller);
-    let mut latency = monitor::Durations::new();
-    let mut wake = monitor::Durations::new();
-    let mut jitter = monitor::Durations::new();
-    for r in recorder.loop_rows.iter().filter(|r| r.answered) {
-        latency.record_ns(r.t_sent_ns.saturating_sub(r.t_sample_ns));
-        wake.record_ns(r.t_woke_ns.saturating_sub(r.t_sample_ns));
-        if cfg.runtime.mode == Mode::Realtime {
-            jitter.record_ns(r.t_sample_ns.saturating_sub(r.t_deadline_ns));
-        }
-    }
-    let trace = monitor::Trace {
-        period_s: cfg.system.tick_period_s,
-        move_end_tick: planner::schedule(cfg, RunLength::default())
-            .map_or(0, |s| s.move_end_tick()),
-        records: recorder.records.clone(),
-    };
-    let metrics = (!trace.records.is_empty()).then(|| monitor::run_metrics(&trace, &cfg.metrics));
+    let metrics = recorder.metrics();
     let processes = set
         .iter()
         .map(|m| {
@@ -539,7 +543,7 @@ fn summarise(
         law: cfg.controller.law.name().to_owned(),
         config: loaded.path().display().to_string(),
         ticks_planned,
-        ticks: recorder.records.len() as u64,
+        ticks: recorder.ticks(),
         deadline_misses: plant[pk::DEADLINE_MISSES],
         commands: CommandCounts {
             on_time: plant[pk::ON_TIME],
@@ -561,9 +565,9 @@ fn summarise(
             recorder_states_lost: recorder.counts().states_lost,
             recorder_orphan_commands: recorder.counts().orphan_commands,
         },
-        latency_us: latency.percentiles(),
-        controller_wake_us: wake.percentiles(),
-        jitter_us: jitter.percentiles(),
+        latency_us: recorder.latency().percentiles(),
+        controller_wake_us: recorder.wake().percentiles(),
+        jitter_us: recorder.jitter().percentiles(),
         tick_overruns: plant[pk::TICK_OVERRUNS],
         floor: floor.map(|f| FloorSummary {
             ticks: f.ticks,
@@ -578,39 +582,36 @@ fn summarise(
     }
 }
 
-/// Where `--out` puts the run: the files of `scara simulate --out`, plus `loop.csv`.
+/// Where `--out` puts the run: the files of `scara simulate --out`, plus `loop.csv` and
+/// `summary.json`. `trace.csv` and `loop.csv` were written as the run went (the launch's
+/// [`LaunchOptions::out`] must be `dir`); this writes the rest.
 pub fn write_run(dir: &Path, outcome: &LaunchOutcome) -> anyhow::Result<()> {
-    let trace = monitor::Trace {
-        period_s: outcome.loaded.config.system.tick_period_s,
-        move_end_tick: outcome.move_end_tick,
-        records: outcome.recorder.records.clone(),
-    };
-    let info = crate::run_dir::RunInfo::new(&outcome.loaded, "launch", &trace);
+    match &outcome.files {
+        None => anyhow::bail!(
+            "{}: the run was launched without --out there: no trace was written",
+            dir.display()
+        ),
+        Some(Err(e)) => anyhow::bail!("the run's files are incomplete: {e}"),
+        Some(Ok(written)) if written != dir => anyhow::bail!(
+            "{}: the run's trace was written to {}",
+            dir.display(),
+            written.display()
+        ),
+        Some(Ok(_)) => {}
+    }
+    let cfg = &outcome.loaded.config;
+    let info = crate::run_dir::RunInfo::for_config(
+        &outcome.loaded,
+        "launch",
+        cfg.system.tick_period_s,
+        outcome.move_end_tick,
+    );
     let metrics = outcome
         .summary
         .metrics
         .clone()
         .context("nothing was recorded: no run to write")?;
-    crate::run_dir::write(dir, &outcome.loaded, &info, &trace, &metrics)?;
-    let mut text = String::from(
-        "tick,status,applied_u1_v,applied_u2_v,t_deadline_ns,t_sample_ns,answered,t_woke_ns,t_sent_ns,command_flags\n",
-    );
-    for r in &outcome.recorder.loop_rows {
-        text.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{}\n",
-            r.tick,
-            r.status,
-            r.applied_u_v[0],
-            r.applied_u_v[1],
-            r.t_deadline_ns,
-            r.t_sample_ns,
-            u8::from(r.answered),
-            r.t_woke_ns,
-            r.t_sent_ns,
-            r.command_flags
-        ));
-    }
-    std::fs::write(dir.join("loop.csv"), text)?;
+    crate::run_dir::write_beside_trace(dir, &outcome.loaded, &info, &metrics)?;
     std::fs::write(
         dir.join("summary.json"),
         serde_json::to_string_pretty(&outcome.summary)? + "\n",
