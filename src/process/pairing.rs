@@ -100,10 +100,12 @@ impl TickStreams {
                 continue;
             }
             raw(Drained::State(&s));
-            if let Some(last) = self.last_state
-                && s.tick > last.tick + 1
-            {
-                self.counts.states_lost += s.tick - last.tick - 1;
+            if let Some(last) = self.last_state {
+                if s.tick > last.tick + 1 {
+                    self.counts.states_lost += s.tick - last.tick - 1;
+                } else if s.tick <= last.tick && s.t_sample_ns > last.t_sample_ns {
+                    self.next_run(out);
+                }
             }
             self.counts.states_seen += 1;
             self.last_state = Some(s);
@@ -125,6 +127,15 @@ impl TickStreams {
         }
         self.pair(out);
         Ok(())
+    }
+
+    /// The tick went back while the clock went on: the plant has started a new run under the same
+    /// system name (a reader that outlives one launch, `scara monitor --follow`). What the last run
+    /// left unpaired is closed as at its end, and the new run's commands are paired afresh (not
+    /// taken for out-of-order ones of the last run).
+    fn next_run(&mut self, out: &mut Vec<Paired>) {
+        self.close(out);
+        self.last_command_tick = None;
     }
 
     /// Pairs the queued states and commands by tick, both queues being in tick order.

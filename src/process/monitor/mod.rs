@@ -150,6 +150,8 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
     let mut paired: Vec<Paired> = Vec::new();
     let mut run_ticks = 0u64;
     let mut finished = false;
+    // `--follow`: the last run's final line is out; nothing to show until the next run's ticks.
+    let mut between_runs = false;
     let mut status = "waiting for the set".to_owned();
     let mut quit_reason: Option<&str> = None;
     let mut link: Option<LinkStatus> = None;
@@ -185,6 +187,7 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
                     deadline_missed: p.state.status & plant_status::HOLDING != 0,
                 };
                 live.push(record, timing);
+                between_runs = false;
                 if status != "running" {
                     status = "running".to_owned();
                     health.set_state(LifeState::Running)?;
@@ -302,7 +305,7 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
                 }
                 quit_reason = keys()?;
             }
-            Display::Text | Display::Json if now >= next_line || finished => {
+            Display::Text | Display::Json if !between_runs && (now >= next_line || finished) => {
                 next_line = now + Duration::from_secs(1);
                 if live.totals().ticks > 0 {
                     let line = match display {
@@ -317,6 +320,15 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
         }
         if finished && !o.follow {
             quit_reason = Some("the run ended");
+        } else if finished {
+            // Following: this run's final line now (the terminal UI shows it on screen), then
+            // wait for the next run.
+            if display != Display::Terminal {
+                print_final(display, &live, &processes, &cfg, dropped, &plant);
+                between_runs = true;
+            }
+            finished = false;
+            status = "waiting for the next run".to_owned();
         }
         if o.duration_s.is_some_and(|d| t_s >= d) {
             quit_reason = Some("--duration reached");
@@ -325,13 +337,15 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
     if terminal.is_some() {
         ratatui::restore();
     }
-    let rows = processes.rows(cfg.runtime.heartbeat_timeout_s);
-    let dropped = streams.counts.states_lost;
-    match display {
-        Display::Json => println!("{}", headless::final_json(&live, &rows, dropped, &plant)),
-        Display::Text | Display::Terminal => {
-            print!("{}", headless::final_text(&live, cfg.controller.law.name()))
-        }
+    if !between_runs {
+        print_final(
+            display,
+            &live,
+            &processes,
+            &cfg,
+            streams.counts.states_lost,
+            &plant,
+        );
     }
     if let Some(mut r) = recorder {
         // Gaps in the recording: states lost to the monitor's buffer; ticks with no command in
@@ -355,6 +369,25 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
     }
     health.set_state(LifeState::Finished)?;
     Ok(())
+}
+
+/// The run's final line (its whole-run metrics, totals, alarms).
+fn print_final(
+    display: Display,
+    live: &LiveMonitor,
+    processes: &Processes,
+    cfg: &crate::config::SystemConfig,
+    dropped: u64,
+    plant: &PlantView,
+) {
+    let rows = processes.rows(cfg.runtime.heartbeat_timeout_s);
+    match display {
+        Display::Json => println!("{}", headless::final_json(live, &rows, dropped, plant)),
+        Display::Text | Display::Terminal => {
+            print!("{}", headless::final_text(live, cfg.controller.law.name()))
+        }
+    }
+    let _ = std::io::stdout().flush();
 }
 
 /// The plant side as the monitor shows it: a line, and whether a fault is latched.

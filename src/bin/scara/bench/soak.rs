@@ -232,7 +232,7 @@ fn sample(
         "t (s)",
         names
             .iter()
-            .map(|n| format!("{:>13}", format!("{n} MB")))
+            .map(|n| format!("{:>14}", format!("{n} MB")))
             .collect::<String>(),
         "p50 µs",
         "p99 µs",
@@ -289,7 +289,7 @@ fn row(s: &Sample) -> String {
         s.t_s,
         s.rss_bytes
             .iter()
-            .map(|b| format!("{:>13}", mb(b)))
+            .map(|b| format!("{:>14}", mb(b)))
             .collect::<String>(),
         l.p50_us,
         l.p99_us,
