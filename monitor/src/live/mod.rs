@@ -99,6 +99,9 @@ pub struct LiveMonitor {
     totals: Totals,
     latency_total: Durations,
     jitter_total: Durations,
+    /// The window's distributions, cleared and refilled at each refresh (allocated once).
+    latency_window: Durations,
+    jitter_window: Durations,
     window: WindowFigures,
     previous_hp_rms_u_mv: [Option<f64>; 2],
     alarms: Alarms,
@@ -127,6 +130,8 @@ impl LiveMonitor {
             totals: Totals::default(),
             latency_total: Durations::new(),
             jitter_total: Durations::new(),
+            latency_window: Durations::new(),
+            jitter_window: Durations::new(),
             window: WindowFigures::default(),
             previous_hp_rms_u_mv: [None; 2],
             alarms: Alarms::default(),
@@ -182,8 +187,9 @@ impl LiveMonitor {
         let n = self.history.len().min(self.window_len);
         let start = self.history.len() - n;
         let window: Vec<TickRecord> = self.history.iter().skip(start).map(|(r, _)| *r).collect();
-        let mut latency = Durations::new();
-        let mut jitter = Durations::new();
+        let (latency, jitter) = (&mut self.latency_window, &mut self.jitter_window);
+        latency.clear();
+        jitter.clear();
         let mut misses = 0u64;
         for (_, t) in self.history.iter().skip(start) {
             if t.t_sent_ns > 0 {

@@ -27,7 +27,7 @@ use crate::config::{LoadedConfig, PlantKind, SystemConfig};
 pub use children::signal;
 use children::{SetMember, describe};
 pub use recorder::record;
-pub use recorder::{LoopRow, Recorder, RecorderSetup};
+pub use recorder::{LoopRow, Recorder, RecorderSetup, return_large_blocks_to_the_os};
 pub use summary::LaunchSummary;
 use summary::{CommandCounts, FloorSummary, LostCounts, ProcessSummary};
 
@@ -86,6 +86,7 @@ const STOP_ORDER: [Role; 4] = [Role::Plant, Role::Controller, Role::Planner, Rol
 
 /// Runs the set described by `loaded` to its end.
 pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<LaunchOutcome> {
+    return_large_blocks_to_the_os();
     let cfg = loaded.config.clone();
     // While a terminal UI owns the screen, every log line goes to a file instead.
     let (log, log_path) = if options.monitor == MonitorMode::Terminal {
