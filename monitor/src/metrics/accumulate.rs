@@ -292,7 +292,7 @@ mod tests {
     fn record(tick: u64) -> TickRecord {
         let t = tick as f64 * PERIOD_S;
         let chatter = 0.01 * (2.0 * PI * 180.0 * t).sin() * (1.0 + 0.5 * (0.3 * t).sin());
-        let in_dz = (tick / 7) % 3 == 0;
+        let in_dz = (tick / 7).is_multiple_of(3);
         TickRecord {
             tick,
             t_s: t,
