@@ -139,7 +139,7 @@ impl TickStreams {
         mut raw: impl FnMut(Drained<'_>),
         out: &mut Vec<Paired>,
     ) -> Result<(), PortError> {
-        self.drain_states(&mut raw)?;
+        self.drain_states(&mut raw, out)?;
         while let Some(c) = self.commands.receive()? {
             if c.layout_version != LAYOUT_VERSION {
                 self.counts.foreign_layout += 1;
@@ -149,7 +149,7 @@ impl TickStreams {
             self.counts.commands_seen += 1;
             if self.last_state.is_none_or(|s| c.tick > s.tick) {
                 // Its state, published before it, may have come since the states were drained.
-                self.drain_states(&mut raw)?;
+                self.drain_states(&mut raw, out)?;
             }
             match self.last_state {
                 // Nothing to pair it with (a reader that attached mid-run).
@@ -175,17 +175,23 @@ impl TickStreams {
         Ok(())
     }
 
-    fn drain_states(&mut self, raw: &mut impl FnMut(Drained<'_>)) -> Result<(), PortError> {
+    fn drain_states(
+        &mut self,
+        raw: &mut impl FnMut(Drained<'_>),
+        out: &mut Vec<Paired>,
+    ) -> Result<(), PortError> {
         while let Some(s) = self.states.receive()? {
             if s.layout_version != LAYOUT_VERSION {
                 self.counts.foreign_layout += 1;
                 continue;
             }
             raw(Drained::State(&s));
-            if let Some(last) = self.last_state
-                && s.tick > last.tick.saturating_add(1)
-            {
-                self.counts.states_lost += s.tick - last.tick - 1;
+            if let Some(last) = self.last_state {
+                if s.tick > last.tick.saturating_add(1) {
+                    self.counts.states_lost += s.tick - last.tick - 1;
+                } else if s.tick <= last.tick && s.t_sample_ns > last.t_sample_ns {
+                    self.next_run(out);
+                }
             }
             self.counts.states_seen += 1;
             self.faults.observe(s.tick, s.status);
@@ -193,6 +199,15 @@ impl TickStreams {
             self.pending_states.push_back(s);
         }
         Ok(())
+    }
+
+    /// The tick went back while the clock went on: the plant has started a new run under the same
+    /// system name (a reader that outlives one launch, `scara monitor --follow`). What the last run
+    /// left unpaired is closed as at its end, and the new run's commands are paired afresh (not
+    /// taken for out-of-order ones of the last run).
+    fn next_run(&mut self, out: &mut Vec<Paired>) {
+        self.close(out);
+        self.last_command_tick = None;
     }
 
     /// Pairs the queued states and commands by tick, both queues being in tick order.
