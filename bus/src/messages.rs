@@ -382,6 +382,11 @@ pub mod controller_counters {
     pub const INVALID_STATES: usize = 4;
     /// Commands sent.
     pub const COMMANDS: usize = 5;
+    /// References rejected: a value not finite (NaN, ±∞).
+    pub const REFERENCES_NOT_FINITE: usize = 6;
+    /// References rejected: another layout version (its tick unreadable too), or a tick outside
+    /// the controller's window — in the past, or so far ahead it would take a due one's place.
+    pub const REFERENCES_BAD_TICK: usize = 7;
 }
 
 /// Indices into [`Health::counters`] for the planner.

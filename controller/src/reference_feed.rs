@@ -112,6 +112,12 @@ impl<T: Planned> ReferenceFeed<T> {
         Some((value, source))
     }
 
+    /// How many ticks the ring holds: a reference for a tick `capacity` or more ahead of the one
+    /// due would take the due one's slot.
+    pub fn capacity(&self) -> usize {
+        self.slots.len()
+    }
+
     /// Whether the reference for `tick` is already there.
     pub fn has(&self, tick: u64) -> bool {
         let n = self.slots.len() as u64;

@@ -1,11 +1,13 @@
 //! [`BridgeCore`]: the composition the process shell calls once per datagram — link statistics,
 //! the drive state machine, calibration and the safety layer — and the answer to the device.
 //!
-//! Per decoded state datagram ([`BridgeCore::on_state`]), with the controller's voltage already
-//! through the shell's late-command gate:
+//! Per decoded state datagram:
 //!
-//! 1. the link classifies it by sequence number ([`Arrival`]) and may latch a link loss;
-//! 2. a [`Arrival::New`] datagram is calibrated into joint angles and velocities, checked and
+//! 1. [`BridgeCore::arrive`]: the link classifies it by sequence number ([`Arrival`]) and may
+//!    latch a link loss — before anything else, so the shell runs its late-command gate only for
+//!    a new datagram (a duplicate or a replay must not count as a tick without a command);
+//! 2. [`BridgeCore::answer`], with the controller's voltage already through the shell's gate for
+//!    a new one: a [`Arrival::New`] datagram is calibrated into joint angles and velocities, checked and
 //!    its command clamped by the safety layer, and steps the drive state machine;
 //! 3. the answer carries the safe voltage — non-zero only while the drive is Enabled, which it
 //!    never is with a fault latched — and the drive's control bits.
@@ -13,8 +15,8 @@
 //! A duplicate or reordered datagram does not move the arm state backwards: it is answered with
 //! the newest datagram's output (zero if a fault was latched since) and the current control bits,
 //! its `q_rad`/`qd_rad_s` are the newest datagram's, and its [`BridgeTick::arrival`] tells the
-//! shell not to publish it as a new joint state. The shell should restart its `late_after_us`
-//! timer only on [`Arrival::New`].
+//! shell not to publish it as a new joint state. An [`Arrival::OutOfWindow`] one is not answered
+//! at all. The shell should restart its `late_after_us` timer only on [`Arrival::New`].
 //!
 //! A gated voltage that is not finite (NaN, ±∞) is answered with 0 V on that axis and reported in
 //! [`BridgeTick::clamped`], not as a fault (see [`crate::safety`]).
@@ -22,7 +24,7 @@
 //! [`BridgeCore::on_state`] allocates nothing and never panics, whatever the datagram's values.
 
 use config_rules::InvalidKey;
-use device_link::{CommandDatagram, StateDatagram};
+use device_link::{CommandDatagram, StateDatagram, control};
 
 use crate::calibration::Calibration;
 use crate::config::BridgeConfig;
@@ -96,13 +98,36 @@ impl BridgeCore {
         Ok(Self::new(cfg))
     }
 
-    /// One state datagram (already decoded) and the gated voltage for it: link statistics, drive
-    /// state, calibration, safety; and the answer.
+    /// One state datagram (already decoded) and the gated voltage for it: [`BridgeCore::arrive`]
+    /// then [`BridgeCore::answer`]. For a shell that has no gate to spare (before the run, at
+    /// the end); the run's loop calls the two itself, so that only a new datagram reaches its
+    /// late-command gate.
     pub fn on_state(&mut self, d: &StateDatagram, gated_u_v: [f64; 2]) -> BridgeTick {
+        let arrival = self.arrive(d);
+        self.answer(d, arrival, gated_u_v)
+    }
+
+    /// Step 1: how the datagram arrived, by its sequence number (the link's statistics; a gap
+    /// may latch the link loss). Judged before anything else: only an [`Arrival::New`] one may
+    /// move the arm state, step the drive or take a command.
+    pub fn arrive(&mut self, d: &StateDatagram) -> Arrival {
         let (arrival, link_tripped) = self.link.on_datagram(d.seq);
         if let Some(f) = link_tripped {
             self.drive.latch(f);
         }
+        arrival
+    }
+
+    /// Step 2: the answer to a datagram of `arrival` (from [`BridgeCore::arrive`]). A new one is
+    /// calibrated, checked, clamped, steps the drive and is answered with `gated_u_v` made safe;
+    /// any other is answered with the newest output (`gated_u_v` unused). The command of an
+    /// [`Arrival::OutOfWindow`] datagram is not to be sent (it does not use up a `seq`).
+    pub fn answer(
+        &mut self,
+        d: &StateDatagram,
+        arrival: Arrival,
+        gated_u_v: [f64; 2],
+    ) -> BridgeTick {
         let mut clamped = [false; 2];
         if arrival == Arrival::New {
             let q_rad = self.calibration.q_rad(d.encoder_counts);
@@ -118,16 +143,10 @@ impl BridgeCore {
             clamped = safe.clamped;
             self.volts = [0, 1].map(|i| to_f32_within(safe.u_v[i], self.limit_f32_v[i]));
         }
-        if !self.drive.output_allowed() {
-            self.volts = [0.0; 2];
+        let command = self.command(d.tick);
+        if arrival.is_answered() {
+            self.next_seq = self.next_seq.wrapping_add(1);
         }
-        let command = CommandDatagram {
-            seq: self.next_seq,
-            tick: d.tick,
-            volts: self.volts,
-            control: self.drive.control(),
-        };
-        self.next_seq = self.next_seq.wrapping_add(1);
         BridgeTick {
             tick: d.tick,
             q_rad: self.q_rad,
@@ -139,6 +158,31 @@ impl BridgeCore {
             fault: self.drive.fault(),
             arrival,
         }
+    }
+
+    /// The command the bridge would send now for device tick `tick` (zero volts unless the drive
+    /// may drive), with the next `seq`; does not use the `seq` up.
+    fn command(&mut self, tick: u64) -> CommandDatagram {
+        if !self.drive.output_allowed() {
+            self.volts = [0.0; 2];
+        }
+        CommandDatagram {
+            seq: self.next_seq,
+            tick,
+            volts: self.volts,
+            control: self.drive.control(),
+        }
+    }
+
+    /// A command of its own accord, outside the exchange: STOP at zero volts for device tick
+    /// `tick` (the newest seen), sent when a fault latches while no datagram comes (a link
+    /// silence), so a board that hears it switches off at once rather than at its watchdog.
+    pub fn stop_command(&mut self, tick: u64) -> CommandDatagram {
+        let mut c = self.command(tick);
+        c.volts = [0.0; 2];
+        c.control |= control::STOP;
+        self.next_seq = self.next_seq.wrapping_add(1);
+        c
     }
 
     /// No state datagram within `late_after_us`. Returns the link-loss fault if this latched it.

@@ -86,6 +86,51 @@ impl EmulatedDrive {
     }
 }
 
+/// What the board makes of a command datagram that decoded, at its own tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CommandVerdict {
+    /// The answer to this tick's state: applied.
+    OnTime,
+    /// The answer to an earlier state: still the newest, applied (and counted late).
+    Late,
+    /// A voltage that is not finite or beyond the amplifiers' rating: refused, not applied, and
+    /// it does not feed the watchdog (it is no valid command).
+    BadValue,
+    /// An answer to a state the board has not sent yet: refused, as [`CommandVerdict::BadValue`].
+    FutureTick,
+}
+
+impl CommandVerdict {
+    /// Whether the board applies the command.
+    pub fn is_applied(self) -> bool {
+        matches!(self, CommandVerdict::OnTime | CommandVerdict::Late)
+    }
+}
+
+/// Judges a decoded command with `volts` answering `command_tick`, at board tick `tick`, for
+/// amplifiers rated `limit_v` per axis (V). The value is judged before the tick: a forged NaN is
+/// refused as such, not counted late.
+pub fn judge_command(
+    command_tick: u64,
+    volts: [f32; 2],
+    tick: u64,
+    limit_v: [f64; 2],
+) -> CommandVerdict {
+    let sane = volts
+        .iter()
+        .zip(limit_v)
+        .all(|(v, limit)| v.is_finite() && f64::from(v.abs()) <= limit);
+    if !sane {
+        CommandVerdict::BadValue
+    } else if command_tick > tick {
+        CommandVerdict::FutureTick
+    } else if command_tick < tick {
+        CommandVerdict::Late
+    } else {
+        CommandVerdict::OnTime
+    }
+}
+
 /// What the injector does to one outgoing state datagram.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Injection {
@@ -203,6 +248,39 @@ mod tests {
         assert_eq!(d.tick(), (status::READY, 0, [0.0; 2]));
         d.on_command(control::ENABLE, [0.5, 0.5]);
         assert_eq!(d.tick().2, [0.5, 0.5]);
+    }
+
+    #[test]
+    fn forged_values_are_refused_before_the_tick_is_judged() {
+        let limit = [10.0, 8.0];
+        for volts in [
+            [f32::NAN, 0.0],
+            [0.0, f32::INFINITY],
+            [1e6, 0.0],
+            [0.0, -8.5],
+        ] {
+            // Whatever its tick (earlier, due, later): a bad value, never "late".
+            for command_tick in [5, 10, 11] {
+                assert_eq!(
+                    judge_command(command_tick, volts, 10, limit),
+                    CommandVerdict::BadValue,
+                    "{volts:?} at {command_tick}"
+                );
+            }
+        }
+        assert_eq!(
+            judge_command(10, [10.0, -8.0], 10, limit),
+            CommandVerdict::OnTime
+        );
+        assert_eq!(
+            judge_command(9, [1.0, 1.0], 10, limit),
+            CommandVerdict::Late
+        );
+        assert_eq!(
+            judge_command(11, [1.0, 1.0], 10, limit),
+            CommandVerdict::FutureTick
+        );
+        assert!(CommandVerdict::Late.is_applied() && !CommandVerdict::FutureTick.is_applied());
     }
 
     #[test]

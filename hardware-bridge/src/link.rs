@@ -4,7 +4,13 @@
 //! Sequence numbers wrap at `u32::MAX`; "newer" is serial-number arithmetic (RFC 1982): `s` is
 //! newer than `n` when `s − n` (wrapping) is in 1..2³¹. Against the newest sequence number seen:
 //!
-//! - newer: [`Arrival::New`]; a jump of d counts d − 1 as lost;
+//! - newer, and within the acceptance window: [`Arrival::New`]; a jump of d counts d − 1 as
+//!   lost. The window is what the link's own clock allows: the missing ticks counted since the
+//!   newest datagram (the current run) plus [`WINDOW`]. A sequence number beyond it (one forged
+//!   datagram `seq + 10⁶`, a sender gone astray) is [`Arrival::OutOfWindow`]: counted, not
+//!   answered, and not taken as the new reference point, so the real stream goes on being new.
+//!   A device really silent for n ticks comes back with a jump of about n, which the n missing
+//!   ticks counted meanwhile let in (and which faults beyond `max_consecutive_losses`);
 //! - the same, or an older one already received within the last [`WINDOW`] sequence numbers:
 //!   [`Arrival::Duplicate`];
 //! - older and not received yet: [`Arrival::Reordered`]. If it was counted as lost when a newer
@@ -36,12 +42,23 @@ pub enum Arrival {
     Duplicate,
     /// Older than the newest, not seen before.
     Reordered,
+    /// Newer, but further ahead than the link's clock allows (see the module doc): rejected,
+    /// not answered, the newest stays.
+    OutOfWindow,
+}
+
+impl Arrival {
+    /// Whether the datagram gets an answer (every one but [`Arrival::OutOfWindow`]).
+    pub fn is_answered(self) -> bool {
+        self != Arrival::OutOfWindow
+    }
 }
 
 /// What the link has counted since construction.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct LinkCounters {
-    /// State datagrams decoded, of any arrival (new = received − duplicates − reordered).
+    /// State datagrams decoded, of any arrival (new = received − duplicates − reordered −
+    /// out of window).
     pub received: u64,
     /// Sequence numbers skipped and not received since.
     pub lost: u64,
@@ -49,6 +66,8 @@ pub struct LinkCounters {
     pub duplicates: u64,
     /// Datagrams older than the newest, not seen before.
     pub reordered: u64,
+    /// Datagrams further ahead than the acceptance window: rejected.
+    pub out_of_window: u64,
     /// Datagrams that did not decode (length, magic, CRC), as reported by the shell.
     pub corrupt: u64,
     /// Datagrams of another protocol version, as reported by the shell.
@@ -102,6 +121,10 @@ impl LinkStats {
             return (Arrival::Duplicate, None);
         }
         if ahead < 1 << 31 {
+            if ahead > self.counters.consecutive_losses.saturating_add(WINDOW) {
+                self.counters.out_of_window += 1;
+                return (Arrival::OutOfWindow, None);
+            }
             let gap = ahead - 1;
             self.counters.lost += u64::from(gap);
             self.received = if ahead >= WINDOW {
@@ -352,7 +375,11 @@ mod tests {
         // From before the first one: never counted lost.
         assert_eq!(link.on_datagram(9).0, Arrival::Reordered);
         assert_eq!(link.counters().lost, 0);
-        link.on_datagram(200);
+        // The clock saw the 189 silent ticks, so the jump to 200 is within the window.
+        for _ in 0..189 {
+            link.on_missing_tick();
+        }
+        assert_eq!(link.on_datagram(200).0, Arrival::New);
         assert_eq!(link.counters().lost, 189);
         // 100 is more than WINDOW behind: can't tell, lost stays.
         assert_eq!(link.on_datagram(100).0, Arrival::Reordered);
@@ -391,5 +418,53 @@ mod tests {
         let c = link.counters();
         assert_eq!((c.corrupt, c.foreign, c.received), (2, 1, 0));
         assert_eq!(link.fault(), None);
+    }
+
+    #[test]
+    fn a_jump_beyond_the_window_is_rejected_and_the_stream_goes_on() {
+        let mut link = LinkStats::new(10);
+        for seq in 100..110 {
+            assert_eq!(link.on_datagram(seq), (Arrival::New, None));
+        }
+        // One forged datagram a million ahead: rejected, nothing lost, no fault, not answered.
+        let (arrival, tripped) = link.on_datagram(109 + 1_000_000);
+        assert_eq!((arrival, tripped), (Arrival::OutOfWindow, None));
+        assert!(!arrival.is_answered());
+        // The real stream is still new, not "reordered" behind the forged one.
+        for seq in 110..120 {
+            assert_eq!(link.on_datagram(seq), (Arrival::New, None), "{seq}");
+        }
+        let c = link.counters();
+        assert_eq!(
+            (c.lost, c.out_of_window, c.reordered, c.duplicates),
+            (0, 1, 0, 0)
+        );
+        // Just inside the window with no missing ticks: a jump of WINDOW is new (and faults).
+        assert_eq!(link.on_datagram(119 + WINDOW).0, Arrival::New);
+        assert!(link.fault().is_some());
+    }
+
+    #[test]
+    fn the_window_grows_with_the_missing_ticks_the_clock_counts() {
+        let mut link = LinkStats::new(10);
+        link.on_datagram(0);
+        // 2000 silent ticks: the device comes back 2001 ahead, which is let in and faults.
+        for _ in 0..2000 {
+            link.on_missing_tick();
+        }
+        let (arrival, tripped) = link.on_datagram(2001);
+        assert_eq!(arrival, Arrival::New);
+        // The fault latched at the 11th missing tick already; the jump is judged, not news.
+        assert_eq!(tripped, None);
+        assert_eq!(
+            link.fault(),
+            Some(BridgeFault::LinkLoss { consecutive: 11 })
+        );
+        assert_eq!(link.counters().lost, 2000);
+        // Without those ticks the same jump is out of the window.
+        let mut link = LinkStats::new(10);
+        link.on_datagram(0);
+        assert_eq!(link.on_datagram(2001).0, Arrival::OutOfWindow);
+        assert_eq!(link.counters().lost, 0);
     }
 }

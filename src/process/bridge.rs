@@ -77,6 +77,8 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
         health_faulted: false,
         last_recv_ns: None,
         last_published: None,
+        last_device_tick: 0,
+        silent_ticks: 0,
     };
     p.go_realtime(Role::Plant, &cfg.runtime.plant);
     p.health.set_state(LifeState::Ready)?;
@@ -92,7 +94,7 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
             p.health.set_state(LifeState::Finished)?;
             return Ok(());
         }
-        let Some((d, _)) = b.next_datagram()? else {
+        let Heard::Datagram(d, _) = b.next_datagram() else {
             if !heard_from_device && waiting_since.elapsed() > std::time::Duration::from_secs(1) {
                 heard_from_device = true; // said once
                 tracing::warn!(
@@ -104,6 +106,9 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
         };
         heard_from_device = true;
         let tick = b.core.on_state(&d, [0.0; 2]);
+        if !tick.arrival.is_answered() {
+            continue;
+        }
         b.send(&tick.command);
         if set_ready.is_none() {
             p.peers.update()?;
@@ -145,12 +150,14 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
     let c = b.core.counters();
     let (pub_p, cmd_p) = (b.to_publish.percentiles(), b.to_command.percentiles());
     tracing::info!(
-        "bridge: {last:?}; link: {} received, {} lost, {} duplicates, {} reordered, {} corrupt; datagram in → joint state p50 {:.1} µs p99 {:.1} µs max {:.1} µs; → command out p50 {:.1} µs p99 {:.1} µs max {:.1} µs",
+        "bridge: {last:?}; link: {} received, {} lost, {} duplicates, {} reordered, {} out of window, {} corrupt, {} other version; datagram in → joint state p50 {:.1} µs p99 {:.1} µs max {:.1} µs; → command out p50 {:.1} µs p99 {:.1} µs max {:.1} µs",
         c.received,
         c.lost,
         c.duplicates,
         c.reordered,
+        c.out_of_window,
         c.corrupt,
+        c.foreign,
         pub_p.p50_us,
         pub_p.p99_us,
         pub_p.max_us,
@@ -191,12 +198,28 @@ struct Bridge {
     last_recv_ns: Option<u64>,
     /// The newest joint state published (for the final one of a stopped run).
     last_published: Option<JointState>,
+    /// The device tick of the newest new state datagram.
+    last_device_tick: u64,
+    /// Ticks in a row without a new state datagram, by the bridge's own deadline.
+    silent_ticks: u64,
+}
+
+/// What the socket brought by the bridge's deadline.
+enum Heard {
+    /// A state datagram that decoded, and when it arrived (ns, CLOCK_MONOTONIC).
+    Datagram(StateDatagram, u64),
+    /// The deadline passed without one: a missing tick (counted by the link).
+    Missing,
+    /// Nothing to act on: a bad datagram (counted), or a silence before the link is up.
+    Nothing,
 }
 
 impl Bridge {
-    /// The next good state datagram and when it arrived; `None` when none came in time (a missing
-    /// tick, counted) or a bad one came (counted).
-    fn next_datagram(&mut self) -> Result<Option<(StateDatagram, u64)>, PortError> {
+    /// The next good state datagram and when it arrived, or a missing tick when the deadline
+    /// (`late_after_us` after the newest new datagram, then one period per missing tick) passed
+    /// first. Datagrams that are not new do not move the deadline: a stream of duplicates,
+    /// replays or forgeries is still a silence of the device.
+    fn next_datagram(&mut self) -> Heard {
         let now = monotonic_ns();
         let due = self
             .last_recv_ns
@@ -206,17 +229,18 @@ impl Bridge {
                 self.core.on_missing_tick();
                 // The next missing tick is one period later.
                 self.last_recv_ns = self.last_recv_ns.map(|t| t + self.period_ns);
+                return Heard::Missing;
             }
-            return Ok(None);
+            return Heard::Nothing;
         }
         let mut buf = [0u8; 2 * STATE_LEN];
         let Ok(n) = self.socket.recv(&mut buf) else {
-            return Ok(None);
+            return Heard::Nothing;
         };
         let t = monotonic_ns();
         let bytes = &buf[..n];
         match StateDatagram::decode(bytes) {
-            Ok(d) => Ok(Some((d, t))),
+            Ok(d) => Heard::Datagram(d, t),
             Err(e) => {
                 let foreign = matches!(e, DecodeError::Version { .. })
                     || device_link::peek_version(bytes).is_some_and(|v| v != device_link::VERSION);
@@ -225,7 +249,7 @@ impl Bridge {
                 } else {
                     self.core.on_corrupt();
                 }
-                Ok(None)
+                Heard::Nothing
             }
         }
     }
@@ -235,7 +259,8 @@ impl Bridge {
         let _ = self.socket.send(&c.encode_to_array());
     }
 
-    /// The run: one joint state per new state datagram, one command datagram per state datagram.
+    /// The run: one joint state per new state datagram, one command datagram per state datagram
+    /// that is answered; a missing tick is the link's (see [`Bridge::on_silent_tick`]).
     fn run(
         &mut self,
         health: &mut HealthReporter,
@@ -246,24 +271,39 @@ impl Bridge {
         let mut handled = 0u64;
         let mut k = 0u64;
         while !stop.is_raised() {
-            let Some((d, t_recv)) = self.next_datagram()? else {
-                continue;
+            let (d, t_recv) = match self.next_datagram() {
+                Heard::Datagram(d, t) => (d, t),
+                Heard::Missing => {
+                    self.on_silent_tick(health, k)?;
+                    continue;
+                }
+                Heard::Nothing => continue,
             };
+            // The datagram's kind first: only a new one is a tick of the run and reaches the
+            // command gate; a duplicate or a replay is answered with the newest output, a
+            // forgery out of the window not at all.
+            let arrival = self.core.arrive(&d);
+            if arrival != Arrival::New || d.tick < first_device_tick {
+                if arrival.is_answered() {
+                    let tick = self.core.answer(&d, arrival, [0.0; 2]);
+                    self.send(&tick.command);
+                }
+                continue;
+            }
             let expected_ns = self.last_recv_ns.map_or(t_recv, |t| t + self.period_ns);
-            let bus_tick = d.tick.saturating_sub(first_device_tick);
+            self.last_recv_ns = Some(t_recv);
+            self.last_device_tick = d.tick;
+            self.silent_ticks = 0;
+            let bus_tick = d.tick - first_device_tick;
             let arrived =
                 super::due_command::due_command(&self.commands, &mut self.gate, bus_tick)?;
             let (u, applied) = self.gate.apply(bus_tick, arrived);
             if self.gate.fault().is_some() && self.core.fault().is_none() {
                 self.core.latch(BridgeFault::CommandTimeout);
             }
-            let tick = self.core.on_state(&d, [u.x, u.y]);
+            let tick = self.core.answer(&d, arrival, [u.x, u.y]);
             self.send(&tick.command);
             let t_sent = monotonic_ns();
-            if tick.arrival != Arrival::New || d.tick < first_device_tick {
-                continue;
-            }
-            self.last_recv_ns = Some(t_recv);
             k = bus_tick;
             let mut status = match applied {
                 Applied::Holding => plant_status::HOLDING,
@@ -277,37 +317,9 @@ impl Bridge {
             if bus_tick + 1 >= run_ticks {
                 status |= plant_status::FINAL;
             }
-            // Published, then the readers woken: the controller (same core, higher priority)
-            // runs at the notify, so the stamp goes between the two.
-            let state = JointState {
-                layout_version: LAYOUT_VERSION,
-                status,
-                tick: bus_tick,
-                t_sample_ns: t_recv,
-                t_deadline_ns: expected_ns.min(t_recv),
-                q_rad: tick.q_rad,
-                qd_rad_s: tick.qd_rad_s,
-                applied_u_v: tick.applied_u_v,
-            };
-            self.states.send_quietly(state)?;
-            self.last_published = Some(state);
+            self.publish_state(bus_tick, status, t_recv, expected_ns, &tick)?;
             let t_pub = monotonic_ns();
-            self.states.notify()?;
-            for (total, window, ns) in [
-                (
-                    &mut self.to_publish,
-                    &mut self.to_publish_window,
-                    t_pub - t_recv,
-                ),
-                (
-                    &mut self.to_command,
-                    &mut self.to_command_window,
-                    t_sent - t_recv,
-                ),
-            ] {
-                total.record_ns(ns);
-                window.record_ns(ns);
-            }
+            self.record_latency(t_pub - t_recv, t_sent - t_recv);
             self.clamped_ticks += u64::from(tick.clamped.iter().any(|c| *c));
             handled += 1;
             if handled == STEADY_AFTER {
@@ -321,6 +333,88 @@ impl Bridge {
             }
         }
         Ok(Ended::Stopped { next_tick: k + 1 })
+    }
+
+    /// Publishes the joint state of a new datagram, then wakes the readers: the controller (same
+    /// core, higher priority) runs at the notify, so the caller's stamp goes between the two.
+    fn publish_state(
+        &mut self,
+        bus_tick: u64,
+        status: u32,
+        t_recv: u64,
+        expected_ns: u64,
+        tick: &hardware_bridge::BridgeTick,
+    ) -> Result<(), PortError> {
+        let state = JointState {
+            layout_version: LAYOUT_VERSION,
+            status,
+            tick: bus_tick,
+            t_sample_ns: t_recv,
+            t_deadline_ns: expected_ns.min(t_recv),
+            q_rad: tick.q_rad,
+            qd_rad_s: tick.qd_rad_s,
+            applied_u_v: tick.applied_u_v,
+        };
+        self.states.send_quietly(state)?;
+        self.last_published = Some(state);
+        self.states.notify()
+    }
+
+    fn record_latency(&mut self, to_publish_ns: u64, to_command_ns: u64) {
+        for (total, window, ns) in [
+            (
+                &mut self.to_publish,
+                &mut self.to_publish_window,
+                to_publish_ns,
+            ),
+            (
+                &mut self.to_command,
+                &mut self.to_command_window,
+                to_command_ns,
+            ),
+        ] {
+            total.record_ns(ns);
+            window.record_ns(ns);
+        }
+    }
+
+    /// A tick of the bridge's own deadline without a new state datagram: the link's silence,
+    /// not the controller's. A link loss latched by it is reported at once — logged, the health
+    /// state Faulted, the link status with its cause — and the board told STOP at zero volts
+    /// (its watchdog switches it off too, should the STOP not get through); meanwhile the bridge
+    /// keeps its heartbeat and link status going. No joint state is published: there is no
+    /// sample, and the bus tick moves only with the device's.
+    fn on_silent_tick(&mut self, health: &mut HealthReporter, k: u64) -> Result<(), PortError> {
+        self.silent_ticks += 1;
+        let fault = self.core.fault();
+        let drive = self.core.drive_state();
+        if fault.is_some() && self.faulted_reported != fault {
+            let stop = self.core.stop_command(self.last_device_tick);
+            self.send(&stop);
+            self.report_fault(health, k, fault, drive)?;
+        }
+        if self.silent_ticks.is_multiple_of(LINK_STATUS_TICKS) {
+            self.publish_link(k, fault, drive)?;
+            health.send()?;
+        }
+        Ok(())
+    }
+
+    /// A fault not reported yet: the loop's log, the health state, the link status.
+    fn report_fault(
+        &mut self,
+        health: &mut HealthReporter,
+        k: u64,
+        fault: Option<BridgeFault>,
+        drive: DriveState,
+    ) -> Result<(), PortError> {
+        self.faulted_reported = fault;
+        if let Some(f) = fault {
+            self.log.push(LoopEvent::BridgeFault { tick: k, fault: f });
+        }
+        self.health_faulted = true;
+        health.set_state(LifeState::Faulted)?;
+        self.publish_link(k, fault, drive)
     }
 
     fn after_tick(
@@ -338,13 +432,7 @@ impl Bridge {
             }
         }
         if fault.is_some() && self.faulted_reported != fault {
-            self.faulted_reported = fault;
-            if let Some(f) = fault {
-                self.log.push(LoopEvent::BridgeFault { tick: k, fault: f });
-            }
-            self.health_faulted = true;
-            health.set_state(LifeState::Faulted)?;
-            self.publish_link(k, fault, drive)?;
+            self.report_fault(health, k, fault, drive)?;
         } else if fault.is_none() && self.faulted_reported.is_some() {
             // The reset went through: the next fault is news again.
             self.faulted_reported = None;
@@ -379,7 +467,8 @@ impl Bridge {
             duplicates: c.duplicates,
             reordered: c.reordered,
             corrupt: c.corrupt,
-            foreign: c.foreign,
+            // Rejected as not of this stream: another version, or beyond the window.
+            foreign: c.foreign + c.out_of_window,
             consecutive_losses: u64::from(c.consecutive_losses),
             max_consecutive_losses: u64::from(c.max_consecutive_seen),
             clamped_ticks: self.clamped_ticks,
@@ -416,8 +505,12 @@ impl Bridge {
         let mut answered = 0;
         let give_up = monotonic_ns() + 200_000_000;
         while answered < STOP_ANSWERS && monotonic_ns() < give_up {
-            if let Ok(Some((d, _))) = self.next_datagram() {
-                let mut c = self.core.on_state(&d, [0.0; 2]).command;
+            if let Heard::Datagram(d, _) = self.next_datagram() {
+                let t = self.core.on_state(&d, [0.0; 2]);
+                if !t.arrival.is_answered() {
+                    continue;
+                }
+                let mut c = t.command;
                 c.volts = [0.0; 2];
                 c.control = control::STOP;
                 self.send(&c);

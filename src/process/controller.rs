@@ -81,8 +81,9 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
     let mut handled: u64 = 0;
     while !p.stop.is_raised() {
         let woke = states.wait(WAIT)?;
-        if !woke && !running {
-            // Keep saying we are ready until the plant starts.
+        if !woke {
+            // Alive while no state comes: before the plant starts, and while its link is silent
+            // (a silence is the link's to report, not a hung controller).
             p.health.send()?;
             continue;
         }
@@ -103,7 +104,7 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
             }
         }
         last_tick = Some(state.tick);
-        drain_references(&references, &mut feed, &mut counters)?;
+        drain_references(&references, &mut feed, state.tick, &mut counters)?;
         if mode == Mode::Lockstep {
             // Deterministic: the reference for this tick always comes; wait for it.
             let deadline = std::time::Instant::now() + lockstep_timeout;
@@ -112,7 +113,7 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
                 && !p.stop.is_raised()
             {
                 references.wait(Duration::from_millis(10))?;
-                drain_references(&references, &mut feed, &mut counters)?;
+                drain_references(&references, &mut feed, state.tick, &mut counters)?;
             }
         }
         let command = answer(&mut law, &mut feed, &state, t_woke_ns, &mut counters);
@@ -130,10 +131,13 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
     p.health.loop_ended();
     p.health.set_state(LifeState::Finished)?;
     tracing::info!(
-        "controller: {} states, {} missed, {} ticks on a held reference",
+        "controller: {} states, {} missed, {} ticks on a held reference; {} references taken, rejected {} not finite, {} bad tick or layout version",
         counters[cc::STATES],
         counters[cc::STATES_MISSED],
-        counters[cc::REFERENCE_HELD]
+        counters[cc::REFERENCE_HELD],
+        counters[cc::REFERENCES],
+        counters[cc::REFERENCES_NOT_FINITE],
+        counters[cc::REFERENCES_BAD_TICK]
     );
     Ok(())
 }
@@ -158,21 +162,51 @@ fn newest_state(
     Ok(newest)
 }
 
+/// Why the controller did not take a reference.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ReferenceRejection {
+    /// A position, velocity or acceleration that is NaN or infinite.
+    NotFinite,
+    /// Another layout version (none of its fields can be read, its tick neither), or a tick
+    /// outside the feed's window `[k, k + capacity)`: one in the past is of no use any more, one
+    /// further ahead would take the ring slot of a reference still due.
+    BadTick,
+}
+
+/// Screens reference `r` arriving while the state of tick `k` is handled, for a feed of
+/// `capacity` ticks.
+fn screen_reference(r: &Reference, k: u64, capacity: u64) -> Result<(), ReferenceRejection> {
+    if r.layout_version != LAYOUT_VERSION || r.tick < k || r.tick - k >= capacity {
+        return Err(ReferenceRejection::BadTick);
+    }
+    let finite = r
+        .q_rad
+        .iter()
+        .chain(&r.qd_rad_s)
+        .chain(&r.qdd_rad_s2)
+        .all(|x| x.is_finite());
+    if !finite {
+        return Err(ReferenceRejection::NotFinite);
+    }
+    Ok(())
+}
+
+/// Takes every reference that arrived into `feed`, while the state of tick `k` is handled; each
+/// one rejected is counted by its kind.
 fn drain_references(
     references: &bus::Subscriber<Reference>,
     feed: &mut ReferenceFeed<Planned>,
+    k: u64,
     counters: &mut [u64; HEALTH_COUNTERS],
 ) -> Result<(), PortError> {
     while let Some(r) = references.receive()? {
-        let finite = r
-            .q_rad
-            .iter()
-            .chain(&r.qd_rad_s)
-            .chain(&r.qdd_rad_s2)
-            .all(|x| x.is_finite());
-        if r.layout_version == LAYOUT_VERSION && finite {
-            feed.push(r.tick, Planned(r));
-            counters[cc::REFERENCES] += 1;
+        match screen_reference(&r, k, feed.capacity() as u64) {
+            Ok(()) => {
+                feed.push(r.tick, Planned(r));
+                counters[cc::REFERENCES] += 1;
+            }
+            Err(ReferenceRejection::NotFinite) => counters[cc::REFERENCES_NOT_FINITE] += 1,
+            Err(ReferenceRejection::BadTick) => counters[cc::REFERENCES_BAD_TICK] += 1,
         }
     }
     Ok(())
@@ -239,4 +273,82 @@ fn answer(
     command.region = [out.region[0].code(), out.region[1].code()];
     command.t_sent_ns = monotonic_ns();
     command
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn reference(tick: u64) -> Reference {
+        Reference {
+            layout_version: LAYOUT_VERSION,
+            tick,
+            q_rad: [0.5, 1.0],
+            ..Reference::default()
+        }
+    }
+
+    #[test]
+    fn references_for_the_window_are_taken() {
+        for tick in [100, 101, 100 + 63] {
+            assert_eq!(
+                screen_reference(&reference(tick), 100, 64),
+                Ok(()),
+                "{tick}"
+            );
+        }
+    }
+
+    #[test]
+    fn nan_wrong_version_and_far_tick_references_are_rejected_by_kind() {
+        let k = 100;
+        for (what, r) in [
+            (
+                "NaN position",
+                Reference {
+                    q_rad: [f64::NAN, 1.0],
+                    ..reference(k)
+                },
+            ),
+            (
+                "infinite velocity",
+                Reference {
+                    qd_rad_s: [0.0, f64::INFINITY],
+                    ..reference(k)
+                },
+            ),
+            (
+                "NaN acceleration",
+                Reference {
+                    qdd_rad_s2: [f64::NAN, 0.0],
+                    ..reference(k + 1)
+                },
+            ),
+        ] {
+            assert_eq!(
+                screen_reference(&r, k, 64),
+                Err(ReferenceRejection::NotFinite),
+                "{what}"
+            );
+        }
+        for (what, r) in [
+            (
+                "another layout version",
+                Reference {
+                    layout_version: LAYOUT_VERSION + 1,
+                    ..reference(k)
+                },
+            ),
+            ("the capacity ahead: the slot of tick k", reference(k + 64)),
+            ("a million ahead", reference(k + 1_000_000)),
+            ("u64::MAX", reference(u64::MAX)),
+            ("in the past", reference(k - 1)),
+        ] {
+            assert_eq!(
+                screen_reference(&r, k, 64),
+                Err(ReferenceRejection::BadTick),
+                "{what}"
+            );
+        }
+    }
 }

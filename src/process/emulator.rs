@@ -15,7 +15,9 @@ use bus::clock::monotonic_ns;
 use bus::realtime::{self, Policy, RealtimeRequest};
 use bus::ticker::DeadlineTicker;
 use device_link::{CommandDatagram, STATE_LEN, StateDatagram};
-use hardware_bridge::emulated_device::{EmulatedDrive, FaultInjector, Injection};
+use hardware_bridge::emulated_device::{
+    CommandVerdict, EmulatedDrive, FaultInjector, Injection, judge_command,
+};
 use nalgebra::Vector2;
 use plant_sim::ScaraPlant;
 
@@ -55,9 +57,30 @@ pub struct EmulatorOptions {
 }
 
 fn addr(key: &str, value: &str) -> anyhow::Result<SocketAddr> {
-    value
+    let a: SocketAddr = value
         .parse()
-        .with_context(|| format!("{key}: {value:?} is not an address and port"))
+        .with_context(|| format!("{key}: {value:?} is not an address and port"))?;
+    if a.port() == 0 {
+        anyhow::bail!("{key}: {value:?}: must name a port other than 0");
+    }
+    Ok(a)
+}
+
+/// Where the board sends its states: a port (not 0) on a host (not the unspecified address
+/// 0.0.0.0 or ::, which names no one), and not its own listening address.
+fn peer_addr(value: &str, listen: SocketAddr) -> anyhow::Result<SocketAddr> {
+    let peer = addr("--peer", value)?;
+    if peer.ip().is_unspecified() {
+        anyhow::bail!(
+            "--peer: {value:?}: must name a host to send to, not the unspecified address"
+        );
+    }
+    if peer == listen {
+        anyhow::bail!(
+            "--peer: {value:?}: must differ from the listening address: the board would talk to itself"
+        );
+    }
+    Ok(peer)
 }
 
 /// Runs the emulated board until a stop request (or `duration_s`).
@@ -87,7 +110,7 @@ pub fn run(config_path: &Path, o: &EmulatorOptions) -> anyhow::Result<()> {
         "--listen",
         o.listen.as_deref().unwrap_or(&bridge.device_addr),
     )?;
-    let peer = addr("--peer", o.peer.as_deref().unwrap_or(&bridge.bind_addr))?;
+    let peer = peer_addr(o.peer.as_deref().unwrap_or(&bridge.bind_addr), listen)?;
     let socket =
         super::udp::open(listen, peer).with_context(|| format!("listening on {listen}"))?;
     let start_q = planner::schedule(cfg, RunLength::default())?.initial_q_rad();
@@ -134,7 +157,9 @@ pub fn run(config_path: &Path, o: &EmulatorOptions) -> anyhow::Result<()> {
     let mut frozen: Option<i32> = None;
     let mut enabled_at: Option<u64> = None;
     let mut buf = [0u8; 64];
-    let (mut sent, mut commands, mut rejected, mut late) = (0u64, 0u64, 0u64, 0u64);
+    let (mut sent, mut commands, mut undecodable, mut late) = (0u64, 0u64, 0u64, 0u64);
+    let (mut bad_value, mut future_tick) = (0u64, 0u64);
+    let limit_v = bridge.voltage_limit_v;
     while !stop.is_raised()
         && o.duration_s
             .is_none_or(|d| started.elapsed().as_secs_f64() < d)
@@ -187,14 +212,23 @@ pub fn run(config_path: &Path, o: &EmulatorOptions) -> anyhow::Result<()> {
             };
             match CommandDatagram::decode(&buf[..n]) {
                 Ok(c) => {
+                    let verdict = judge_command(c.tick, c.volts, k, limit_v);
+                    match verdict {
+                        CommandVerdict::BadValue => bad_value += 1,
+                        CommandVerdict::FutureTick => future_tick += 1,
+                        CommandVerdict::Late => late += 1,
+                        CommandVerdict::OnTime => {}
+                    }
+                    if !verdict.is_applied() {
+                        continue;
+                    }
                     commands += 1;
-                    late += u64::from(c.tick < k);
                     drive.on_command(c.control, c.volts);
-                    if c.tick == k {
+                    if verdict == CommandVerdict::OnTime {
                         break;
                     }
                 }
-                Err(_) => rejected += 1,
+                Err(_) => undecodable += 1,
             }
         }
         let (s, f, u) = drive.tick();
@@ -202,7 +236,7 @@ pub fn run(config_path: &Path, o: &EmulatorOptions) -> anyhow::Result<()> {
         plant.advance(Vector2::new(u[0], u[1]));
     }
     tracing::info!(
-        "device-emulator: {sent} states sent, {} dropped, {} corrupted; {commands} commands ({late} late), {rejected} rejected; {} tick overruns",
+        "device-emulator: {sent} states sent, {} dropped, {} corrupted; {commands} commands applied ({late} late); refused: {undecodable} undecodable, {bad_value} with a voltage not finite or beyond the rating, {future_tick} for a tick not yet sent; {} tick overruns",
         inject.dropped,
         inject.corrupted,
         ticker.overruns()

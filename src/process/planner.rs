@@ -99,9 +99,8 @@ pub fn run(config: Option<&Path>, length: RunLength) -> anyhow::Result<()> {
     let mut handled = 0u64;
     'run: while !p.stop.is_raised() {
         if !states.wait(Duration::from_millis(50))? {
-            if !running {
-                p.health.send()?;
-            }
+            // Alive while no state comes (before the start, or while the plant's link is silent).
+            p.health.send()?;
             continue;
         }
         while let Some(s) = states.receive()? {

@@ -556,6 +556,8 @@ fn summarise(
         lost: LostCounts {
             controller_states_missed: ctl[cc::STATES_MISSED],
             reference_held_ticks: ctl[cc::REFERENCE_HELD],
+            references_rejected_not_finite: ctl[cc::REFERENCES_NOT_FINITE],
+            references_rejected_bad_tick: ctl[cc::REFERENCES_BAD_TICK],
             unanswered_states: recorder.counts().unanswered_states,
             out_of_order_commands: recorder.counts().out_of_order_commands,
             recorder_states_lost: recorder.counts().states_lost,

@@ -88,6 +88,10 @@ pub struct LostCounts {
     pub recorder_states_lost: u64,
     /// Commands whose joint state the recorder never saw.
     pub recorder_orphan_commands: u64,
+    /// References the controller rejected: a value not finite.
+    pub references_rejected_not_finite: u64,
+    /// References the controller rejected: another layout version, or a tick outside its window.
+    pub references_rejected_bad_tick: u64,
 }
 
 /// The floor loop's figures.
@@ -204,6 +208,11 @@ impl LaunchSummary {
             l.reference_held_ticks,
             l.recorder_states_lost,
             l.recorder_orphan_commands
+        );
+        let _ = writeln!(
+            o,
+            "  references rejected by the controller: {} not finite, {} bad tick or layout version",
+            l.references_rejected_not_finite, l.references_rejected_bad_tick
         );
         o.push_str(&p("sample → command sent", &self.latency_us));
         o.push_str(&p("sample → controller awake", &self.controller_wake_us));
