@@ -88,24 +88,44 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
     let mut set_ready = None;
     let waiting_since = std::time::Instant::now();
     let mut heard_from_device = false;
+    b.drain_stale();
     let first_device_tick = loop {
         if p.stop.is_raised() {
             b.stop_the_board();
             p.health.set_state(LifeState::Finished)?;
             return Ok(());
         }
-        let Heard::Datagram(d, _) = b.next_datagram() else {
-            if !heard_from_device && waiting_since.elapsed() > std::time::Duration::from_secs(1) {
-                heard_from_device = true; // said once
-                tracing::warn!(
-                    "bridge: no state datagram from the device at {device} within 1 s; is the servo-controller board (or `scara device-emulator --config FILE`) running?"
-                );
+        let (d, t_recv) = match b.next_datagram() {
+            Heard::Datagram(d, t_recv) => (d, t_recv),
+            Heard::Missing => {
+                b.silent_ticks += 1;
+                if let Some(f) = b.core.fault() {
+                    anyhow::bail!("the drive could not be brought up: {f}");
+                }
+                if b.silent_ticks.is_multiple_of(LINK_STATUS_TICKS) {
+                    p.health.send()?;
+                }
+                continue;
             }
-            p.health.send()?;
-            continue;
+            Heard::Nothing => {
+                if !heard_from_device && waiting_since.elapsed() > std::time::Duration::from_secs(1)
+                {
+                    heard_from_device = true; // said once
+                    tracing::warn!(
+                        "bridge: no state datagram from the device at {device} within 1 s; is the servo-controller board (or `scara device-emulator --config FILE`) running?"
+                    );
+                }
+                p.health.send()?;
+                continue;
+            }
         };
         heard_from_device = true;
         let tick = b.core.on_state(&d, [0.0; 2]);
+        if tick.arrival == Arrival::New {
+            // The bridge's deadline runs from the first datagram on, as in the run.
+            b.last_recv_ns = Some(t_recv);
+            b.silent_ticks = 0;
+        }
         if !tick.arrival.is_answered() {
             continue;
         }
@@ -215,6 +235,14 @@ enum Heard {
 }
 
 impl Bridge {
+    /// Drops whatever queued on the socket before the bridge listened: the link starts at the
+    /// device's newest datagram, not at the oldest one a full queue kept (the kernel dropping the
+    /// newer ones meanwhile, which would look like a gap or a jump out of the window).
+    fn drain_stale(&mut self) {
+        let mut buf = [0u8; 2 * STATE_LEN];
+        while self.socket.recv(&mut buf).is_ok() {}
+    }
+
     /// The next good state datagram and when it arrived, or a missing tick when the deadline
     /// (`late_after_us` after the newest new datagram, then one period per missing tick) passed
     /// first. Datagrams that are not new do not move the deadline: a stream of duplicates,
