@@ -351,7 +351,7 @@ fn verdict(
         latency_p99_last_over_first: ratio(|p| p.p99_us),
         samples,
         growth,
-        outcome: s.outcome.clone(),
+        outcome: s.outcome.name().to_owned(),
         failure: s.failure.clone(),
         verdict: if s.failure.is_some() {
             "void".to_owned()
