@@ -272,7 +272,15 @@ fn commands_far_ahead_at_the_last_tick_past_or_twice_are_counted_and_never_appli
     // The launcher's recorder, on the same bus: it pairs states and commands for the summary.
     let loaded = scara::config::load(std::path::Path::new(cfg), &Default::default()).unwrap();
     let kin = trajectory_planner::ScaraKinematics::new(&loaded.config.arm).unwrap();
-    let mut recorder = scara::process::launch::Recorder::new(&me, kin, 0.001).unwrap();
+    let trace_dir = dir.path().join("recorded");
+    let setup = scara::process::launch::RecorderSetup {
+        period_s: 0.001,
+        move_end_tick: 0,
+        metrics: loaded.config.metrics,
+        realtime: false,
+        out: Some(trace_dir.clone()),
+    };
+    let mut recorder = scara::process::launch::Recorder::new(&me, kin, &setup).unwrap();
     let mut plant = spawn_process(&["plant", "--config", cfg]);
     let mut planner = spawn_process(&["planner", "--config", cfg]);
     let ready = Health {
@@ -381,9 +389,18 @@ fn commands_far_ahead_at_the_last_tick_past_or_twice_are_counted_and_never_appli
         junk.past + junk.duplicate,
         "{counts:?}"
     );
-    assert_eq!(recorder.records.len(), 3001);
+    // The recorder writes its trace as the run goes: every tick, each with the real answer.
+    assert_eq!(recorder.ticks(), 3001);
+    recorder.finish_files().unwrap().unwrap();
+    let trace = std::fs::read_to_string(trace_dir.join("trace.csv")).unwrap();
+    let mut lines = trace.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (u1, u2) = (col("u1_v"), col("u2_v"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 3001);
     assert!(
-        recorder.records.iter().all(|r| r.u_v == [0.01, -0.01]),
+        rows.iter().all(|r| r[u1] == "0.01" && r[u2] == "-0.01"),
         "the trace holds the answers the plant applied"
     );
 }

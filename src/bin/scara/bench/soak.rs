@@ -353,7 +353,8 @@ fn verdict(
         growth,
         outcome: s.outcome.name().to_owned(),
         failure: s.failure.clone(),
-        verdict: if s.failure.is_some() {
+        // A run that faulted or failed is not the steady state a soak measures.
+        verdict: if !outcome.ok() {
             "void".to_owned()
         } else {
             verdict.to_owned()
