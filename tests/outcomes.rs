@@ -224,30 +224,6 @@ fn a_recording_monitor_that_dies_mid_run_fails_the_launch_naming_the_file() {
     );
 }
 
-/// A lockstep set of plant and planner started by hand under `system`; the test is the
-/// controller.
-fn hand_config(dir: &std::path::Path, system: &str) -> std::path::PathBuf {
-    let path = dir.join("set.toml");
-    std::fs::write(
-        &path,
-        format!(
-            "extends = {:?}\n[system]\nname = {system:?}\n[runtime]\nmode = \"lockstep\"\n",
-            config("fsmc.toml").display().to_string()
-        ),
-    )
-    .unwrap();
-    path
-}
-
-fn spawn_process(args: &[&str]) -> Child {
-    scara()
-        .args(args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap()
-}
-
 /// What the hand-made controller sent besides the due answers.
 #[derive(Default, Debug)]
 struct Junk {
@@ -262,7 +238,7 @@ fn commands_far_ahead_at_the_last_tick_past_or_twice_are_counted_and_never_appli
     let _s = serial();
     let system = system("junk");
     let dir = tempfile::tempdir().unwrap();
-    let cfg = hand_config(dir.path(), &system);
+    let cfg = hand_config(dir.path(), &system, "[runtime]\nmode = \"lockstep\"\n");
     let cfg = cfg.to_str().unwrap();
     let me = Bus::join(&system, "controller").unwrap();
     let states = me.subscriber::<JointState>(4096).unwrap();

@@ -155,35 +155,12 @@ fn killing_the_planner_under_the_launcher_names_it_and_the_next_launch_is_clean(
     relaunch_cleanly(&system);
 }
 
-/// A config file for a set started by hand under `system`.
-fn hand_config(dir: &std::path::Path, system: &str) -> std::path::PathBuf {
-    let path = dir.join("set.toml");
-    std::fs::write(
-        &path,
-        format!(
-            "extends = {:?}\n[system]\nname = {system:?}\n",
-            config("fsmc.toml").display().to_string()
-        ),
-    )
-    .unwrap();
-    path
-}
-
-fn spawn_process(args: &[&str]) -> Child {
-    scara()
-        .args(args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap()
-}
-
 #[test]
 fn a_nan_command_is_rejected_and_a_silent_controller_is_held_then_zeroed() {
     let _s = serial();
     let system = system("nan");
     let dir = tempfile::tempdir().unwrap();
-    let cfg = hand_config(dir.path(), &system);
+    let cfg = hand_config(dir.path(), &system, "");
     let cfg = cfg.to_str().unwrap();
     // The test is the controller: it says it is ready, then answers the plant itself — from a
     // thread placed like the controller (core 1, SCHED_FIFO 81) so that it answers in time on a
@@ -329,7 +306,7 @@ fn without_its_planner_the_controller_holds_the_last_position_with_a_bounded_err
     let _s = serial();
     let system = system("hold");
     let dir = tempfile::tempdir().unwrap();
-    let cfg = hand_config(dir.path(), &system);
+    let cfg = hand_config(dir.path(), &system, "");
     let cfg = cfg.to_str().unwrap();
     let watcher = Bus::join(&system, "test-watch").unwrap();
     let commands = watcher.subscriber::<Command>(4096).unwrap();

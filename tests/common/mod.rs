@@ -3,7 +3,7 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Child, Command, Output, Stdio};
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant};
@@ -128,4 +128,29 @@ pub fn csv_rows(path: &Path) -> Vec<std::collections::HashMap<String, String>> {
                 .collect()
         })
         .collect()
+}
+
+/// A config file for a set started by hand under `system`: the shipped fuzzy-SMC with the
+/// system name, plus `extra` (TOML appended as it is, e.g. a `[runtime]` table).
+pub fn hand_config(dir: &Path, system: &str, extra: &str) -> PathBuf {
+    let path = dir.join("set.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "extends = {:?}\n[system]\nname = {system:?}\n{extra}",
+            config("fsmc.toml").display().to_string()
+        ),
+    )
+    .expect("the test's temporary directory is writable");
+    path
+}
+
+/// One process of a set (`scara plant --config F`, ...) started by hand, its output discarded.
+pub fn spawn_process(args: &[&str]) -> Child {
+    scara()
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("scara starts")
 }
