@@ -29,18 +29,7 @@ fn bridge_config(dir: &Path, system: &str, extra: &str) -> PathBuf {
     let base = 20_000
         + (std::process::id() % 2000) as u16 * 10
         + NEXT.fetch_add(2, Ordering::Relaxed) % 10;
-    let path = dir.join(format!("{system}.toml"));
-    std::fs::write(
-        &path,
-        format!(
-            "extends = {:?}\n[system]\nname = {system:?}\n[plant.bridge]\ndevice_addr = \"127.0.0.1:{}\"\nbind_addr = \"127.0.0.1:{}\"\n{extra}",
-            config("bridge.toml").display().to_string(),
-            base,
-            base + 1
-        ),
-    )
-    .unwrap();
-    path
+    bridge_config_file(dir, system, (base, base + 1), "", extra)
 }
 
 fn emulator(cfg: &Path, flags: &[&str]) -> Child {

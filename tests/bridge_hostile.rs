@@ -51,20 +51,13 @@ fn free_ports<const N: usize>() -> [u16; N] {
 fn bridge_config(
     dir: &Path,
     system: &str,
-    (device_port, bind_port): (u16, u16),
+    ports: (u16, u16),
     heartbeat_timeout_s: f64,
     extra: &str,
 ) -> PathBuf {
-    let path = dir.join(format!("{system}.toml"));
-    std::fs::write(
-        &path,
-        format!(
-            "extends = {:?}\n[system]\nname = {system:?}\n[runtime]\nheartbeat_timeout_s = {heartbeat_timeout_s:?}\n{LOADED_MACHINE}[plant.bridge]\ndevice_addr = \"127.0.0.1:{device_port}\"\nbind_addr = \"127.0.0.1:{bind_port}\"\n{extra}",
-            config("bridge.toml").display().to_string(),
-        ),
-    )
-    .unwrap();
-    path
+    let runtime =
+        format!("[runtime]\nheartbeat_timeout_s = {heartbeat_timeout_s:?}\n{LOADED_MACHINE}");
+    bridge_config_file(dir, system, ports, &runtime, extra)
 }
 
 /// Starts the emulator on `cfg`; its log goes to `cfg` with `.emulator.log` appended.

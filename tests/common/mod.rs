@@ -154,3 +154,26 @@ pub fn spawn_process(args: &[&str]) -> Child {
         .spawn()
         .expect("scara starts")
 }
+
+/// `configs/bridge.toml` for a test's own set: its system name, then `before_bridge` (whole
+/// tables, e.g. `[runtime]` settings), then the bridge at `bind_port` talking to the device at
+/// `device_port`, with `bridge_extra` appended after those two keys (keys of `[plant.bridge]`,
+/// then any further tables). Written to `<dir>/<system>.toml`.
+pub fn bridge_config_file(
+    dir: &Path,
+    system: &str,
+    (device_port, bind_port): (u16, u16),
+    before_bridge: &str,
+    bridge_extra: &str,
+) -> PathBuf {
+    let path = dir.join(format!("{system}.toml"));
+    std::fs::write(
+        &path,
+        format!(
+            "extends = {:?}\n[system]\nname = {system:?}\n{before_bridge}[plant.bridge]\ndevice_addr = \"127.0.0.1:{device_port}\"\nbind_addr = \"127.0.0.1:{bind_port}\"\n{bridge_extra}",
+            config("bridge.toml").display().to_string(),
+        ),
+    )
+    .expect("the test's temporary directory is writable");
+    path
+}
