@@ -47,7 +47,7 @@ fn bench_step(c: &mut Criterion) {
         })
     });
     for law in Law::ALL {
-        let mut controller = Controller::new(&paper_config(law)).expect("valid config");
+        let mut controller = Controller::new(&paper_config(law), 0.001).expect("valid config");
         let mut k = 0;
         group.bench_function(law.name(), |bench| {
             bench.iter(|| {

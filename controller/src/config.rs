@@ -8,6 +8,7 @@ use config_rules::{
 };
 use serde::{Deserialize, Serialize};
 
+use crate::estimator::EstimatorConfig;
 use crate::fuzzy::RuleBaseConfig;
 
 /// Which control law runs (`controller.law`).
@@ -90,6 +91,10 @@ pub struct ControllerConfig {
     /// the gains run, and every violated condition is logged as a warning.
     #[serde(default = "default_enforce")]
     pub enforce_existence_conditions: bool,
+    /// `[controller.estimator]`: what sits between the encoder and the law, and what the
+    /// controller is told of its sensor. Optional; default `kind = "none"` (the measured state).
+    #[serde(default)]
+    pub estimator: EstimatorConfig,
 }
 
 /// `[controller.identified]`: the identified linear model `J θ̈ + B θ̇ + F = k u` (Eq. 1), per axis.

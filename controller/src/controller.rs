@@ -1,11 +1,12 @@
 //! The controller: the laws composed per axis under the hierarchy, one [`Controller::step`] a tick.
 
-use config_rules::InvalidKey;
+use config_rules::{InvalidKey, positive};
 use nalgebra::Vector2;
 
 use crate::config::{AxisConfig, ControllerConfig, Law};
 use crate::dead_zones::TwoDeadZones;
 use crate::disturbance::psi_f_v;
+use crate::estimator::{Estimate, Estimator};
 use crate::fsmc::FuzzyDeadZone;
 use crate::fuzzy::FuzzyEngine;
 use crate::hierarchy::Hierarchy;
@@ -20,9 +21,11 @@ use crate::switching_line::SwitchingLine;
 pub struct ControlOutput {
     /// The joint voltages, clamped to ±`u_limit_v`.
     pub u_v: Vector2<f64>,
-    /// The tracking error `e = θ − θd` (Eq. 2).
+    /// The tracking error `e = θ − θd` (Eq. 2) of the measured angle (what the sensor says,
+    /// whatever the estimator: the law itself runs on the estimated angle).
     pub e_rad: Vector2<f64>,
-    /// The switching line `s = c e + ė` (Eq. 3); computed under every law, PD included.
+    /// The switching line `s = c e + ė` (Eq. 3) of the state the law saw (the estimate);
+    /// computed under every law, PD included.
     pub s: Vector2<f64>,
     /// The distance from the switching line `D = |s| / √(c² + 1)` (Eq. 10).
     pub d: Vector2<f64>,
@@ -62,10 +65,10 @@ impl SlidingAxis {
     }
 
     /// Eq. 11 inside the fuzzy dead zone, Eq. 4 (full M1) outside it.
-    fn fsmc_v(&self, a: &AxisSample, engine: &FuzzyEngine, s_previous: f64) -> (f64, Region) {
+    fn fsmc_v(&self, a: &AxisSample, engine: &FuzzyEngine, delta_s: f64) -> (f64, Region) {
         let (psi, region) = if self.fuzzy.contains(a.d) {
             (
-                self.fuzzy.psi_fuzzy_v(engine, a.s, s_previous),
+                self.fuzzy.psi_fuzzy_v(engine, a.s, delta_s),
                 Region::Fuzzy,
             )
         } else {
@@ -96,10 +99,13 @@ struct AxisSample {
 /// The controller of the two-axis arm: the configured law under the hybrid hierarchy.
 ///
 /// Built once from a validated [`ControllerConfig`]; [`step`](Controller::step) then allocates
-/// nothing. Its only state is the hierarchy's latch and the previous `s` (for `ṡ_f`).
+/// nothing. Its state is the hierarchy's latch, the previous `s` (for `ṡ_f` under estimator
+/// `"none"`) and the estimator's.
 #[derive(Debug, Clone)]
 pub struct Controller {
     law: Law,
+    period_s: f64,
+    estimator: Estimator,
     u_limit_v: f64,
     lines: [SwitchingLine; 2],
     sliding: [SlidingAxis; 2],
@@ -111,10 +117,14 @@ pub struct Controller {
 }
 
 impl Controller {
-    /// Validates `cfg` (every key, whatever the law) and builds the controller; errors name the
-    /// key relative to `[controller]`.
-    pub fn new(cfg: &ControllerConfig) -> Result<Self, InvalidKey> {
+    /// Validates `cfg` (every key, whatever the law) and builds the controller for a tick of
+    /// `period_s` (positive; the key names the argument); errors name the key relative to
+    /// `[controller]`.
+    pub fn new(cfg: &ControllerConfig, period_s: f64) -> Result<Self, InvalidKey> {
         cfg.validate()?;
+        positive("period_s", period_s)?;
+        let estimator = Estimator::new(&cfg.estimator, &cfg.identified, period_s)
+            .map_err(|e| e.within("estimator"))?;
         let fuzzy = FuzzyEngine::from_config(&cfg.fuzzy_rule_base)?;
         let id = &cfg.identified;
         let pd = |i: usize| {
@@ -127,6 +137,8 @@ impl Controller {
         };
         Ok(Self {
             law: cfg.law,
+            period_s,
+            estimator,
             u_limit_v: cfg.u_limit_v,
             lines: [
                 SwitchingLine::new(cfg.axis1.sliding.c_per_s),
@@ -142,12 +154,14 @@ impl Controller {
 
     /// One tick: the voltages for reference `r` and measured state `x`.
     ///
+    /// The estimator turns `x` into the state the law sees; under `"none"` that is `x` itself.
     /// Allocates nothing and never panics; a NaN in the input gives NaN in the output (the
     /// plant's side rejects it).
     pub fn step(&mut self, r: &JointReference, x: &JointState) -> ControlOutput {
-        // Eq. 2
-        let e_rad = x.q_rad - r.q_rad;
-        let ed_rad_s = x.qd_rad_s - r.qd_rad_s;
+        let est = self.estimator.update(x.q_rad, x.qd_rad_s);
+        // Eq. 2, on the estimate
+        let e_rad = est.q_rad - r.q_rad;
+        let ed_rad_s = est.qd_rad_s - r.qd_rad_s;
         let sample = |i: usize| {
             let s = self.lines[i].s(e_rad[i], ed_rad_s[i]); // Eq. 3
             AxisSample {
@@ -161,8 +175,7 @@ impl Controller {
         };
         let axes = [sample(0), sample(1)];
         let s = Vector2::new(axes[0].s, axes[1].s);
-        // The first tick after a reset has no previous s: its change is taken as 0.
-        let s_previous = self.s_previous.unwrap_or(s);
+        let delta_s = self.delta_s(&est, r, s, ed_rad_s);
         let axis2_slides = self.law.is_sliding() && self.hierarchy.update(s[0]);
 
         let mut u_v = Vector2::zeros();
@@ -183,26 +196,57 @@ impl Controller {
                     Region::Proportional,
                 ),
                 Law::SmcTwoDeadZones => self.sliding[i].smc_two_dead_zones_v(a), // Eq. 4
-                Law::Fsmc => self.sliding[i].fsmc_v(a, &self.fuzzy, s_previous[i]), // Eq. 11
+                Law::Fsmc => self.sliding[i].fsmc_v(a, &self.fuzzy, delta_s[i]), // Eq. 11
             };
             u_v[i] = u.clamp(-self.u_limit_v, self.u_limit_v);
             region[i] = r_i;
         }
         // s_(k−1) follows every tick, in or out of the fuzzy dead zone.
         self.s_previous = Some(s);
+        self.estimator.record_command(u_v);
         ControlOutput {
             u_v,
-            e_rad,
+            e_rad: x.q_rad - r.q_rad,
             s,
             d: Vector2::new(axes[0].d, axes[1].d),
             region,
         }
     }
 
-    /// Back to the state right after construction: axis 2 proportional, no previous `s`.
+    /// The per-sample change of `s` the fuzzy input takes (`ṡ_f = K2 Δs`): under estimator
+    /// `"none"` the difference `s_k − s_(k−1)` (0 on the first tick after a reset, which has no
+    /// previous `s`); under an estimator its rate over one tick, `(c ė̂ + ë̂) T` (Eq. 3
+    /// differentiated), so no raw difference of a quantised signal reaches the fuzzy engine.
+    fn delta_s(
+        &self,
+        est: &Estimate,
+        r: &JointReference,
+        s: Vector2<f64>,
+        ed_rad_s: Vector2<f64>,
+    ) -> Vector2<f64> {
+        match est.qdd_rad_s2 {
+            None => s - self.s_previous.unwrap_or(s),
+            Some(qdd_rad_s2) => {
+                let edd = qdd_rad_s2 - r.qdd_rad_s2;
+                Vector2::new(
+                    self.lines[0].s(ed_rad_s[0], edd[0]),
+                    self.lines[1].s(ed_rad_s[1], edd[1]),
+                ) * self.period_s
+            }
+        }
+    }
+
+    /// Back to the state right after construction: axis 2 proportional, no previous `s`, the
+    /// estimator unstarted.
     pub fn reset(&mut self) {
         self.hierarchy.reset();
         self.s_previous = None;
+        self.estimator.reset();
+    }
+
+    /// The estimator this controller runs.
+    pub fn estimator(&self) -> &Estimator {
+        &self.estimator
     }
 
     /// The law this controller runs.
@@ -232,7 +276,7 @@ mod tests {
     use crate::test_support::paper_config;
 
     fn controller(law: Law) -> Controller {
-        Controller::new(&paper_config(law)).expect("the paper config is valid")
+        Controller::new(&paper_config(law), 0.001).expect("the paper config is valid")
     }
 
     /// A tick with θd = 0, so `e = θ` exactly, and the given desired velocity and acceleration.
@@ -362,7 +406,7 @@ mod tests {
     fn fsmc_zone_edge_follows_zone_d() {
         let mut cfg = paper_config(Law::Fsmc);
         cfg.axis1.fuzzy.zone_d = Some(0.001);
-        let mut c = Controller::new(&cfg).expect("valid");
+        let mut c = Controller::new(&cfg, 0.001).expect("valid");
         // s1 = 0.01: D = 0.0024, inside the default zone but outside zone_d = 0.001.
         let out = step(&mut c, [0.0, 0.0], [0.01, 0.0]);
         assert_eq!(out.region[0], Region::Outside);
@@ -433,7 +477,7 @@ mod tests {
     fn invalid_config_is_refused_at_construction() {
         let mut cfg = paper_config(Law::Fsmc);
         cfg.axis1.sliding.c_per_s = -1.0;
-        let err = Controller::new(&cfg).expect_err("negative c");
+        let err = Controller::new(&cfg, 0.001).expect_err("negative c");
         assert_eq!(err.key, "axis1.sliding.c_per_s");
     }
 

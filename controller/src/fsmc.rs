@@ -1,5 +1,7 @@
 //! The fuzzy part of the fuzzy-SMC (Eq. 11): inside the fuzzy dead zone ψf is replaced by
-//! `ψfuzzy = K3 · u_f`, with `u_f` inferred from `s_f = K1 s` and `ṡ_f = K2 (s_k − s_(k−1))`.
+//! `ψfuzzy = K3 · u_f`, with `u_f` inferred from `s_f = K1 s` and `ṡ_f = K2 Δs`, where Δs is the
+//! per-sample change of `s`: `s_k − s_(k−1)` on the measured state (estimator `"none"`), or the
+//! estimated rate over one tick, `ṡ̂ T`, under an estimator ([`crate::estimator`]).
 //!
 //! `ṡ_f` is the per-sample change of `s`, not divided by the period: the paper's scaling factors
 //! (K2 = 30, 35) are sized for it. Dividing by the 1 ms period would raise that loop gain about
@@ -38,18 +40,19 @@ impl FuzzyDeadZone {
         d <= self.zone_d
     }
 
-    /// The fuzzified inputs `[s_f, ṡ_f] = [K1 s, K2 (s − s_previous)]`, each clipped to [−1, 1].
-    pub fn inputs(&self, s: f64, s_previous: f64) -> [f64; 2] {
+    /// The fuzzified inputs `[s_f, ṡ_f] = [K1 s, K2 Δs]`, each clipped to [−1, 1]; `delta_s` is
+    /// the per-sample change of `s`.
+    pub fn inputs(&self, s: f64, delta_s: f64) -> [f64; 2] {
         let [lo, hi] = UNIVERSE;
         [
             (self.k1 * s).clamp(lo, hi),
-            (self.k2 * (s - s_previous)).clamp(lo, hi),
+            (self.k2 * delta_s).clamp(lo, hi),
         ]
     }
 
     /// `ψfuzzy = K3 · u_f` (Eq. 11), `u_f` inferred by `engine` (Table 1, Eqs. 12-13).
-    pub fn psi_fuzzy_v(&self, engine: &FuzzyEngine, s: f64, s_previous: f64) -> f64 {
-        self.k3_v * engine.infer(&self.inputs(s, s_previous))
+    pub fn psi_fuzzy_v(&self, engine: &FuzzyEngine, s: f64, delta_s: f64) -> f64 {
+        self.k3_v * engine.infer(&self.inputs(s, delta_s))
     }
 }
 
@@ -73,11 +76,12 @@ mod tests {
     fn inputs_are_scaled_per_sample_and_clipped() {
         let z = zone();
         // ṡ_f = K2 · Δs: 30 × 0.01 = 0.3, not 30 × 0.01 / 0.001 (which would clip to 1).
-        let [s_f, sdot_f] = z.inputs(0.005, -0.005);
+        // s = 0.005 after s = −0.005: Δs = 0.01.
+        let [s_f, sdot_f] = z.inputs(0.005, 0.01);
         assert!((s_f - 0.2).abs() < 1e-15);
         assert!((sdot_f - 0.3).abs() < 1e-15);
-        assert_eq!(z.inputs(1.0, -1.0), [1.0, 1.0]);
-        assert_eq!(z.inputs(-1.0, 1.0), [-1.0, -1.0]);
+        assert_eq!(z.inputs(1.0, 2.0), [1.0, 1.0]);
+        assert_eq!(z.inputs(-1.0, -2.0), [-1.0, -1.0]);
     }
 
     #[test]

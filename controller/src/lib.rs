@@ -18,6 +18,10 @@
 //! the start, axis 2 runs proportional control until axis 1 nears its switching line.
 //! [`existence`] evaluates the sliding-mode existence conditions (Eqs. 5-9) for a configuration.
 //!
+//! Between the encoder and the law sits an [`estimator`] (`[controller.estimator]`): none (the
+//! measured state, the paper's setting), a filtered difference, a model-based observer or Levant's
+//! differentiator; under any but none the fuzzy input `ṡ_f` comes from the estimated state.
+//!
 //! All parameters, the fuzzy rule base included, come from the `[controller]` section of the
 //! configuration ([`ControllerConfig`]), validated once at construction.
 //!
@@ -29,6 +33,7 @@ pub mod config;
 pub mod controller;
 pub mod dead_zones;
 pub mod disturbance;
+pub mod estimator;
 pub mod existence;
 pub mod fsmc;
 pub mod fuzzy;
@@ -45,6 +50,7 @@ pub use config::{
     IdentifiedModel, Law, PdConfig, SlidingConfig,
 };
 pub use controller::{ControlOutput, Controller};
+pub use estimator::{Estimate, Estimator, EstimatorConfig, EstimatorKind};
 pub use fuzzy::{FuzzyEngine, RuleBaseConfig};
 pub use joint::{JointReference, JointState};
 pub use reference_feed::{Planned, ReferenceFeed, ReferenceSource};

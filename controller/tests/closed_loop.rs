@@ -53,7 +53,7 @@ struct Run {
 fn run(law: Law) -> Run {
     let cfg = paper_config(law);
     let id = cfg.identified.clone();
-    let mut controller = Controller::new(&cfg).expect("valid config");
+    let mut controller = Controller::new(&cfg, PERIOD_S).expect("valid config");
     let mut x = JointState {
         q_rad: reference(0.0).q_rad,
         qd_rad_s: Vector2::zeros(),

@@ -90,7 +90,7 @@ fn ticks() -> Vec<(JointReference, JointState)> {
 fn step_allocates_nothing_under_any_law() {
     let ticks = ticks();
     for law in Law::ALL {
-        let mut controller = Controller::new(&paper_config(law)).expect("valid config");
+        let mut controller = Controller::new(&paper_config(law), 0.001).expect("valid config");
         let mut regions = Vec::with_capacity(2 * ticks.len());
         // Room for every output up front: the vector must not grow inside the count.
         let mut outputs = Vec::with_capacity(2 * ticks.len());
