@@ -20,4 +20,12 @@ pub const FILES: &[(&str, &str)] = &[
         "configs/bridge.toml",
         include_str!("../../configs/bridge.toml"),
     ),
+    (
+        "configs/real-arm.toml",
+        include_str!("../../configs/real-arm.toml"),
+    ),
+    (
+        "configs/real-arm-smc.toml",
+        include_str!("../../configs/real-arm-smc.toml"),
+    ),
 ];
