@@ -1,0 +1,130 @@
+//! Issue 10, acceptance 1: the chattering reduction survives a real encoder.
+//!
+//! `configs/real-arm.toml` (fuzzy-SMC, 2^20 counts/rev, 0.5 ms actuator lag, observer) against
+//! `configs/real-arm-smc.toml` (the same under the two-dead-zone SMC): the fuzzy-SMC's high-pass
+//! RMS u at least 10× below the SMC's on both axes, at an RMS tracking error at most 1.2× the
+//! ideal-sensor fuzzy-SMC's (`fsmc.toml`, computed in the same test). The same with a 2^17
+//! counts/rev encoder layered over both files. And the controls that make the claim mean
+//! something: without the estimator the same sensor breaks it, and the files differ only in the
+//! law.
+#![allow(clippy::unwrap_used)] // tests: a failed unwrap is a failed test
+
+use std::path::{Path, PathBuf};
+
+use scara::config::{self, Overrides};
+use scara::offline;
+
+fn config_path(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("configs")
+        .join(name)
+}
+
+fn run(path: &Path) -> monitor::RunMetrics {
+    let loaded = config::load(path, &Overrides::default()).expect("config loads");
+    offline::simulate(&loaded.config)
+        .expect("simulation runs")
+        .metrics
+}
+
+/// A layer file over `base` (a shipped config) with `extra` TOML.
+fn layer(dir: &Path, name: &str, base: &str, extra: &str) -> PathBuf {
+    let path = dir.join(name);
+    let text = format!(
+        "extends = {:?}\n{extra}\n",
+        config_path(base).display().to_string()
+    );
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+const COUNTS_2_17: &str = "[plant.sim.non_ideal]\nencoder_counts_per_rev = 131072\n\
+                           [controller.estimator]\nencoder_counts_per_rev = 131072\n";
+
+/// The claim of acceptance 1 for one sensor: 10× on both axes, RMS e ≤ 1.2× the ideal fsmc's.
+fn assert_claim(sensor: &str, fsmc: &monitor::RunMetrics, smc: &monitor::RunMetrics) {
+    let ideal = run(&config_path("fsmc.toml"));
+    for axis in 0..2 {
+        let (f, s, i) = (&fsmc.axes[axis], &smc.axes[axis], &ideal.axes[axis]);
+        assert!(
+            f.hp_rms_u_mv * 10.0 <= s.hp_rms_u_mv,
+            "{sensor}, axis {}: fuzzy-SMC high-pass u {} mV is not 10× below the SMC's {} mV",
+            axis + 1,
+            f.hp_rms_u_mv,
+            s.hp_rms_u_mv
+        );
+        assert!(
+            f.rms_e_mrad <= 1.2 * i.rms_e_mrad,
+            "{sensor}, axis {}: fuzzy-SMC RMS e {} mrad above 1.2× the ideal sensor's {} mrad",
+            axis + 1,
+            f.rms_e_mrad,
+            i.rms_e_mrad
+        );
+        // The SMC really chatters (that the sensor is really on is the next test's control).
+        assert!(s.s_sign_changes_per_s > 10.0, "{sensor}: the SMC does not switch");
+    }
+}
+
+#[test]
+fn real_arm_fuzzy_smc_cuts_chattering_tenfold_on_a_2_20_encoder_at_ideal_tracking() {
+    let fsmc = run(&config_path("real-arm.toml"));
+    let smc = run(&config_path("real-arm-smc.toml"));
+    assert_claim("2^20 counts/rev", &fsmc, &smc);
+}
+
+#[test]
+fn real_arm_fuzzy_smc_cuts_chattering_tenfold_on_a_2_17_encoder_at_ideal_tracking() {
+    let dir = tempfile::tempdir().unwrap();
+    let fsmc = run(&layer(dir.path(), "f.toml", "real-arm.toml", COUNTS_2_17));
+    let smc = run(&layer(dir.path(), "s.toml", "real-arm-smc.toml", COUNTS_2_17));
+    assert_claim("2^17 counts/rev", &fsmc, &smc);
+}
+
+#[test]
+fn without_the_estimator_the_same_sensor_breaks_the_claim() {
+    let dir = tempfile::tempdir().unwrap();
+    let none = "[controller.estimator]\nkind = \"none\"\n";
+    let fsmc = run(&layer(dir.path(), "f.toml", "real-arm.toml", none));
+    let smc = run(&layer(dir.path(), "s.toml", "real-arm-smc.toml", none));
+    let broken = (0..2).any(|a| fsmc.axes[a].hp_rms_u_mv * 10.0 > smc.axes[a].hp_rms_u_mv);
+    assert!(
+        broken,
+        "on the raw differenced encoder the fuzzy-SMC should chatter like the SMC: {:?} vs {:?}",
+        fsmc.axes.map(|a| a.hp_rms_u_mv),
+        smc.axes.map(|a| a.hp_rms_u_mv)
+    );
+}
+
+#[test]
+fn every_estimator_tracks_the_real_arm_under_both_laws() {
+    let dir = tempfile::tempdir().unwrap();
+    for kind in ["none", "filtered-difference", "observer", "differentiator"] {
+        for base in ["real-arm.toml", "real-arm-smc.toml"] {
+            let extra = format!("[controller.estimator]\nkind = \"{kind}\"\n");
+            let m = run(&layer(dir.path(), &format!("{kind}-{base}"), base, &extra));
+            for axis in &m.axes {
+                assert!(
+                    axis.rms_e_mrad < 2.0 && axis.hp_rms_u_mv.is_finite(),
+                    "{kind} on {base}: RMS e {} mrad",
+                    axis.rms_e_mrad
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn the_real_arm_files_differ_only_in_the_law() {
+    let table = |name: &str| {
+        let loaded = config::load(&config_path(name), &Overrides::default()).unwrap();
+        let mut t: toml::Table = toml::from_str(&loaded.effective_toml()).unwrap();
+        let controller = t.get_mut("controller").unwrap().as_table_mut().unwrap();
+        let law = controller.remove("law").unwrap();
+        (t, law)
+    };
+    let (fsmc, fsmc_law) = table("real-arm.toml");
+    let (smc, smc_law) = table("real-arm-smc.toml");
+    assert_eq!(fsmc, smc);
+    assert_eq!(fsmc_law.as_str(), Some("fsmc"));
+    assert_eq!(smc_law.as_str(), Some("smc-two-dead-zones"));
+}
