@@ -182,3 +182,84 @@ fn system_and_mode_overrides_are_applied_and_validated() {
     assert_eq!(err.key(), Some("system.name"), "{err}");
     assert_eq!(err.file(), Path::new("--system"), "{err}");
 }
+
+#[test]
+fn estimator_settings_are_checked_with_file_key_and_rule() {
+    for (extra, key, rule) in [
+        (
+            "kind = \"kalman\"",
+            "controller.estimator.kind",
+            "unknown variant",
+        ),
+        (
+            "kind = \"observer\"",
+            "controller.estimator.encoder_counts_per_rev",
+            "the observer needs to know the sensor",
+        ),
+        (
+            "encoder_counts_per_rev = 10",
+            "controller.estimator.encoder_counts_per_rev",
+            "64",
+        ),
+        (
+            "cutoff_hz = 500.0",
+            "controller.estimator.cutoff_hz",
+            "Nyquist",
+        ),
+        (
+            "cutoff_hz = 0.0",
+            "controller.estimator.cutoff_hz",
+            "Nyquist",
+        ),
+        (
+            "disturbance_walk_nm_per_sqrt_s = [0.01, -1.0]",
+            "controller.estimator.disturbance_walk_nm_per_sqrt_s[1]",
+            "",
+        ),
+        (
+            "lipschitz_rad_s3 = [0.0, 1.0]",
+            "controller.estimator.lipschitz_rad_s3[0]",
+            "",
+        ),
+        (
+            "command_delay_ticks = 9",
+            "controller.estimator.command_delay_ticks",
+            "4",
+        ),
+        (
+            "noise_q_rad = -1e-6",
+            "controller.estimator.noise_q_rad",
+            "",
+        ),
+        ("gain = 3.0", "controller.estimator.gain", "not a known key"),
+    ] {
+        let (err, path, _d) = load_err(&format!(
+            "extends = 'fsmc.toml'\n[controller.estimator]\n{extra}\n"
+        ));
+        assert_eq!(err.file(), path, "{extra}: {err}");
+        assert_eq!(err.key(), Some(key), "{extra}: {err}");
+        assert!(err.to_string().contains(rule), "{extra}: {err}");
+    }
+}
+
+#[test]
+fn the_real_arm_configs_load_with_their_sensor_and_estimator() {
+    for name in ["real-arm.toml", "real-arm-smc.toml"] {
+        let loaded = config::load(&configs_dir().join(name), &Overrides::default())
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let c = &loaded.config;
+        let sim = c.plant.sim().unwrap();
+        assert_eq!(sim.non_ideal.encoder_counts_per_rev, 1 << 20, "{name}");
+        assert_eq!(sim.non_ideal.actuator_lag_s, 0.0005, "{name}");
+        assert_eq!(
+            c.controller.estimator.encoder_counts_per_rev,
+            1 << 20,
+            "{name}"
+        );
+        assert_eq!(
+            c.controller.estimator.kind,
+            controller::EstimatorKind::Observer,
+            "{name}"
+        );
+    }
+}

@@ -61,7 +61,10 @@ fn assert_claim(sensor: &str, fsmc: &monitor::RunMetrics, smc: &monitor::RunMetr
             i.rms_e_mrad
         );
         // The SMC really chatters (that the sensor is really on is the next test's control).
-        assert!(s.s_sign_changes_per_s > 10.0, "{sensor}: the SMC does not switch");
+        assert!(
+            s.s_sign_changes_per_s > 10.0,
+            "{sensor}: the SMC does not switch"
+        );
     }
 }
 
@@ -76,7 +79,12 @@ fn real_arm_fuzzy_smc_cuts_chattering_tenfold_on_a_2_20_encoder_at_ideal_trackin
 fn real_arm_fuzzy_smc_cuts_chattering_tenfold_on_a_2_17_encoder_at_ideal_tracking() {
     let dir = tempfile::tempdir().unwrap();
     let fsmc = run(&layer(dir.path(), "f.toml", "real-arm.toml", COUNTS_2_17));
-    let smc = run(&layer(dir.path(), "s.toml", "real-arm-smc.toml", COUNTS_2_17));
+    let smc = run(&layer(
+        dir.path(),
+        "s.toml",
+        "real-arm-smc.toml",
+        COUNTS_2_17,
+    ));
     assert_claim("2^17 counts/rev", &fsmc, &smc);
 }
 

@@ -67,10 +67,7 @@ impl SlidingAxis {
     /// Eq. 11 inside the fuzzy dead zone, Eq. 4 (full M1) outside it.
     fn fsmc_v(&self, a: &AxisSample, engine: &FuzzyEngine, delta_s: f64) -> (f64, Region) {
         let (psi, region) = if self.fuzzy.contains(a.d) {
-            (
-                self.fuzzy.psi_fuzzy_v(engine, a.s, delta_s),
-                Region::Fuzzy,
-            )
+            (self.fuzzy.psi_fuzzy_v(engine, a.s, delta_s), Region::Fuzzy)
         } else {
             (
                 psi_f_v(a.s, a.e_rad, self.m1_v, self.m2_v_per_rad),

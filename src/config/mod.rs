@@ -278,6 +278,13 @@ pub fn validate(cfg: &SystemConfig) -> Result<(), config_rules::InvalidKey> {
     cfg.controller
         .validate()
         .map_err(|e| e.within("controller"))?;
+    // The estimator is checked against the tick (and the observer's gain computed once) here.
+    controller::Estimator::new(
+        &cfg.controller.estimator,
+        &cfg.controller.identified,
+        cfg.system.tick_period_s,
+    )
+    .map_err(|e| e.within("controller.estimator"))?;
     cfg.monitor.validate().map_err(|e| e.within("monitor"))?;
     cfg.metrics.validate().map_err(|e| e.within("metrics"))?;
     cfg.metrics

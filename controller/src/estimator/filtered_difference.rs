@@ -36,7 +36,8 @@ impl FilteredDifference {
         let (v, a) = match self.state {
             None => (qd_measured_rad_s, 0.0),
             Some((y_previous, v_previous, a_previous)) => {
-                let v = v_previous + self.alpha * ((y_rad - y_previous) / self.period_s - v_previous);
+                let v =
+                    v_previous + self.alpha * ((y_rad - y_previous) / self.period_s - v_previous);
                 let a = a_previous + self.alpha * ((v - v_previous) / self.period_s - a_previous);
                 (v, a)
             }

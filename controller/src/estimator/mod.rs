@@ -43,6 +43,9 @@ pub struct Estimate {
 }
 
 /// The estimator of both axes.
+// The controller holds exactly one, built once and never moved in the loop: the observer's size
+// costs nothing, and a box would only add an indirection to every tick.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 pub enum Estimator {
     /// `"none"`.
@@ -157,9 +160,7 @@ impl Estimator {
             Estimator::None => {}
             Estimator::FilteredDifference(axes) => axes.iter_mut().for_each(|a| a.reset()),
             Estimator::Differentiator(axes) => axes.iter_mut().for_each(|a| a.reset()),
-            Estimator::Observer {
-                axes, commands, ..
-            } => {
+            Estimator::Observer { axes, commands, .. } => {
                 axes.iter_mut().for_each(|a| a.reset());
                 *commands = [Vector2::zeros(); config::MAX_COMMAND_DELAY_TICKS as usize + 1];
             }

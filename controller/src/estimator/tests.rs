@@ -133,7 +133,10 @@ fn differentiator_is_exact_on_a_ramp_and_follows_a_sine_within_its_bound() {
         let eps = step / 2.0;
         let bound = 4.0 * (l.cbrt() * (eps * eps).cbrt() + l * T * T);
         let worst = errors.iter().fold(0.0f64, |m, e| m.max(e.abs()));
-        assert!(worst < bound, "step {step}: worst velocity error {worst} ≥ {bound}");
+        assert!(
+            worst < bound,
+            "step {step}: worst velocity error {worst} ≥ {bound}"
+        );
     }
 }
 
@@ -242,12 +245,19 @@ fn observer_follows_a_ramp_and_a_sine_and_learns_a_constant_disturbance() {
     let (_, sigma_v, _) = observer().expected_error_std();
     assert!(d_error.abs() < 2e-3, "disturbance error {d_error} N·m");
     let ratio = rms(&errors) / sigma_v;
-    assert!((0.5..1.2).contains(&ratio), "ramp: {} vs σ {sigma_v}", rms(&errors));
+    assert!(
+        (0.5..1.2).contains(&ratio),
+        "ramp: {} vs σ {sigma_v}",
+        rms(&errors)
+    );
 
     // A sine of voltage (the model explains it: no lag beyond the disturbance's).
     let (errors, d_error) = observe(|t| 0.5 * (std::f64::consts::TAU * t).sin(), |_| 0.2, 4000);
     assert!(d_error.abs() < 2e-3, "disturbance error {d_error} N·m");
     let ratio = rms(&errors) / sigma_v;
-    assert!((0.5..1.2).contains(&ratio), "sine: {} vs σ {sigma_v}", rms(&errors));
+    assert!(
+        (0.5..1.2).contains(&ratio),
+        "sine: {} vs σ {sigma_v}",
+        rms(&errors)
+    );
 }
-

@@ -498,7 +498,10 @@ fn offline_bench(a: &OfflineArgs) -> anyhow::Result<ExitCode> {
             Source::Embedded(EMBEDDED_FILES),
             &Overrides::default(),
         )?;
-        let mut ctl = Controller::new(&loaded.config.controller, loaded.config.system.tick_period_s)?;
+        let mut ctl = Controller::new(
+            &loaded.config.controller,
+            loaded.config.system.tick_period_s,
+        )?;
         let p = time(a.runs, || {
             ctl.reset();
             let mut acc = 0.0;
