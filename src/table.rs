@@ -150,3 +150,60 @@ pub fn summary_json(info: &RunInfo, run: &OfflineRun) -> Result<String, serde_js
         period_s: run.trace.period_s,
     })
 }
+
+/// What a row of [`rows_table`] says about the case besides its metrics.
+#[derive(Debug, Clone, Copy)]
+pub struct CaseRow<'a> {
+    /// The file's label.
+    pub label: &'a str,
+    /// The control law.
+    pub law: &'a str,
+    /// The simulated encoder's counts per revolution (0: exact), or `None` for a bridge.
+    pub encoder_counts_per_rev: Option<u32>,
+    /// The controller's estimator.
+    pub estimator: &'a str,
+    /// The run's metrics.
+    pub metrics: &'a RunMetrics,
+}
+
+fn encoder_cell(counts: Option<u32>) -> String {
+    match counts {
+        None => "bridge".to_owned(),
+        Some(0) => "exact".to_owned(),
+        Some(n) if n.is_power_of_two() => format!("2^{}", n.trailing_zeros()),
+        Some(n) => n.to_string(),
+    }
+}
+
+/// Many runs, one row each, as a Markdown table (`compare --rows`): the case, its law, sensor
+/// and estimator, then per axis the RMS error, the high-pass RMS of u, the total variation of u
+/// and the share of ticks in a dead zone, each as "axis 1 / axis 2".
+pub fn rows_table(rows: &[CaseRow<'_>]) -> String {
+    let pair = |m: &RunMetrics, get: fn(&AxisMetrics) -> f64| {
+        format!(
+            "{} / {}",
+            cell(Some(get(&m.axes[0]))),
+            cell(Some(get(&m.axes[1])))
+        )
+    };
+    let mut out = String::from(
+        "| case | law | encoder (counts/rev) | estimator | RMS e (mrad) | HP RMS u (mV) | TV u (V/s) | in dead zone (%) |\n\
+         |---|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let m = r.metrics;
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.label,
+            r.law,
+            encoder_cell(r.encoder_counts_per_rev),
+            r.estimator,
+            pair(m, |a| a.rms_e_mrad),
+            pair(m, |a| a.hp_rms_u_mv),
+            pair(m, |a| a.tv_u_v_per_s),
+            pair(m, |a| a.dead_zone_share * 100.0),
+        );
+    }
+    out
+}

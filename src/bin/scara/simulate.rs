@@ -38,6 +38,10 @@ pub struct CompareArgs {
     /// Print a JSON array (one object per case, as `simulate --json`) instead of a table.
     #[arg(long)]
     json: bool,
+    /// One row per file (its law, sensor and estimator, then per axis RMS e, high-pass u, TV u
+    /// and the dead-zone share), as a Markdown table: for comparing many files.
+    #[arg(long, conflicts_with = "json")]
+    rows: bool,
 }
 
 pub fn simulate(a: &SimulateArgs) -> anyhow::Result<ExitCode> {
@@ -76,6 +80,7 @@ pub fn compare(a: &CompareArgs) -> anyhow::Result<ExitCode> {
         ..Overrides::default()
     };
     let mut cases = Vec::new();
+    let mut configs = Vec::new();
     for file in &a.files {
         let loaded = config::load(file, &overrides)?;
         for w in &loaded.warnings {
@@ -84,8 +89,26 @@ pub fn compare(a: &CompareArgs) -> anyhow::Result<ExitCode> {
         let run = offline::simulate(&loaded.config)?;
         let info = run_dir::RunInfo::new(&loaded, "simulate", &run.trace);
         cases.push((info, run));
+        configs.push(loaded.config);
     }
-    if a.json {
+    if a.rows {
+        let rows: Vec<table::CaseRow<'_>> = cases
+            .iter()
+            .zip(&configs)
+            .map(|((info, run), cfg)| table::CaseRow {
+                label: &info.label,
+                law: &info.law,
+                encoder_counts_per_rev: cfg
+                    .plant
+                    .sim()
+                    .ok()
+                    .map(|s| s.non_ideal.encoder_counts_per_rev),
+                estimator: cfg.controller.estimator.kind.name(),
+                metrics: &run.metrics,
+            })
+            .collect();
+        print!("{}", table::rows_table(&rows));
+    } else if a.json {
         let objects: Vec<String> = cases
             .iter()
             .map(|(info, run)| table::summary_json(info, run))
