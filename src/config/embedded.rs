@@ -28,4 +28,8 @@ pub const FILES: &[(&str, &str)] = &[
         "configs/real-arm-smc.toml",
         include_str!("../../configs/real-arm-smc.toml"),
     ),
+    (
+        "configs/real-arm-bridge.toml",
+        include_str!("../../configs/real-arm-bridge.toml"),
+    ),
 ];

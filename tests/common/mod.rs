@@ -162,6 +162,18 @@ pub fn spawn_process(args: &[&str]) -> Child {
 pub fn bridge_config_file(
     dir: &Path,
     system: &str,
+    ports: (u16, u16),
+    before_bridge: &str,
+    bridge_extra: &str,
+) -> PathBuf {
+    bridge_config_over("bridge.toml", dir, system, ports, before_bridge, bridge_extra)
+}
+
+/// [`bridge_config_file`] over another shipped bridge configuration (`base`, in `configs/`).
+pub fn bridge_config_over(
+    base: &str,
+    dir: &Path,
+    system: &str,
     (device_port, bind_port): (u16, u16),
     before_bridge: &str,
     bridge_extra: &str,
@@ -171,7 +183,7 @@ pub fn bridge_config_file(
         &path,
         format!(
             "extends = {:?}\n[system]\nname = {system:?}\n{before_bridge}[plant.bridge]\ndevice_addr = \"127.0.0.1:{device_port}\"\nbind_addr = \"127.0.0.1:{bind_port}\"\n{bridge_extra}",
-            config("bridge.toml").display().to_string(),
+            config(base).display().to_string(),
         ),
     )
     .expect("the test's temporary directory is writable");
