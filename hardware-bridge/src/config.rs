@@ -39,7 +39,7 @@ pub const MAX_TICKS: u32 = 60_000;
 pub const MAX_CORE: usize = 1023;
 
 /// `[plant.bridge]`: where the servo-controller board is, and the limits the bridge enforces
-/// whatever the controller asks. No key has a default.
+/// whatever the controller asks. No key has a default but `encoder_stall_v` (absent: off).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BridgeConfig {
@@ -61,8 +61,16 @@ pub struct BridgeConfig {
     pub velocity_limit_rad_s: [f64; 2],
     /// |position rate − reported velocity| above this (rad/s) ... Positive.
     pub encoder_mismatch_rad_s: f64,
-    /// ... for this many ticks in a row: encoder fault. At least 1.
+    /// ... for this many ticks in a row: encoder fault. At least 1. Also the length of the stall
+    /// check's run (`encoder_stall_v`).
     pub encoder_mismatch_ticks: u32,
+    /// Per axis: a joint the board drives with at least this voltage (V, magnitude, one sign)
+    /// must move; its encoder count unchanged for `encoder_mismatch_ticks` samples in a row under
+    /// such a push is an encoder fault (a stuck encoder, or a jammed joint). Set it above the
+    /// voltage that breaks the joint's static friction and load. In [0, `voltage_limit_v`]; 0:
+    /// no stall check on that axis. The one key with a default: absent, [0, 0] (off).
+    #[serde(default)]
+    pub encoder_stall_v: [f64; 2],
     /// The drive must report enabled within this many state datagrams of the enable request (and a
     /// fault reset must complete as soon). At least 1.
     pub enable_timeout_ticks: u32,
@@ -185,6 +193,22 @@ impl BridgeConfig {
             1,
             MAX_TICKS,
         )?;
+        for (i, (stall, limit)) in self
+            .encoder_stall_v
+            .iter()
+            .zip(self.voltage_limit_v)
+            .enumerate()
+        {
+            in_range(&format!("encoder_stall_v[{i}]"), *stall, 0.0, limit).map_err(|e| {
+                InvalidKey::new(
+                    e.key,
+                    format!(
+                        "{} (0: off; above voltage_limit_v it could never trip)",
+                        e.rule
+                    ),
+                )
+            })?;
+        }
         count_in_range(
             "enable_timeout_ticks",
             self.enable_timeout_ticks,
@@ -380,6 +404,38 @@ mod tests {
             rejected(|c| c.axis1.counts_per_rev = 0).key,
             "axis1.counts_per_rev"
         );
+    }
+
+    #[test]
+    fn the_stall_voltage_is_off_when_absent_and_lies_within_the_voltage_limit() {
+        // Absent (the shipped file): off on both axes.
+        assert_eq!(shipped_config().encoder_stall_v, [0.0, 0.0]);
+        let text = shipped_toml().replace(
+            "encoder_stall_v = [0.0, 0.0]",
+            "encoder_stall_v = [0.1, 0.2]",
+        );
+        assert!(text.contains("[0.1, 0.2]"), "{text}");
+        let cfg: BridgeConfig = toml::from_str(&text).unwrap();
+        assert_eq!(cfg.encoder_stall_v, [0.1, 0.2]);
+        assert_eq!(cfg.validate(), Ok(()));
+        let e = rejected(|c| c.encoder_stall_v = [0.0, 10.5]);
+        assert_eq!(e.key, "encoder_stall_v[1]");
+        assert_eq!(
+            e.rule,
+            "must lie in [0, 10] (got 10.5) (0: off; above voltage_limit_v it could never trip)"
+        );
+        assert_eq!(
+            rejected(|c| c.encoder_stall_v = [-0.1, 0.0]).key,
+            "encoder_stall_v[0]"
+        );
+        assert_eq!(
+            rejected(|c| c.encoder_stall_v = [f64::NAN, 0.0]).key,
+            "encoder_stall_v[0]"
+        );
+        // The limit itself is accepted.
+        let mut cfg = shipped_config();
+        cfg.encoder_stall_v = [10.0, 0.0];
+        assert_eq!(cfg.validate(), Ok(()));
     }
 
     #[test]

@@ -132,7 +132,12 @@ impl BridgeCore {
         if arrival == Arrival::New {
             let q_rad = self.calibration.q_rad(d.encoder_counts);
             let qd_rad_s = self.calibration.qd_rad_s(d.velocity_counts_per_s);
-            let safe = self.safety.check(d.tick, q_rad, qd_rad_s, gated_u_v);
+            // `volts` still holds the last answer: what the board applied since the previous
+            // sample (zero while the drive may not drive), the stall check's push.
+            let applied_u_v = self.volts.map(f64::from);
+            let safe = self
+                .safety
+                .check(d.tick, q_rad, qd_rad_s, gated_u_v, applied_u_v);
             if let Some(f) = safe.tripped {
                 self.drive.latch(f);
             }
@@ -276,6 +281,7 @@ mod tests {
             velocity_limit_rad_s: [3.0, 3.0],
             encoder_mismatch_rad_s: 0.5,
             encoder_mismatch_ticks: 50,
+            encoder_stall_v: [0.0; 2],
             enable_timeout_ticks: 500,
             axis1: axis(100.0, 1),
             axis2: axis(80.0, -1),
@@ -348,6 +354,30 @@ mod tests {
         assert_eq!(t.fault, None);
         // The bridge's own sequence counts every answer.
         assert_eq!(t.command.seq, 3);
+    }
+
+    #[test]
+    fn the_stall_check_judges_the_voltage_sent_not_the_one_asked_for() {
+        let mut cfg = config();
+        cfg.encoder_stall_v = [0.5, 0.5];
+        // Asked for 2 V while the drive is not enabled: 0 V is sent and the unmoving arm is
+        // plausible, however long it lasts.
+        let mut core = BridgeCore::new(&cfg);
+        for tick in 0..200 {
+            let t = core.on_state(&state(&cfg, tick, READY), [2.0, 0.0]);
+            assert_eq!((t.applied_u_v, t.fault), ([0.0; 2], None), "at {tick}");
+        }
+        // Enabled: 2 V is sent on axis 1 and its count never moves; the first sample after the
+        // enable had 0 V behind it, so the 50th push is the sample 51 ticks after it.
+        let t = core.on_state(&state(&cfg, 200, ENABLED), [2.0, 0.0]);
+        assert_eq!(t.applied_u_v, [2.0, 0.0]);
+        for tick in 201..250 {
+            let t = core.on_state(&state(&cfg, tick, ENABLED), [2.0, 0.0]);
+            assert_eq!(t.fault, None, "at {tick}");
+        }
+        let t = core.on_state(&state(&cfg, 250, ENABLED), [2.0, 0.0]);
+        assert_eq!(t.fault, Some(BridgeFault::EncoderMismatch { axis: 1 }));
+        assert_eq!(t.applied_u_v, [0.0, 0.0]);
     }
 
     #[test]

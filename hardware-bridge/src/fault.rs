@@ -46,7 +46,8 @@ pub enum BridgeFault {
         /// The joint velocity that tripped (rad/s).
         qd_rad_s: f64,
     },
-    /// The encoder's position does not follow the reported velocity (a stuck encoder).
+    /// The encoder's position does not follow the reported velocity, or does not move under the
+    /// voltage applied (a stuck encoder, or a jammed joint).
     EncoderMismatch {
         /// 1 or 2.
         axis: u8,
@@ -104,8 +105,8 @@ impl fmt::Display for BridgeFault {
             ),
             Self::EncoderMismatch { axis } => write!(
                 f,
-                "joint {axis}: the encoder position does not follow the reported velocity \
-                 (stuck encoder?)"
+                "joint {axis}: the encoder position does not follow the reported velocity or \
+                 does not move under the applied voltage (stuck encoder?)"
             ),
             Self::LinkLoss { consecutive } => write!(
                 f,

@@ -17,7 +17,9 @@
 //! - [`core`]: [`BridgeCore`], their composition, called by the shell once per datagram;
 //! - [`config`]: the `[plant.bridge]` section ([`BridgeConfig`]) and its rules;
 //! - [`emulated_device`]: the board side, for the device emulator: its drive rules and the faults
-//!   the emulator injects.
+//!   the emulator injects;
+//! - [`encoder_board`]: the board's velocity field, for the device emulator: a backward
+//!   difference of the counts it reports, as an encoder board gives it.
 //!
 //! The process shell owns the socket, the clock and the bus: it decodes datagrams, passes the
 //! controller's command through the plant's late-command gate, calls [`BridgeCore`], and sends
@@ -32,6 +34,7 @@ pub mod config;
 pub mod core;
 pub mod drive;
 pub mod emulated_device;
+pub mod encoder_board;
 pub mod fault;
 pub mod link;
 pub mod safety;
@@ -40,6 +43,7 @@ pub use self::core::{BridgeCore, BridgeTick};
 pub use calibration::{AxisCalibration, Calibration};
 pub use config::{BridgeConfig, DEVICE_PERIOD_US, EmulatorConfig};
 pub use drive::{Drive, DriveState};
+pub use encoder_board::EncoderBoard;
 pub use fault::{BridgeFault, fault_bits};
 pub use link::{Arrival, LinkCounters, LinkStats};
 pub use safety::{SafetyLayer, SafetyLimits, SafetyOutput};

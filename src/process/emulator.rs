@@ -4,6 +4,14 @@
 //! for the bridge's answer, and applies its voltage over the tick. It can lose, delay and corrupt
 //! datagrams and freeze an encoder, so the bridge can be shown and tested end to end on one
 //! machine.
+//!
+//! It reports what an encoder board reports, nothing the board could not know:
+//! - the encoder counts: the plant's measured angles (`ScaraPlant::measurement`, with the
+//!   resolution and noise of `[plant.sim.non_ideal]`) through the calibration of
+//!   `[plant.bridge.axis1/2]`, frozen from the stuck-encoder tick on if asked;
+//! - the velocity: the backward difference of those reported counts over the tick
+//!   ([`EncoderBoard`]), 0 at the first tick and 0 for a frozen encoder. Never the plant's exact
+//!   velocity: through the bridge the controller sees the velocity a real board gives it.
 
 use std::net::SocketAddr;
 use std::path::Path;
@@ -15,6 +23,7 @@ use bus::clock::monotonic_ns;
 use bus::realtime::{self, Policy, RealtimeRequest};
 use bus::ticker::DeadlineTicker;
 use device_link::{CommandDatagram, STATE_LEN, StateDatagram};
+use hardware_bridge::EncoderBoard;
 use hardware_bridge::emulated_device::{
     CommandVerdict, EmulatedDrive, FaultInjector, Injection, judge_command,
 };
@@ -155,6 +164,7 @@ pub fn run(config_path: &Path, o: &EmulatorOptions) -> anyhow::Result<()> {
     let started = Instant::now();
     let (mut status, mut fault) = (0u16, 0u16);
     let mut frozen: Option<i32> = None;
+    let mut board = EncoderBoard::new();
     let mut enabled_at: Option<u64> = None;
     let mut buf = [0u8; 64];
     let (mut sent, mut commands, mut undecodable, mut late) = (0u64, 0u64, 0u64, 0u64);
@@ -181,7 +191,7 @@ pub fn run(config_path: &Path, o: &EmulatorOptions) -> anyhow::Result<()> {
             tick: k,
             device_time_us: k * hardware_bridge::DEVICE_PERIOD_US,
             encoder_counts: counts,
-            velocity_counts_per_s: calibration.counts_per_s([m.qd_rad_s.x, m.qd_rad_s.y]),
+            velocity_counts_per_s: board.read(counts),
             status,
             fault,
         };
