@@ -366,6 +366,114 @@ fn crossing_a_position_limit_zeroes_the_output_and_latches_the_fault() {
 }
 
 #[test]
+fn a_stuck_encoder_behind_a_differencing_board_faults_the_bridge_and_zeroes_the_output() {
+    let _s = serial();
+    // Axis 2's encoder freezes at board tick 1000 (mid-move once the run started, about 200
+    // ticks after the board). The board differences its counts, so the frozen encoder reports
+    // 0 velocity too: rate and velocity agree, and only the stall check (an unchanged count
+    // under at least 0.1 V, 2.5× the emulated joint's breakaway voltage) can see it.
+    let (summary, states, links) = run_watched(
+        "br-stuck",
+        &format!("encoder_stall_v = [0.1, 0.1]\n{STALL_TOLERANT}"),
+        &["--stuck-encoder", "2", "--stuck-from", "1000"],
+        |_, _| {},
+    );
+    assert_eq!(summary["outcome"], "faulted", "{summary}");
+    assert_eq!(
+        summary["fault"]["causes"],
+        serde_json::json!(["encoder mismatch"])
+    );
+    let tripped = states
+        .iter()
+        .find(|s| s.status & plant_status::FAULT != 0)
+        .expect("the stuck encoder tripped");
+    // The last tick axis 2 moved before the fault: the freeze. A full run of 50 unmoved samples
+    // lies between the two.
+    let frozen_at = states
+        .windows(2)
+        .filter(|w| w[1].tick <= tripped.tick && w[1].q_rad[1] != w[0].q_rad[1])
+        .map(|w| w[1].tick)
+        .last()
+        .unwrap_or(0);
+    assert!(
+        tripped.tick >= frozen_at + 50,
+        "tripped at {}, frozen at {frozen_at}",
+        tripped.tick
+    );
+    for s in states.iter().filter(|s| s.tick >= tripped.tick) {
+        assert_ne!(s.status & plant_status::cause(2), 0, "tick {}", s.tick);
+        assert_eq!(s.applied_u_v, [0.0, 0.0], "tick {}: zero volts", s.tick);
+    }
+    assert_eq!(
+        links.last().unwrap().drive_state,
+        3,
+        "the drive is in fault"
+    );
+}
+
+#[test]
+fn the_emulator_reports_counts_and_their_backward_difference_never_the_plants_velocity() {
+    let _s = serial();
+    use device_link::{CommandDatagram, StateDatagram, control};
+    // The test is the bridge: it answers every state with ENABLE and a voltage, so the
+    // emulated arm accelerates, and reads what the board reports. Axis 2's encoder freezes at
+    // board tick 150.
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = bridge_config(dir.path(), &system("br-enc"), "");
+    let loaded = scara::config::load(&cfg, &Default::default()).unwrap();
+    let bind_addr = loaded.config.plant.bridge().unwrap().bind_addr.clone();
+    let socket = std::net::UdpSocket::bind(&bind_addr).unwrap();
+    socket
+        .set_read_timeout(Some(Duration::from_secs(10)))
+        .unwrap();
+    let device = emulator(&cfg, &["--stuck-encoder", "2", "--stuck-from", "150"]);
+    let mut states: Vec<StateDatagram> = Vec::new();
+    let mut buf = [0u8; 64];
+    while states.len() < 300 {
+        let (n, from) = socket.recv_from(&mut buf).expect("the board sends states");
+        let Ok(state) = StateDatagram::decode(&buf[..n]) else {
+            continue;
+        };
+        let answer = CommandDatagram {
+            seq: states.len() as u32,
+            tick: state.tick,
+            volts: [0.5, -0.5],
+            control: control::ENABLE,
+        };
+        socket.send_to(&answer.encode_to_array(), from).unwrap();
+        states.push(state);
+    }
+    stop(device);
+    if states[0].tick == 0 {
+        assert_eq!(
+            states[0].velocity_counts_per_s,
+            [0, 0],
+            "at rest at power-up"
+        );
+    }
+    let mut judged = 0;
+    for w in states.windows(2).filter(|w| w[1].tick == w[0].tick + 1) {
+        let moved = [0, 1].map(|i| w[1].encoder_counts[i] - w[0].encoder_counts[i]);
+        assert_eq!(
+            w[1].velocity_counts_per_s,
+            moved.map(|c| c * 1000),
+            "tick {}: the velocity is the counts' difference over 1 ms",
+            w[1].tick
+        );
+        if w[1].tick > 150 {
+            assert_eq!(moved[1], 0, "tick {}: axis 2 frozen", w[1].tick);
+        }
+        judged += 1;
+    }
+    assert!(judged > 250, "consecutive ticks judged: {judged}");
+    let last = states.last().unwrap();
+    assert!(
+        last.velocity_counts_per_s[0] > 10_000,
+        "axis 1 moves under its 0.5 V: {last:?}"
+    );
+}
+
+#[test]
 fn a_latched_fault_holds_until_scara_reset_and_then_the_drive_comes_back() {
     let _s = serial();
     // A link-loss fault while the arm holds at the end of its move (bus ticks ~2300-2330), then
