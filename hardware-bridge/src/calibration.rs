@@ -5,8 +5,10 @@
 //! qd_rad_s = direction · 2π · counts_per_s               / (counts_per_rev · gear_ratio)
 //! ```
 //!
-//! The inverse (angle → nearest count, rad/s → nearest count/s) is for the device emulator; it
-//! saturates at the `i32` range of the protocol's fields.
+//! The inverse (angle → nearest count, rad/s → nearest count/s) saturates at the `i32` range of
+//! the protocol's fields. The device emulator uses angle → count only: the velocity it reports is
+//! the difference of its counts ([`crate::encoder_board`]), as a board's, never a converted
+//! exact velocity.
 
 use config_rules::{InvalidKey, Rule, count_in_range};
 use serde::{Deserialize, Serialize};
@@ -122,7 +124,8 @@ impl Calibration {
         [self.axes[0].counts(q_rad[0]), self.axes[1].counts(q_rad[1])]
     }
 
-    /// Nearest encoder velocities of both joint velocities (the emulator's direction).
+    /// Nearest encoder velocities of both joint velocities (a board with a velocity sensor of
+    /// its own would report these; the device emulator does not).
     pub fn counts_per_s(&self, qd_rad_s: [f64; 2]) -> [i32; 2] {
         [
             self.axes[0].counts_per_s(qd_rad_s[0]),
