@@ -393,7 +393,7 @@ fn a_stuck_encoder_behind_a_differencing_board_faults_the_bridge_and_zeroes_the_
         .windows(2)
         .filter(|w| w[1].tick <= tripped.tick && w[1].q_rad[1] != w[0].q_rad[1])
         .map(|w| w[1].tick)
-        .last()
+        .next_back()
         .unwrap_or(0);
     assert!(
         tripped.tick >= frozen_at + 50,
