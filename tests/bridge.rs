@@ -89,19 +89,34 @@ fn the_bridge_tracks_like_the_simulated_arm_with_the_same_controller_section() {
     let device = emulator(&cfg, &[]);
     let live = launch(&cfg, &[]);
     stop(device);
-    let offline = json(&run(&[
-        "simulate",
-        "--config",
-        config("fsmc.toml").to_str().unwrap(),
-        "--json",
-    ]));
+    // The board reports counts (and their difference): the simulated arm to compare with has
+    // the same sensor, axis by axis (the plant's encoder setting is one for both axes, so one
+    // simulation per axis, at that axis's joint counts per turn of the bridge's calibration).
+    let calibration = bridge.plant.bridge().unwrap().calibration();
+    let offline: Vec<serde_json::Value> = calibration
+        .axes
+        .iter()
+        .map(|a| {
+            let joint_counts = f64::from(a.counts_per_rev) * a.gear_ratio;
+            let layer = dir.path().join(format!("sim-{joint_counts}.toml"));
+            std::fs::write(
+                &layer,
+                format!(
+                    "extends = {:?}\n[plant.sim.non_ideal]\nencoder_counts_per_rev = {joint_counts}\n",
+                    config("fsmc.toml").display().to_string()
+                ),
+            )
+            .unwrap();
+            json(&run(&["simulate", "--config", layer.to_str().unwrap(), "--json"]))
+        })
+        .collect();
     assert_eq!(live["outcome"], "completed");
     assert_eq!(live["ticks"], 3001);
     for axis in 0..2 {
         for key in ["rms_e_mrad", "max_e_mrad"] {
             let (l, s) = (
                 live["axes"][axis][key].as_f64().unwrap(),
-                offline["axes"][axis][key].as_f64().unwrap(),
+                offline[axis]["axes"][axis][key].as_f64().unwrap(),
             );
             assert!(
                 (l - s).abs() <= 0.10 * s,
