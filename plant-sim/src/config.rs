@@ -2,7 +2,7 @@
 
 use config_rules::{
     InvalidKey, Rule, count_in_range, each_in_range, each_positive_at_most, in_range,
-    positive_at_most,
+    positive_at_most, show,
 };
 use serde::{Deserialize, Serialize};
 
@@ -35,6 +35,11 @@ pub const MAX_ENCODER_COUNTS: u32 = 1 << 30;
 pub const MAX_NOISE_Q_RAD: f64 = 0.1;
 /// Largest standard deviation of the velocity noise (rad/s).
 pub const MAX_NOISE_QD_RAD_S: f64 = 10.0;
+/// Largest `initial_offset_rad[i]` in magnitude (rad): 0.5 rad (29°) is far beyond any homing or
+/// encoder-zero error; an arm further from the path's start needs a path from where it is.
+pub const MAX_INITIAL_OFFSET_RAD: f64 = 0.5;
+/// Latest `payload_step.at_s` (s): a week, the longest run `scara launch --duration` accepts.
+pub const MAX_PAYLOAD_STEP_AT_S: f64 = 604_800.0;
 
 /// `[plant.sim]`: the nonlinear two-link arm in the horizontal plane (`design/model.md`, "Plant").
 ///
@@ -63,6 +68,15 @@ pub struct SimConfig {
     pub substeps: u32,
     /// Point mass at the tip of link 2. Not negative.
     pub payload_kg: f64,
+    /// Where the arm starts, relative to the configuration it is given (the plan's start): at
+    /// rest at `initial_q_rad + initial_offset_rad` ([`crate::ScaraPlant::new`]). Each in
+    /// [−[`MAX_INITIAL_OFFSET_RAD`], [`MAX_INITIAL_OFFSET_RAD`]]; [0, 0] (the default): on the path.
+    #[serde(default)]
+    pub initial_offset_rad: [f64; 2],
+    /// A payload picked up mid-run (on top of `payload_kg`); `None` (the default, table absent):
+    /// none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub payload_step: Option<PayloadStep>,
     /// The non-ideal effects; all off when the table is absent.
     #[serde(default)]
     pub non_ideal: NonIdealConfig,
@@ -88,6 +102,48 @@ pub struct NonIdealConfig {
     /// Transport delay of the command on top of the loop's one tick, in [0,
     /// [`MAX_EXTRA_DELAY_TICKS`]].
     pub extra_delay_ticks: u32,
+}
+
+/// `plant.sim.payload_step = { at_s, kg }`: at `at_s` the tip picks up `kg` more, as when the
+/// arm grips a part: from tick round(`at_s` / period) on, the plant integrates with the inertia
+/// parameters of `payload_kg + kg` ([`crate::ScaraPlant::advance`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PayloadStep {
+    /// When the payload is picked up, counted from the plant's tick 0 (s), in [0,
+    /// [`MAX_PAYLOAD_STEP_AT_S`]].
+    pub at_s: f64,
+    /// The mass picked up (kg), in (0, [`MAX_PAYLOAD_KG`]]; with `payload_kg` at most
+    /// [`MAX_PAYLOAD_KG`] in all.
+    pub kg: f64,
+}
+
+impl PayloadStep {
+    /// The first tick integrated with the payload: round(`at_s` / `period_s`).
+    pub fn tick(&self, period_s: f64) -> u64 {
+        // `as` saturates; `at_s` is validated finite and not negative.
+        (self.at_s / period_s).round() as u64
+    }
+
+    /// Checks both values and the tip's total with `payload_kg`; keys relative to the table.
+    pub fn validate(&self, payload_kg: f64) -> Rule {
+        in_range("at_s", self.at_s, 0.0, MAX_PAYLOAD_STEP_AT_S)?;
+        positive_at_most("kg", self.kg, MAX_PAYLOAD_KG)?;
+        let total_kg = payload_kg + self.kg;
+        if total_kg > MAX_PAYLOAD_KG {
+            return Err(InvalidKey::new(
+                "kg",
+                format!(
+                    "with payload_kg = {} the tip would carry {} kg, more than {} kg (got {})",
+                    show(payload_kg),
+                    show(total_kg),
+                    show(MAX_PAYLOAD_KG),
+                    show(self.kg)
+                ),
+            ));
+        }
+        Ok(())
+    }
 }
 
 impl SimConfig {
@@ -116,6 +172,16 @@ impl SimConfig {
         positive_at_most("u_max_v", self.u_max_v, MAX_VOLTAGE_V)?;
         count_in_range("substeps", self.substeps, 1, MAX_SUBSTEPS)?;
         in_range("payload_kg", self.payload_kg, 0.0, MAX_PAYLOAD_KG)?;
+        each_in_range(
+            "initial_offset_rad",
+            &self.initial_offset_rad,
+            -MAX_INITIAL_OFFSET_RAD,
+            MAX_INITIAL_OFFSET_RAD,
+        )?;
+        if let Some(step) = &self.payload_step {
+            step.validate(self.payload_kg)
+                .map_err(|e| e.within("payload_step"))?;
+        }
         self.non_ideal.validate().map_err(|e| e.within("non_ideal"))
     }
 }
@@ -221,6 +287,52 @@ mod tests {
     }
 
     #[test]
+    fn the_disturbances_are_off_by_default() {
+        let cfg: SimConfig = toml::from_str(&paper_toml_without_non_ideal()).unwrap();
+        assert_eq!(cfg.initial_offset_rad, [0.0, 0.0]);
+        assert_eq!(cfg.payload_step, None);
+        let shipped = paper_config();
+        assert_eq!(shipped.initial_offset_rad, [0.0, 0.0]);
+        assert_eq!(shipped.payload_step, None);
+    }
+
+    #[test]
+    fn the_disturbance_keys_deserialize() {
+        let text = paper_toml_without_non_ideal()
+            + "initial_offset_rad = [0.02, -0.01]\npayload_step = { at_s = 1.0, kg = 4.0 }\n";
+        let cfg: SimConfig = toml::from_str(&text).unwrap();
+        assert_eq!(cfg.initial_offset_rad, [0.02, -0.01]);
+        assert_eq!(cfg.payload_step, Some(PayloadStep { at_s: 1.0, kg: 4.0 }));
+        assert_eq!(cfg.validate(), Ok(()));
+        // A table written out in full is the same.
+        let text = paper_toml_without_non_ideal() + "[payload_step]\nat_s = 1.0\nkg = 4.0\n";
+        let full: SimConfig = toml::from_str(&text).unwrap();
+        assert_eq!(full.payload_step, cfg.payload_step);
+    }
+
+    #[test]
+    fn the_payload_step_table_refuses_unknown_and_missing_keys() {
+        let typo = paper_toml_without_non_ideal() + "payload_step = { at = 1.0, kg = 4.0 }\n";
+        let err = toml::from_str::<SimConfig>(&typo).unwrap_err();
+        assert!(err.to_string().contains("unknown field `at`"), "{err}");
+        let missing = paper_toml_without_non_ideal() + "payload_step = { at_s = 1.0 }\n";
+        let err = toml::from_str::<SimConfig>(&missing).unwrap_err();
+        assert!(err.to_string().contains("kg"), "{err}");
+        let one_axis = paper_toml_without_non_ideal() + "initial_offset_rad = [0.02]\n";
+        assert!(toml::from_str::<SimConfig>(&one_axis).is_err());
+    }
+
+    #[test]
+    fn the_payload_step_tick_is_rounded() {
+        let step = |at_s| PayloadStep { at_s, kg: 1.0 };
+        assert_eq!(step(0.0).tick(0.001), 0);
+        assert_eq!(step(1.0).tick(0.001), 1000);
+        assert_eq!(step(0.0496).tick(0.001), 50);
+        assert_eq!(step(0.0504).tick(0.001), 50);
+        assert_eq!(step(MAX_PAYLOAD_STEP_AT_S).tick(1e-4), 6_048_000_000);
+    }
+
+    #[test]
     fn unknown_keys_are_rejected() {
         let typo = paper_toml_without_non_ideal() + "substep = 5\n";
         let err = toml::from_str::<SimConfig>(&typo).unwrap_err();
@@ -282,6 +394,50 @@ mod tests {
         assert_eq!(rejected_key(|c| c.payload_kg = -4.0), "payload_kg");
         assert_eq!(rejected_key(|c| c.payload_kg = 1e300), "payload_kg");
         assert_eq!(
+            rejected_key(|c| c.initial_offset_rad[1] = 0.6),
+            "initial_offset_rad[1]"
+        );
+        assert_eq!(
+            rejected_key(|c| c.initial_offset_rad[0] = -0.5001),
+            "initial_offset_rad[0]"
+        );
+        assert_eq!(
+            rejected_key(|c| c.initial_offset_rad[0] = f64::NAN),
+            "initial_offset_rad[0]"
+        );
+        let step = |at_s, kg| Some(PayloadStep { at_s, kg });
+        assert_eq!(
+            rejected_key(|c| c.payload_step = step(-0.001, 4.0)),
+            "payload_step.at_s"
+        );
+        assert_eq!(
+            rejected_key(|c| c.payload_step = step(f64::INFINITY, 4.0)),
+            "payload_step.at_s"
+        );
+        assert_eq!(
+            rejected_key(|c| c.payload_step = step(MAX_PAYLOAD_STEP_AT_S * 2.0, 4.0)),
+            "payload_step.at_s"
+        );
+        assert_eq!(
+            rejected_key(|c| c.payload_step = step(1.0, 0.0)),
+            "payload_step.kg"
+        );
+        assert_eq!(
+            rejected_key(|c| c.payload_step = step(1.0, f64::NAN)),
+            "payload_step.kg"
+        );
+        assert_eq!(
+            rejected_key(|c| c.payload_step = step(1.0, 1e300)),
+            "payload_step.kg"
+        );
+        assert_eq!(
+            rejected_key(|c| {
+                c.payload_kg = 60.0;
+                c.payload_step = step(1.0, 50.0);
+            }),
+            "payload_step.kg"
+        );
+        assert_eq!(
             rejected_key(|c| c.non_ideal.noise_q_rad = 1e300),
             "non_ideal.noise_q_rad"
         );
@@ -324,8 +480,38 @@ mod tests {
     }
 
     #[test]
+    fn the_tip_total_rule_says_what_the_tip_would_carry() {
+        let mut cfg = paper_config();
+        cfg.payload_kg = 60.0;
+        cfg.payload_step = Some(PayloadStep {
+            at_s: 1.0,
+            kg: 50.0,
+        });
+        let err = cfg.validate().unwrap_err();
+        assert!(err.rule.contains("payload_kg = 60"), "{err}");
+        assert!(err.rule.contains("110 kg"), "{err}");
+        assert!(err.rule.contains("(got 50)"), "{err}");
+        let mut cfg = paper_config();
+        cfg.initial_offset_rad = [0.7, 0.0];
+        let err = cfg.validate().unwrap_err();
+        assert_eq!(err.rule, "must lie in [-0.5, 0.5] (got 0.7)");
+    }
+
+    #[test]
     fn validation_accepts_the_limits() {
         let mut cfg = paper_config();
+        cfg.initial_offset_rad = [-MAX_INITIAL_OFFSET_RAD, MAX_INITIAL_OFFSET_RAD];
+        cfg.payload_kg = 40.0;
+        cfg.payload_step = Some(PayloadStep {
+            at_s: 0.0,
+            kg: MAX_PAYLOAD_KG - 40.0,
+        });
+        assert_eq!(cfg.validate(), Ok(()));
+        cfg.payload_step = Some(PayloadStep {
+            at_s: MAX_PAYLOAD_STEP_AT_S,
+            kg: 1e-9,
+        });
+        assert_eq!(cfg.validate(), Ok(()));
         cfg.substeps = 1;
         cfg.damping_kg_m2_s = [0.0, 0.0];
         cfg.coulomb_nm = [0.0, 0.0];

@@ -43,7 +43,10 @@ pub mod plant;
 pub use command_gate::{
     Applied, ArrivedCommand, CommandGate, CommandGateConfig, GateCounters, GateFault,
 };
-pub use config::{MAX_EXTRA_DELAY_TICKS, MAX_SUBSTEPS, NonIdealConfig, SimConfig};
+pub use config::{
+    MAX_EXTRA_DELAY_TICKS, MAX_INITIAL_OFFSET_RAD, MAX_PAYLOAD_STEP_AT_S, MAX_SUBSTEPS,
+    NonIdealConfig, PayloadStep, SimConfig,
+};
 pub use measurement::JointMeasurement;
 pub use parameters::{DynamicParameters, inertia_parameters};
 pub use plant::ScaraPlant;

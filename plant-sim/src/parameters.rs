@@ -34,12 +34,20 @@ impl DynamicParameters {
     ///
     /// Does not validate: call [`SimConfig::validate`] first (as [`crate::ScaraPlant::new`] does).
     pub fn from_config(cfg: &SimConfig, link_lengths_m: [f64; 2]) -> Self {
+        Self::with_payload(cfg, link_lengths_m, cfg.payload_kg)
+    }
+
+    /// The parameters of the configured arm with `payload_kg` at the tip in place of
+    /// `cfg.payload_kg` (the arm after `payload_step`: `payload_kg + payload_step.kg`).
+    ///
+    /// Does not validate, as [`DynamicParameters::from_config`].
+    pub fn with_payload(cfg: &SimConfig, link_lengths_m: [f64; 2], payload_kg: f64) -> Self {
         Self {
             a: inertia_parameters(
                 cfg.link_masses_kg,
                 link_lengths_m,
                 cfg.inertia_scale,
-                cfg.payload_kg,
+                payload_kg,
             ),
             rotor_inertia_kg_m2: Vector2::from(cfg.rotor_inertia_kg_m2),
             damping_kg_m2_s: Vector2::from(cfg.damping_kg_m2_s),

@@ -19,10 +19,13 @@ const MAX_STIFFNESS_PER_SUBSTEP: f64 = 2.0;
 /// Per tick, [`ScaraPlant::advance`] takes the command through the extra delay line, saturates
 /// it at ±u_max, passes it through the actuator lag and integrates the equation of motion by RK4
 /// substeps with the voltage held over each substep; then the encoders (and noise) take the new
-/// measurement. Nothing in it allocates, reads a clock or panics.
+/// measurement. With `payload_step` configured, the parameters switch to the loaded arm's at the
+/// step's tick (both sets built at construction). Nothing in it allocates, reads a clock or
+/// panics.
 #[derive(Debug, Clone)]
 pub struct ScaraPlant {
     params: DynamicParameters,
+    payload_step: Option<PendingPayload>,
     period_s: f64,
     substeps: u32,
     substep_s: f64,
@@ -37,14 +40,24 @@ pub struct ScaraPlant {
     noise: MeasurementNoise,
 }
 
+/// A payload not yet picked up: from `tick` on the plant integrates with `params`.
+#[derive(Debug, Clone)]
+struct PendingPayload {
+    tick: u64,
+    params: DynamicParameters,
+}
+
 impl ScaraPlant {
     /// The configured arm with links of `link_lengths_m` (from `[arm]`), at rest at
-    /// `initial_q_rad`, advanced every `period_s`, at tick 0 with its first measurement taken.
+    /// `initial_q_rad + cfg.initial_offset_rad` (the caller passes the plan's start; the offset,
+    /// [0, 0] by default, puts the arm off the path), advanced every `period_s`, at tick 0 with
+    /// its first measurement taken (the encoders primed at rest there: no velocity at tick 0).
     ///
     /// Validates `cfg` (keys relative to `[plant.sim]`) and the arguments: `link_lengths_m[i]`
     /// and `period_s` must be positive, `initial_q_rad[i]` finite (these keys name the argument),
     /// and `substeps` must be enough for the stiffest friction mode, h · (B + Fc/v_s) / λmin(M)
-    /// ≤ 2 with h = period_s / substeps, so that RK4 stays stable.
+    /// ≤ 2 with h = period_s / substeps, so that RK4 stays stable — for the arm with and, when
+    /// `payload_step` is set, without the picked-up payload.
     pub fn new(
         cfg: &SimConfig,
         link_lengths_m: [f64; 2],
@@ -56,61 +69,49 @@ impl ScaraPlant {
         positive("period_s", period_s)?;
         finite("initial_q_rad[0]", initial_q_rad.x)?;
         finite("initial_q_rad[1]", initial_q_rad.y)?;
-
-        let params = DynamicParameters::from_config(cfg, link_lengths_m);
-        let lambda_min = params.min_mass_eigenvalue_kg_m2();
-        // Positive for any validated config (see `mass_matrix`); this guards the extremes where
-        // floating point underflows or overflows.
-        if !(lambda_min.is_finite() && lambda_min > 0.0) {
-            return Err(InvalidKey::new(
-                "link_masses_kg",
-                format!(
-                    "with these masses, lengths and inertias the mass matrix is not positive \
-                     definite (smallest eigenvalue {lambda_min} kg·m²)"
-                ),
-            ));
-        }
         let substep_s = period_s / f64::from(cfg.substeps);
-        let rate_per_s =
-            (params.damping_kg_m2_s + params.coulomb_nm / params.coulomb_smoothing_rad_s).max()
-                / lambda_min;
-        let stiffness = substep_s * rate_per_s;
-        if stiffness.is_nan() || stiffness > MAX_STIFFNESS_PER_SUBSTEP {
-            let needed = (period_s * rate_per_s / MAX_STIFFNESS_PER_SUBSTEP).ceil();
-            return Err(InvalidKey::new(
-                "substeps",
-                format!(
-                    "too few for the friction time scale: h·(B + Fc/v_s)/λmin(M) = {stiffness:.3} \
-                     > {MAX_STIFFNESS_PER_SUBSTEP}; need at least {needed} (got {}), or a larger \
-                     coulomb_smoothing_rad_s",
-                    cfg.substeps
-                ),
-            ));
-        }
+        let params = DynamicParameters::from_config(cfg, link_lengths_m);
+        check_integrable(&params, cfg.substeps, period_s, "")?;
+        let payload_step = match cfg.payload_step {
+            None => None,
+            Some(step) => {
+                let total_kg = cfg.payload_kg + step.kg;
+                let loaded = DynamicParameters::with_payload(cfg, link_lengths_m, total_kg);
+                let context = format!(" (with payload_step: {total_kg} kg at the tip)");
+                check_integrable(&loaded, cfg.substeps, period_s, &context)?;
+                Some(PendingPayload {
+                    tick: step.tick(period_s),
+                    params: loaded,
+                })
+            }
+        };
 
+        let start_q_rad = initial_q_rad + Vector2::from(cfg.initial_offset_rad);
         let non_ideal = &cfg.non_ideal;
         let mut plant = Self {
             params,
+            payload_step,
             period_s,
             substeps: cfg.substeps,
             substep_s,
-            q_rad: initial_q_rad,
+            q_rad: start_q_rad,
             qd_rad_s: Vector2::zeros(),
             tick: 0,
             applied_u_v: Vector2::zeros(),
             measurement: JointMeasurement {
-                q_rad: initial_q_rad,
+                q_rad: start_q_rad,
                 qd_rad_s: Vector2::zeros(),
             },
             delay: DelayLine::new(non_ideal.extra_delay_ticks),
             lag: ActuatorLag::new(non_ideal.actuator_lag_s),
-            encoder: Encoder::new(non_ideal.encoder_counts_per_rev, period_s, initial_q_rad),
+            encoder: Encoder::new(non_ideal.encoder_counts_per_rev, period_s, start_q_rad),
             noise: MeasurementNoise::new(
                 non_ideal.noise_q_rad,
                 non_ideal.noise_qd_rad_s,
                 non_ideal.noise_seed,
             ),
         };
+        plant.pick_up_payload_if_due();
         plant.measurement = plant.sense();
         Ok(plant)
     }
@@ -147,7 +148,18 @@ impl ScaraPlant {
             sum_v / f64::from(self.substeps)
         };
         self.tick += 1;
+        self.pick_up_payload_if_due();
         self.measurement = self.sense();
+    }
+
+    /// From the payload step's tick on, the loaded arm's parameters are the ones in use (a move
+    /// of precomputed values: nothing allocates). The tick integrated first with them is the one
+    /// starting at round(at_s / period).
+    fn pick_up_payload_if_due(&mut self) {
+        let tick = self.tick;
+        if let Some(step) = self.payload_step.take_if(|step| tick >= step.tick) {
+            self.params = step.params;
+        }
     }
 
     /// Ticks advanced since construction.
@@ -176,7 +188,8 @@ impl ScaraPlant {
         self.params.kinetic_energy_j(self.q_rad, self.qd_rad_s)
     }
 
-    /// The dynamic parameters in use.
+    /// The dynamic parameters in use over the next tick (the loaded arm's once the payload step's
+    /// tick is reached).
     pub fn parameters(&self) -> &DynamicParameters {
         &self.params
     }
@@ -206,11 +219,51 @@ impl ScaraPlant {
     }
 }
 
+/// Checks that `params` can be integrated: the mass matrix positive definite, and `substeps` RK4
+/// substeps per `period_s` enough for the stiffest friction mode (h · (B + Fc/v_s) / λmin(M) ≤
+/// [`MAX_STIFFNESS_PER_SUBSTEP`]). `context` ends the rule (which parameter set it was).
+fn check_integrable(
+    params: &DynamicParameters,
+    substeps: u32,
+    period_s: f64,
+    context: &str,
+) -> Result<(), InvalidKey> {
+    let lambda_min = params.min_mass_eigenvalue_kg_m2();
+    // Positive for any validated config (see `mass_matrix`); this guards the extremes where
+    // floating point underflows or overflows.
+    if !(lambda_min.is_finite() && lambda_min > 0.0) {
+        return Err(InvalidKey::new(
+            "link_masses_kg",
+            format!(
+                "with these masses, lengths and inertias the mass matrix is not positive \
+                 definite (smallest eigenvalue {lambda_min} kg·m²){context}"
+            ),
+        ));
+    }
+    let substep_s = period_s / f64::from(substeps);
+    let rate_per_s = (params.damping_kg_m2_s + params.coulomb_nm / params.coulomb_smoothing_rad_s)
+        .max()
+        / lambda_min;
+    let stiffness = substep_s * rate_per_s;
+    if stiffness.is_nan() || stiffness > MAX_STIFFNESS_PER_SUBSTEP {
+        let needed = (period_s * rate_per_s / MAX_STIFFNESS_PER_SUBSTEP).ceil();
+        return Err(InvalidKey::new(
+            "substeps",
+            format!(
+                "too few for the friction time scale: h·(B + Fc/v_s)/λmin(M) = {stiffness:.3} \
+                 > {MAX_STIFFNESS_PER_SUBSTEP}; need at least {needed} (got {substeps}), or a \
+                 larger coulomb_smoothing_rad_s{context}"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::test_support::{PAPER_LINK_LENGTHS_M, nominal_q2_rad, paper_config};
-    use crate::{MAX_EXTRA_DELAY_TICKS, MAX_SUBSTEPS, NonIdealConfig};
+    use crate::{MAX_EXTRA_DELAY_TICKS, MAX_SUBSTEPS, NonIdealConfig, PayloadStep};
 
     const PERIOD_S: f64 = 0.001;
 
@@ -616,5 +669,210 @@ mod tests {
         assert!(ScaraPlant::new(&cfg, PAPER_LINK_LENGTHS_M, start_q(), PERIOD_S).is_ok());
         // The paper values are far from the limit.
         assert!(plant(&paper_config()).tick() == 0);
+    }
+
+    // ---- disturbances: initial_offset_rad and payload_step ----
+
+    /// The bits of a measurement trace, for bit-for-bit comparisons.
+    fn bits(trace: &[JointMeasurement]) -> Vec<[u64; 4]> {
+        trace
+            .iter()
+            .map(|m| [m.q_rad.x, m.q_rad.y, m.qd_rad_s.x, m.qd_rad_s.y].map(f64::to_bits))
+            .collect()
+    }
+
+    #[test]
+    fn an_offset_start_is_at_rest_at_start_plus_offset() {
+        let offset = Vector2::new(0.02, -0.0371);
+        let mut cfg = paper_config();
+        cfg.initial_offset_rad = offset.into();
+        let mut p = plant(&cfg);
+        assert_eq!(p.q_rad(), start_q() + offset);
+        assert_eq!(p.qd_rad_s(), Vector2::zeros());
+        assert_eq!(p.measurement().q_rad, start_q() + offset);
+        assert_eq!(p.measurement().qd_rad_s, Vector2::zeros());
+        // At rest with no input the arm stays where it started (no friction from rest).
+        p.advance(Vector2::zeros());
+        assert_eq!(p.q_rad(), start_q() + offset);
+        // Against a plant handed start + offset directly: the same run, bit for bit.
+        let direct = ScaraPlant::new(
+            &paper_config(),
+            PAPER_LINK_LENGTHS_M,
+            start_q() + offset,
+            PERIOD_S,
+        )
+        .unwrap();
+        let mut offset_run = plant(&cfg);
+        let mut direct_run = direct;
+        for k in 0..300 {
+            offset_run.advance(command(k));
+            direct_run.advance(command(k));
+            assert_eq!(
+                offset_run.measurement(),
+                direct_run.measurement(),
+                "tick {k}"
+            );
+        }
+    }
+
+    #[test]
+    fn an_offset_start_primes_the_encoders_at_the_offset_position() {
+        // A coarse grid, so that 0.02 rad is 13 counts: a history primed at the path's start
+        // instead would report 13 counts per period (about 20 rad/s) at tick 0.
+        let counts = 4096u32;
+        let step = std::f64::consts::TAU / f64::from(counts);
+        let offset = Vector2::new(0.02, 0.02);
+        let mut cfg = paper_config();
+        cfg.non_ideal.encoder_counts_per_rev = counts;
+        cfg.initial_offset_rad = offset.into();
+        let mut p = plant(&cfg);
+        let on_grid = (start_q() + offset).map(|q| (q / step).round() * step);
+        assert_eq!(p.measurement().q_rad, on_grid);
+        assert_ne!(
+            on_grid,
+            start_q().map(|q| (q / step).round() * step),
+            "the offset must move the arm by counts"
+        );
+        assert_eq!(p.measurement().qd_rad_s, Vector2::zeros());
+        p.advance(Vector2::zeros());
+        assert_eq!(p.measurement().q_rad, on_grid);
+        assert_eq!(p.measurement().qd_rad_s, Vector2::zeros());
+    }
+
+    #[test]
+    fn a_zero_offset_is_the_path_start() {
+        let mut cfg = paper_config();
+        cfg.initial_offset_rad = [0.0, 0.0];
+        assert_eq!(bits(&run(&cfg, 200)), bits(&run(&paper_config(), 200)));
+        assert_eq!(plant(&cfg).q_rad(), start_q());
+    }
+
+    fn with_payload_step(at_s: f64, kg: f64) -> SimConfig {
+        let mut cfg = paper_config();
+        cfg.payload_step = Some(PayloadStep { at_s, kg });
+        cfg
+    }
+
+    fn with_payload(kg: f64) -> SimConfig {
+        let mut cfg = paper_config();
+        cfg.payload_kg = kg;
+        cfg
+    }
+
+    #[test]
+    fn before_the_step_tick_the_run_is_the_bare_arm_bit_for_bit() {
+        // round(at_s / T) = 50 from either side of 50 ms: the interval from tick 50 to 51 is the
+        // first with the payload, so measurements 0..=50 are the bare arm's and 51 differs.
+        let bare = bits(&run(&paper_config(), 120));
+        for at_s in [0.0496, 0.05, 0.0504] {
+            let stepped = bits(&run(&with_payload_step(at_s, 4.0), 120));
+            assert_eq!(stepped[..=50], bare[..=50], "at_s {at_s}");
+            for k in 51..=120 {
+                assert_ne!(stepped[k], bare[k], "at_s {at_s}, tick {k}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_step_at_zero_is_the_loaded_arm_from_the_start() {
+        let stepped = run(&with_payload_step(0.0, 4.0), 300);
+        assert_eq!(bits(&stepped), bits(&run(&with_payload(4.0), 300)));
+        // And the step adds to payload_kg: 1 kg + a 3 kg step is the 4 kg arm.
+        let mut on_top = with_payload_step(0.0, 3.0);
+        on_top.payload_kg = 1.0;
+        assert_eq!(
+            plant(&on_top).parameters(),
+            plant(&with_payload(4.0)).parameters()
+        );
+    }
+
+    #[test]
+    fn after_the_step_tick_the_arm_is_the_loaded_arm() {
+        let step_tick = 80u64;
+        let cfg = with_payload_step(step_tick as f64 * PERIOD_S, 4.0);
+        let mut stepped = plant(&cfg);
+        let bare_params = plant(&paper_config()).parameters().clone();
+        let loaded_params = plant(&with_payload(4.0)).parameters().clone();
+        for k in 0..step_tick {
+            assert_eq!(stepped.parameters(), &bare_params, "tick {k}");
+            stepped.advance(command(k));
+        }
+        assert_eq!(stepped.tick(), step_tick);
+        assert_eq!(stepped.parameters(), &loaded_params);
+        // From here on it is the 4 kg arm put in the same state, bit for bit.
+        let mut loaded = plant(&with_payload(4.0));
+        loaded.set_state(stepped.q_rad(), stepped.qd_rad_s());
+        for k in step_tick..step_tick + 300 {
+            stepped.advance(command(k));
+            loaded.advance(command(k));
+            assert_eq!(stepped.q_rad(), loaded.q_rad(), "tick {k}");
+            assert_eq!(stepped.qd_rad_s(), loaded.qd_rad_s(), "tick {k}");
+        }
+        assert_eq!(stepped.parameters(), &loaded_params);
+    }
+
+    #[test]
+    fn the_loaded_arm_accelerates_less_by_the_inertia_ratio() {
+        // From rest at mid-path under 10 V on axis 1, one tick: q̇ ≈ M⁻¹ k u T. The friction
+        // (0.2 N·m of 47.8) and the velocity terms perturb each arm by under 1 %, so the ratio of
+        // the two arms' velocities matches the ratio of their M⁻¹ within 2 %.
+        let step_tick = 10u64;
+        let q = Vector2::new(0.0, nominal_q2_rad());
+        let u = Vector2::new(10.0, 0.0);
+        let mut arms = [
+            plant(&paper_config()),
+            plant(&with_payload_step(step_tick as f64 * PERIOD_S, 4.0)),
+        ];
+        for p in &mut arms {
+            for _ in 0..step_tick {
+                p.advance(Vector2::zeros());
+            }
+            p.set_state(q, Vector2::zeros());
+            p.advance(u);
+        }
+        let [bare, loaded] = &arms;
+        let response = |kg: f64| {
+            let p = DynamicParameters::from_config(&with_payload(kg), PAPER_LINK_LENGTHS_M);
+            (p.mass_matrix(q).try_inverse().unwrap() * p.input_torque_nm(u)).x
+        };
+        let expected = response(4.0) / response(0.0);
+        let measured = loaded.qd_rad_s().x / bare.qd_rad_s().x;
+        assert!(
+            expected < 0.8,
+            "4 kg at the tip must matter: ratio {expected}"
+        );
+        assert!(
+            (measured / expected - 1.0).abs() < 0.02,
+            "velocity ratio {measured} vs inertia ratio {expected}"
+        );
+    }
+
+    #[test]
+    fn added_mass_only_eases_the_stiffness_check() {
+        // The loaded arm's check in `new` holds whenever the bare arm's does: a point mass adds a
+        // positive semi-definite term to M, so λmin(M) can only grow.
+        let bare = plant(&paper_config())
+            .parameters()
+            .min_mass_eigenvalue_kg_m2();
+        for kg in [1e-3, 4.0, 50.0, 100.0] {
+            let loaded = plant(&with_payload(kg))
+                .parameters()
+                .min_mass_eigenvalue_kg_m2();
+            assert!(loaded > bare, "{kg} kg: {loaded} vs {bare}");
+        }
+        let mut stiff = with_payload_step(1.0, 100.0);
+        stiff.coulomb_smoothing_rad_s = 1e-5;
+        let err = ScaraPlant::new(&stiff, PAPER_LINK_LENGTHS_M, start_q(), PERIOD_S).unwrap_err();
+        assert_eq!(err.key, "substeps");
+        assert!(
+            !err.rule.contains("payload_step"),
+            "the bare arm fails first: {err}"
+        );
+    }
+
+    #[test]
+    fn a_step_beyond_the_run_never_acts() {
+        let cfg = with_payload_step(10.0, 4.0);
+        assert_eq!(bits(&run(&cfg, 500)), bits(&run(&paper_config(), 500)));
     }
 }
