@@ -3,8 +3,9 @@
 //!
 //! Input CSV: header `t,u1,u2`, one row per tick (t = k × period), each voltage held over its tick.
 //! Output CSV: header `t,q1,q2,qd1,qd2`, the measured joint state (as the encoders report it),
-//! one row per tick starting at the path's initial configuration at rest: row k is the state at
-//! t_k, before input row k acts, and a last row gives the state after the final input.
+//! one row per tick starting at the path's initial configuration plus
+//! `plant.sim.initial_offset_rad`, at rest: row k is the state at t_k, before input row k acts,
+//! and a last row gives the state after the final input.
 
 use std::io::{BufRead, Write};
 

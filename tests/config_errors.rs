@@ -182,3 +182,88 @@ fn system_and_mode_overrides_are_applied_and_validated() {
     assert_eq!(err.key(), Some("system.name"), "{err}");
     assert_eq!(err.file(), Path::new("--system"), "{err}");
 }
+
+#[test]
+fn the_plant_disturbances_are_off_in_the_shipped_configs_and_load_from_a_layer() {
+    for name in ["fsmc.toml", "smc-two-dead-zones.toml", "pd.toml"] {
+        let loaded = config::load(&configs_dir().join(name), &Overrides::default()).unwrap();
+        let sim = loaded.config.plant.sim.as_ref().unwrap();
+        assert_eq!(sim.initial_offset_rad, [0.0, 0.0], "{name}");
+        assert_eq!(sim.payload_step, None, "{name}");
+    }
+    let (_d, path) = with_config(
+        "case.toml",
+        "extends = 'fsmc.toml'\n[plant.sim]\ninitial_offset_rad = [0.02, -0.01]\n\
+         payload_step = { at_s = 1.0, kg = 4.0 }\n",
+    );
+    let loaded = config::load(&path, &Overrides::default()).unwrap();
+    let sim = loaded.config.plant.sim.as_ref().unwrap();
+    assert_eq!(sim.initial_offset_rad, [0.02, -0.01]);
+    assert_eq!(
+        sim.payload_step,
+        Some(plant_sim::PayloadStep { at_s: 1.0, kg: 4.0 })
+    );
+}
+
+#[test]
+fn bad_plant_disturbances_name_file_key_and_rule() {
+    let cases = [
+        (
+            "initial_offset_rad = [0.02, 0.6]",
+            "plant.sim.initial_offset_rad[1]",
+            "must lie in [-0.5, 0.5] (got 0.6)",
+        ),
+        (
+            "initial_offset_rad = [-0.51, 0.0]",
+            "plant.sim.initial_offset_rad[0]",
+            "must lie in [-0.5, 0.5] (got -0.51)",
+        ),
+        (
+            "initial_offset_rad = [0.02]",
+            "plant.sim.initial_offset_rad",
+            "invalid length 1, expected an array of length 2",
+        ),
+        (
+            "payload_step = { at_s = -1.0, kg = 4.0 }",
+            "plant.sim.payload_step.at_s",
+            "must lie in [0, 604800] (got -1)",
+        ),
+        (
+            "payload_step = { at_s = 1.0, kg = 0.0 }",
+            "plant.sim.payload_step.kg",
+            "must be positive (got 0)",
+        ),
+        (
+            "payload_step = { at_s = 1.0, kg = -4.0 }",
+            "plant.sim.payload_step.kg",
+            "must be positive (got -4)",
+        ),
+        (
+            "payload_kg = 60.0\npayload_step = { at_s = 1.0, kg = 50.0 }",
+            "plant.sim.payload_step.kg",
+            "with payload_kg = 60 the tip would carry 110 kg, more than 100 kg (got 50)",
+        ),
+        (
+            "payload_step = { at_s = 1.0, kg = 4.0, axis = 2 }",
+            "plant.sim.payload_step.axis",
+            "is not a known key",
+        ),
+        (
+            "payload_step = { at_s = 1.0 }",
+            "plant.sim.payload_step.kg",
+            "is required but missing",
+        ),
+        (
+            "payload_step = 4.0",
+            "plant.sim.payload_step",
+            "expected struct PayloadStep",
+        ),
+    ];
+    for (body, key, rule) in cases {
+        let (err, path, _d) = load_err(&format!("extends = 'fsmc.toml'\n[plant.sim]\n{body}\n"));
+        let msg = err.to_string();
+        assert_eq!(err.file(), path, "{body}: {msg}");
+        assert_eq!(err.key(), Some(key), "{body}: {msg}");
+        assert!(msg.contains(rule), "{body}: {msg}");
+    }
+}

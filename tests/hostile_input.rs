@@ -272,6 +272,18 @@ fn absurd_finite_values_are_refused_by_their_file_and_key() {
             "[controller]\nhold_deceleration_rad_s2 = 1e300\n",
             "controller.hold_deceleration_rad_s2",
         ),
+        (
+            "[plant.sim]\ninitial_offset_rad = [0.0, 1e300]\n",
+            "plant.sim.initial_offset_rad[1]",
+        ),
+        (
+            "[plant.sim]\npayload_step = { at_s = 1e300, kg = 4.0 }\n",
+            "plant.sim.payload_step.at_s",
+        ),
+        (
+            "[plant.sim]\npayload_step = { at_s = 1.0, kg = 1e300 }\n",
+            "plant.sim.payload_step.kg",
+        ),
     ];
     for (body, key) in cases {
         let (err, path, _d) = load_err(&format!("extends = 'fsmc.toml'\n{body}"));
