@@ -1,6 +1,7 @@
 //! The process set in lockstep: its per-tick trace equals `scara simulate`'s bit for bit, for each
 //! law; the loops of controller and plant make no heap allocation in steady state; two sets with
-//! different system names run side by side without interfering.
+//! different system names run side by side without interfering; with the plant disturbances
+//! (`initial_offset_rad`, `payload_step`) the trace still equals `simulate`'s.
 #![allow(clippy::unwrap_used)] // tests: a failed unwrap is a failed test
 
 mod common;
@@ -8,10 +9,14 @@ mod common;
 use common::*;
 
 fn lockstep_equals_simulate(law: &str) -> serde_json::Value {
+    lockstep_equals_simulate_for(&config(&format!("{law}.toml")), law)
+}
+
+/// Runs `cfg` in lockstep and offline; the traces must be equal byte for byte.
+fn lockstep_equals_simulate_for(cfg: &std::path::Path, law: &str) -> serde_json::Value {
     let dir = tempfile::tempdir().unwrap();
     let (ls, sim) = (dir.path().join("lockstep"), dir.path().join("simulate"));
     let system = system(&format!("ls-{law}"));
-    let cfg = config(&format!("{law}.toml"));
     let o = run(&[
         "launch",
         cfg.to_str().unwrap(),
@@ -25,7 +30,7 @@ fn lockstep_equals_simulate(law: &str) -> serde_json::Value {
     ]);
     assert!(o.status.success(), "{}", text(&o).1);
     let summary = json(&o);
-    simulate_to(&cfg, &sim);
+    simulate_to(cfg, &sim);
     let a = std::fs::read(ls.join("trace.csv")).unwrap();
     let b = std::fs::read(sim.join("trace.csv")).unwrap();
     assert_eq!(a.len(), b.len(), "{law}: traces differ in length");
@@ -61,6 +66,38 @@ fn lockstep_fsmc_equals_simulate_bit_for_bit_and_allocates_nothing() {
             assert!(p["loop_pooled_blocks"].as_u64().unwrap() > 2000, "{p}");
         }
     }
+}
+
+#[test]
+fn lockstep_with_plant_disturbances_equals_simulate_and_allocates_nothing() {
+    // The plant process builds its arm through the same core as `simulate`: an offset start and
+    // a payload picked up at 0.7 s (after the loop is steady) give the same trace, and the
+    // switch to the loaded arm allocates nothing.
+    let _s = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let layer = dir.path().join("disturbed.toml");
+    let text = format!(
+        "extends = \"{}\"\n[plant.sim]\ninitial_offset_rad = [0.02, -0.03]\n\
+         payload_step = {{ at_s = 0.7, kg = 10.0 }}\n",
+        config("smc-two-dead-zones.toml").display()
+    );
+    std::fs::write(&layer, text).unwrap();
+    let summary = lockstep_equals_simulate_for(&layer, "disturbed");
+    for axis in 0..2 {
+        let share = summary["axes"][axis]["dead_zone_share"].as_f64().unwrap();
+        assert!(
+            share < 1.0,
+            "axis {}: the offset start must leave the zones",
+            axis + 1
+        );
+    }
+    let plant = summary["processes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["name"] == "plant")
+        .unwrap();
+    assert_eq!(plant["loop_allocations"], 0, "{plant}");
 }
 
 #[test]
