@@ -166,7 +166,14 @@ pub fn bridge_config_file(
     before_bridge: &str,
     bridge_extra: &str,
 ) -> PathBuf {
-    bridge_config_over("bridge.toml", dir, system, ports, before_bridge, bridge_extra)
+    bridge_config_over(
+        "bridge.toml",
+        dir,
+        system,
+        ports,
+        before_bridge,
+        bridge_extra,
+    )
 }
 
 /// [`bridge_config_file`] over another shipped bridge configuration (`base`, in `configs/`).
