@@ -261,7 +261,10 @@ fn the_real_arm_configs_load_with_their_sensor_and_estimator() {
             controller::EstimatorKind::Observer,
             "{name}"
         );
+    }
+}
 
+#[test]
 fn the_plant_disturbances_are_off_in_the_shipped_configs_and_load_from_a_layer() {
     for name in ["fsmc.toml", "smc-two-dead-zones.toml", "pd.toml"] {
         let loaded = config::load(&configs_dir().join(name), &Overrides::default()).unwrap();
