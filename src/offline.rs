@@ -40,7 +40,8 @@ impl OfflineSet {
         let kinematics = ScaraKinematics::new(&cfg.arm).map_err(|e| e.within("arm"))?;
         let plan = ContinuousPathPlan::new(&cfg.planner, &kinematics, period_s)
             .map_err(|e| config_rules::InvalidKey::from(e).within("planner"))?;
-        let controller = Controller::new(&cfg.controller, period_s).map_err(|e| e.within("controller"))?;
+        let controller =
+            Controller::new(&cfg.controller, period_s).map_err(|e| e.within("controller"))?;
         let sim = cfg.plant.sim().map_err(|e| e.within("plant"))?;
         let plant = ScaraPlant::new(
             sim,

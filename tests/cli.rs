@@ -292,3 +292,87 @@ fn plant_open_loop_follows_the_input_and_rejects_bad_rows() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("line 3"), "{}", stderr(&o));
 }
+
+/// The rows `scara bench offline` prints under "law + estimator": every law with every estimator,
+/// each with its p50, p90 and max.
+fn estimator_rows(out: &str) -> Vec<(String, [f64; 3])> {
+    let table = out
+        .split("law + estimator")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no law × estimator table: {out}"));
+    table
+        .lines()
+        .skip(1)
+        .take_while(|l| !l.trim().is_empty())
+        .filter_map(|l| {
+            let fields: Vec<&str> = l.split_whitespace().collect();
+            let (label, figures) = fields.split_at(fields.len().checked_sub(3)?);
+            let figures: Vec<f64> = figures
+                .iter()
+                .map(|f| f.parse().ok())
+                .collect::<Option<_>>()?;
+            Some((label.join(" "), [figures[0], figures[1], figures[2]]))
+        })
+        .collect()
+}
+
+#[test]
+fn bench_offline_reports_every_law_with_every_estimator_and_the_observer_target() {
+    // Timings are not asserted: the targets are set out of reach of any machine, one way or the
+    // other, so only the report and the exit code are checked.
+    let lenient = [
+        "bench",
+        "offline",
+        "--runs",
+        "1",
+        "--min-realtime-factor",
+        "0",
+        "--max-fsmc-observer-step-ns",
+        "1e9",
+    ];
+    let o = scara(&lenient);
+    assert!(o.status.success(), "{}{}", stdout(&o), stderr(&o));
+    let out = stdout(&o);
+    let rows = estimator_rows(&out);
+    let labels: Vec<&str> = rows.iter().map(|(l, _)| l.as_str()).collect();
+    assert_eq!(labels[0], "baseline: read the inputs only", "{out}");
+    let mut expected = vec!["baseline: read the inputs only".to_owned()];
+    for law in ["fsmc", "smc-two-dead-zones", "pd"] {
+        for kind in ["none", "filtered-difference", "observer", "differentiator"] {
+            expected.push(format!("{law} + {kind}"));
+        }
+    }
+    assert_eq!(labels, expected, "{out}");
+    for (label, [p50, p90, max]) in &rows {
+        assert!(
+            p50.is_finite() && p50 <= p90 && p90 <= max,
+            "{label}: {p50} {p90} {max}"
+        );
+    }
+    assert!(
+        out.contains("configs/real-arm.toml run (angles on its 1048576 counts/rev grid)"),
+        "{out}"
+    );
+    let target = out
+        .lines()
+        .find(|l| l.starts_with("fuzzy-SMC + observer step: "))
+        .unwrap_or_else(|| panic!("no target line: {out}"));
+    assert!(
+        target.contains("ns (p50), ×")
+            && target.contains("the fuzzy-SMC step without an estimator")
+            && target.ends_with("(target ≤ 1000000000 ns)"),
+        "{target}"
+    );
+
+    // A target no step can meet: the command says so and exits non-zero.
+    let mut strict = lenient;
+    strict[7] = "0.001";
+    let o = scara(&strict);
+    assert_eq!(o.status.code(), Some(1), "{}", stdout(&o));
+    assert!(stdout(&o).contains("(target ≤ 0.001 ns)"), "{}", stdout(&o));
+    assert!(
+        stderr(&o).contains("the fuzzy-SMC + observer step is above the target of 0.001 ns"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -454,6 +454,10 @@ fn cli_misuse_is_refused_by_name() {
             "--grid",
         ),
         (&["bench", "offline", "--runs", "0"], "--runs"),
+        (
+            &["bench", "offline", "--max-fsmc-observer-step-ns", "nan"],
+            "--max-fsmc-observer-step-ns",
+        ),
         (&["reset", "--wait", "nan", "--system", &system], "--wait"),
         (&["reset", "--wait", "0", "--system", "../../x"], "--system"),
         (

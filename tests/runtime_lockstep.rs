@@ -1,17 +1,26 @@
 //! The process set in lockstep: its per-tick trace equals `scara simulate`'s bit for bit, for each
-//! law; the loops of controller and plant make no heap allocation in steady state; two sets with
-//! different system names run side by side without interfering.
+//! law and, on the real-arm sensor, for each estimator; the loops of controller and plant make no
+//! heap allocation in steady state; two sets with different system names run side by side without
+//! interfering.
 #![allow(clippy::unwrap_used)] // tests: a failed unwrap is a failed test
 
 mod common;
 
+use std::path::Path;
+
 use common::*;
 
 fn lockstep_equals_simulate(law: &str) -> serde_json::Value {
+    lockstep_trace_equals_simulate(&config(&format!("{law}.toml")), law).0
+}
+
+/// Launches the set on `cfg` in lockstep under its own system name (tagged `tag`) and checks its
+/// trace equals `simulate`'s on the same file byte for byte; returns the launch summary and the
+/// trace.
+fn lockstep_trace_equals_simulate(cfg: &Path, tag: &str) -> (serde_json::Value, Vec<u8>) {
     let dir = tempfile::tempdir().unwrap();
     let (ls, sim) = (dir.path().join("lockstep"), dir.path().join("simulate"));
-    let system = system(&format!("ls-{law}"));
-    let cfg = config(&format!("{law}.toml"));
+    let system = system(&format!("ls-{tag}"));
     let o = run(&[
         "launch",
         cfg.to_str().unwrap(),
@@ -25,24 +34,23 @@ fn lockstep_equals_simulate(law: &str) -> serde_json::Value {
     ]);
     assert!(o.status.success(), "{}", text(&o).1);
     let summary = json(&o);
-    simulate_to(&cfg, &sim);
+    simulate_to(cfg, &sim);
     let a = std::fs::read(ls.join("trace.csv")).unwrap();
     let b = std::fs::read(sim.join("trace.csv")).unwrap();
-    assert_eq!(a.len(), b.len(), "{law}: traces differ in length");
+    assert_eq!(a.len(), b.len(), "{tag}: traces differ in length");
     if a != b {
         let (ta, tb) = (String::from_utf8_lossy(&a), String::from_utf8_lossy(&b));
         let first = ta.lines().zip(tb.lines()).position(|(x, y)| x != y);
-        panic!("{law}: traces differ from line {first:?}");
+        panic!("{tag}: traces differ from line {first:?}");
     }
     assert_eq!(summary["ticks"], 3001);
     assert_eq!(summary["mode"], "lockstep");
-    summary
+    (summary, a)
 }
 
-#[test]
-fn lockstep_fsmc_equals_simulate_bit_for_bit_and_allocates_nothing() {
-    let _s = serial();
-    let summary = lockstep_equals_simulate("fsmc");
+/// Every real-time process of the set made no heap allocation in its loop, and the controller's
+/// and plant's loops ran past steady state.
+fn assert_loops_allocate_nothing(summary: &serde_json::Value) {
     assert_eq!(summary["allocation_counting"], true);
     for p in summary["processes"].as_array().unwrap() {
         let name = p["name"].as_str().unwrap();
@@ -59,6 +67,44 @@ fn lockstep_fsmc_equals_simulate_bit_for_bit_and_allocates_nothing() {
         if name == "controller" || name == "plant" {
             // The loops did run past steady state and publish every tick through the pool.
             assert!(p["loop_pooled_blocks"].as_u64().unwrap() > 2000, "{p}");
+        }
+    }
+}
+
+#[test]
+fn lockstep_fsmc_equals_simulate_bit_for_bit_and_allocates_nothing() {
+    let _s = serial();
+    let summary = lockstep_equals_simulate("fsmc");
+    assert_loops_allocate_nothing(&summary);
+}
+
+/// Issue 10: on the real arm's sensor (`configs/real-arm.toml`: a 2^20 counts/rev encoder, 0.5 ms
+/// actuator lag), the set in lockstep equals `simulate` bit for bit with every estimator, and no
+/// loop allocates.
+#[test]
+fn lockstep_equals_simulate_bit_for_bit_with_every_estimator_and_allocates_nothing() {
+    let _s = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let mut traces: Vec<(&str, Vec<u8>)> = Vec::new();
+    for kind in ["none", "filtered-difference", "observer", "differentiator"] {
+        let layer = dir.path().join(format!("{kind}.toml"));
+        std::fs::write(
+            &layer,
+            format!(
+                "extends = {:?}\n[controller.estimator]\nkind = {kind:?}\n",
+                config("real-arm.toml").display().to_string()
+            ),
+        )
+        .unwrap();
+        let (summary, trace) = lockstep_trace_equals_simulate(&layer, kind);
+        assert_eq!(summary["law"], "fsmc", "{kind}");
+        assert_loops_allocate_nothing(&summary);
+        traces.push((kind, trace));
+    }
+    // Each layer did change the estimator: no two kinds command the same voltages.
+    for (i, (a, ta)) in traces.iter().enumerate() {
+        for (b, tb) in &traces[i + 1..] {
+            assert_ne!(ta, tb, "{a} and {b} gave the same trace");
         }
     }
 }

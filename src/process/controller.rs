@@ -59,7 +59,8 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
     let mut p = startup::join(Role::Controller, config)?;
     let cfg = p.loaded.config.clone();
     let mode = cfg.runtime.mode;
-    let mut law = Controller::new(&cfg.controller, cfg.system.tick_period_s).map_err(|e| e.within("controller"))?;
+    let mut law = Controller::new(&cfg.controller, cfg.system.tick_period_s)
+        .map_err(|e| e.within("controller"))?;
     let states = p.bus.subscriber::<JointState>(16)?;
     // Room for every reference the planner keeps ahead, twice over.
     let lead = cfg.runtime.reference_lead_ticks as usize;

@@ -35,6 +35,19 @@ pub fn wait_s(s: &str) -> Result<f64, String> {
     }
 }
 
+/// A time per controller step in nanoseconds, in `(0, 1e9]` (a step of a second would miss a
+/// thousand ticks: no target of any use lies beyond).
+pub fn step_ns(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .parse()
+        .map_err(|_| format!("must be a number of nanoseconds (got {s:?})"))?;
+    if v.is_finite() && v > 0.0 && v <= 1e9 {
+        Ok(v)
+    } else {
+        Err("must be a positive number of nanoseconds, at most 1e9 (a second)".into())
+    }
+}
+
 /// A system name, as `system.name` allows it.
 pub fn system_name(s: &str) -> Result<String, String> {
     scara::config::SystemSection::check_name(s)?;
@@ -64,6 +77,10 @@ mod tests {
         }
         assert_eq!(wait_s("0"), Ok(0.0));
         assert!(wait_s("nan").is_err());
+        assert_eq!(step_ns("300"), Ok(300.0));
+        for bad in ["0", "-1", "nan", "inf", "2e9", "x"] {
+            assert!(step_ns(bad).is_err(), "{bad}");
+        }
         assert!(system_name("scara-2").is_ok());
         assert!(system_name("../../x").is_err());
         assert!(socket_addr("127.0.0.1:47000").is_ok());

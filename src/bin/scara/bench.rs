@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use clap::{Args, Subcommand};
 
-use controller::{Controller, FuzzyEngine};
+use controller::{Controller, EstimatorConfig, EstimatorKind, FuzzyEngine};
 use scara::config::{self, EMBEDDED_FILES, Overrides, Source};
 use scara::offline::{self, OfflineSet};
 
@@ -18,7 +18,8 @@ mod soak;
 /// Subcommands of `scara bench`.
 #[derive(Subcommand)]
 pub enum BenchCommand {
-    /// The offline run, the controller step per law and the fuzzy inference.
+    /// The offline run, the controller step per law and per law × estimator, and the fuzzy
+    /// inference.
     Offline(OfflineArgs),
     /// The process set in realtime for a long run, beside the machine's floor, against the targets.
     Realtime(RealtimeArgs),
@@ -105,6 +106,10 @@ pub struct OfflineArgs {
     /// Exit non-zero when the fuzzy-SMC run is less than this many times faster than real time.
     #[arg(long, default_value_t = 300.0)]
     min_realtime_factor: f64,
+    /// Exit non-zero when the fuzzy-SMC step with the observer (on the real-arm run's inputs)
+    /// takes longer than this (ns, p50).
+    #[arg(long, value_name = "NS", default_value_t = 300.0, value_parser = super::args::step_ns)]
+    max_fsmc_observer_step_ns: f64,
 }
 
 const LAWS: [&str; 3] = [
@@ -386,6 +391,57 @@ fn bridge_bench(a: &BridgeArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn offline_bench(a: &OfflineArgs) -> anyhow::Result<ExitCode> {
+    let fsmc_factor = offline_runs(a)?;
+    let default = config::load_embedded_default(&Overrides::default())?;
+    law_steps(a)?;
+    let observer = estimator_steps(a)?;
+    fuzzy_inference(a, &default.config.controller)?;
+
+    println!(
+        "\nfuzzy-SMC offline run: {fsmc_factor:.0}× faster than real time (p50; target ≥ {:.0}×)",
+        a.min_realtime_factor
+    );
+    println!(
+        "fuzzy-SMC + observer step: {:.1} ns (p50), ×{:.2} the fuzzy-SMC step without an estimator ({:.1} ns) (target ≤ {} ns)",
+        observer.observer_ns,
+        observer.observer_ns / observer.none_ns,
+        observer.none_ns,
+        a.max_fsmc_observer_step_ns
+    );
+    let mut met = true;
+    if fsmc_factor < a.min_realtime_factor {
+        eprintln!(
+            "error: below the target of {:.0}× real time",
+            a.min_realtime_factor
+        );
+        met = false;
+    }
+    if observer.observer_ns > a.max_fsmc_observer_step_ns {
+        eprintln!(
+            "error: the fuzzy-SMC + observer step is above the target of {} ns",
+            a.max_fsmc_observer_step_ns
+        );
+        met = false;
+    }
+    Ok(if met {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}
+
+/// A shipped configuration, from the copy embedded in the binary.
+fn embedded(path: &str) -> anyhow::Result<config::LoadedConfig> {
+    Ok(config::load_from(
+        Path::new(path),
+        Source::Embedded(EMBEDDED_FILES),
+        &Overrides::default(),
+    )?)
+}
+
+/// The offline run of each law against its baselines; returns the fuzzy-SMC's real-time factor
+/// (p50).
+fn offline_runs(a: &OfflineArgs) -> anyhow::Result<f64> {
     let mut fsmc_factor = f64::INFINITY;
     println!(
         "offline run (build + run + metrics), {} repetitions each",
@@ -396,11 +452,7 @@ fn offline_bench(a: &OfflineArgs) -> anyhow::Result<ExitCode> {
         "case", "p50 ms", "p90 ms", "max ms", "×RT (p50)", "×RT (max)"
     );
     for path in LAWS {
-        let loaded = config::load_from(
-            Path::new(path),
-            Source::Embedded(EMBEDDED_FILES),
-            &Overrides::default(),
-        )?;
+        let loaded = embedded(path)?;
         let cfg = &loaded.config;
         let ticks = OfflineSet::new(cfg)?.plan.len();
         let simulated_s = ticks as f64 * cfg.system.tick_period_s;
@@ -446,16 +498,19 @@ fn offline_bench(a: &OfflineArgs) -> anyhow::Result<ExitCode> {
             fsmc_factor = factor(full.p50);
         }
     }
+    Ok(fsmc_factor)
+}
 
-    // Controller step per law: replay the fuzzy-SMC run's references and states through each law.
-    let loaded = config::load_embedded_default(&Overrides::default())?;
-    let run = offline::simulate(&loaded.config)?;
-    let inputs: Vec<(controller::JointReference, controller::JointState)> = run
-        .trace
+/// What the controller was given at each tick of a recorded run: the reference and the measured
+/// state (on a real sensor: the angle on the encoder's grid, the velocity as the drive reports it).
+type RecordedInputs = Vec<(controller::JointReference, controller::JointState)>;
+
+fn recorded_inputs(trace: &monitor::Trace) -> RecordedInputs {
+    let v = |a: [f64; 2]| nalgebra::Vector2::new(a[0], a[1]);
+    trace
         .records
         .iter()
         .map(|r| {
-            let v = |a: [f64; 2]| nalgebra::Vector2::new(a[0], a[1]);
             (
                 controller::JointReference {
                     q_rad: v(r.q_ref_rad),
@@ -468,7 +523,46 @@ fn offline_bench(a: &OfflineArgs) -> anyhow::Result<ExitCode> {
                 },
             )
         })
-        .collect();
+        .collect()
+}
+
+/// The baseline of the step tables: reading the inputs only.
+fn read_inputs_time(runs: usize, inputs: &RecordedInputs) -> Percentiles {
+    time(runs, || {
+        let mut acc = 0.0;
+        for (r, x) in inputs {
+            acc += black_box(r).q_rad.x - black_box(x).q_rad.x;
+        }
+        acc
+    })
+}
+
+/// `Controller::step` over every input, from a reset controller, per repetition.
+fn step_time(runs: usize, ctl: &mut Controller, inputs: &RecordedInputs) -> Percentiles {
+    time(runs, || {
+        ctl.reset();
+        let mut acc = 0.0;
+        for (r, x) in inputs {
+            acc += ctl.step(black_box(r), black_box(x)).u_v.x;
+        }
+        acc
+    })
+}
+
+/// One row of a per-step table: `p` over `n` steps, in ns per step.
+fn print_ns_row(width: usize, label: &str, p: &Percentiles, n: usize) {
+    println!(
+        "  {label:<width$} {:>10.1} {:>10.1} {:>10.1}",
+        ns_per(p.p50, n),
+        ns_per(p.p90, n),
+        ns_per(p.max, n)
+    );
+}
+
+/// Controller step per law: replay the fuzzy-SMC run's references and states through each law.
+fn law_steps(a: &OfflineArgs) -> anyhow::Result<()> {
+    let loaded = config::load_embedded_default(&Overrides::default())?;
+    let inputs = recorded_inputs(&offline::simulate(&loaded.config)?.trace);
     let n = inputs.len();
     println!(
         "\ncontroller step over the {n} ticks of the fuzzy-SMC run, {} repetitions",
@@ -478,45 +572,81 @@ fn offline_bench(a: &OfflineArgs) -> anyhow::Result<ExitCode> {
         "  {:<32} {:>10} {:>10} {:>10}",
         "law", "p50 ns", "p90 ns", "max ns"
     );
-    let baseline = time(a.runs, || {
-        let mut acc = 0.0;
-        for (r, x) in &inputs {
-            acc += black_box(r).q_rad.x - black_box(x).q_rad.x;
-        }
-        acc
-    });
-    println!(
-        "  {:<32} {:>10.1} {:>10.1} {:>10.1}",
-        "baseline: read the inputs only",
-        ns_per(baseline.p50, n),
-        ns_per(baseline.p90, n),
-        ns_per(baseline.max, n)
-    );
+    let baseline = read_inputs_time(a.runs, &inputs);
+    print_ns_row(32, "baseline: read the inputs only", &baseline, n);
     for path in LAWS {
-        let loaded = config::load_from(
-            Path::new(path),
-            Source::Embedded(EMBEDDED_FILES),
-            &Overrides::default(),
-        )?;
-        let mut ctl = Controller::new(&loaded.config.controller, loaded.config.system.tick_period_s)?;
-        let p = time(a.runs, || {
-            ctl.reset();
-            let mut acc = 0.0;
-            for (r, x) in &inputs {
-                acc += ctl.step(black_box(r), black_box(x)).u_v.x;
-            }
-            acc
-        });
-        println!(
-            "  {:<32} {:>10.1} {:>10.1} {:>10.1}",
-            loaded.config.controller.law.name(),
-            ns_per(p.p50, n),
-            ns_per(p.p90, n),
-            ns_per(p.max, n)
-        );
+        let loaded = embedded(path)?;
+        let cfg = &loaded.config;
+        let mut ctl = Controller::new(&cfg.controller, cfg.system.tick_period_s)?;
+        let p = step_time(a.runs, &mut ctl, &inputs);
+        print_ns_row(32, cfg.controller.law.name(), &p, n);
     }
+    Ok(())
+}
 
-    let engine = FuzzyEngine::from_config(loaded.config.controller.rule_base_for_axis(0))?;
+/// The estimator rows' figures the target line needs (ns per step, p50).
+struct ObserverStep {
+    /// Fuzzy-SMC with the observer.
+    observer_ns: f64,
+    /// Fuzzy-SMC with no estimator, on the same inputs.
+    none_ns: f64,
+}
+
+/// The configuration file the estimator rows take their sensor and estimator settings from.
+const REAL_ARM: &str = "configs/real-arm.toml";
+
+/// Controller step per law × estimator, over the references and states of the real-arm run (the
+/// angles on its encoder's count grid, the velocity by difference of counts, as a drive reports
+/// them): each law's configuration with `[controller.estimator]` of `configs/real-arm.toml`, its
+/// `kind` set to each estimator in turn.
+fn estimator_steps(a: &OfflineArgs) -> anyhow::Result<ObserverStep> {
+    let real_arm = embedded(REAL_ARM)?;
+    let sensor = real_arm.config.controller.estimator.clone();
+    let inputs = recorded_inputs(&offline::simulate(&real_arm.config)?.trace);
+    let n = inputs.len();
+    println!(
+        "\ncontroller step with each estimator over the {n} ticks of the {REAL_ARM} run (angles on its {} counts/rev grid), {} repetitions",
+        sensor.encoder_counts_per_rev, a.runs
+    );
+    const W: usize = 42;
+    println!(
+        "  {:<W$} {:>10} {:>10} {:>10}",
+        "law + estimator", "p50 ns", "p90 ns", "max ns"
+    );
+    let baseline = read_inputs_time(a.runs, &inputs);
+    print_ns_row(W, "baseline: read the inputs only", &baseline, n);
+    let mut figures = ObserverStep {
+        observer_ns: f64::NAN,
+        none_ns: f64::NAN,
+    };
+    for path in LAWS {
+        let mut loaded = embedded(path)?;
+        let cfg = &mut loaded.config;
+        for kind in EstimatorKind::ALL {
+            cfg.controller.estimator = EstimatorConfig {
+                kind,
+                ..sensor.clone()
+            };
+            let mut ctl = Controller::new(&cfg.controller, cfg.system.tick_period_s)
+                .map_err(|e| anyhow::anyhow!("{path} with {REAL_ARM}'s estimator: {e}"))?;
+            let p = step_time(a.runs, &mut ctl, &inputs);
+            let law = cfg.controller.law;
+            print_ns_row(W, &format!("{} + {kind}", law.name()), &p, n);
+            if law == controller::Law::Fsmc {
+                match kind {
+                    EstimatorKind::Observer => figures.observer_ns = ns_per(p.p50, n),
+                    EstimatorKind::None => figures.none_ns = ns_per(p.p50, n),
+                    _ => {}
+                }
+            }
+        }
+    }
+    Ok(figures)
+}
+
+/// One fuzzy inference over a grid of the input square, against multiplying the inputs.
+fn fuzzy_inference(a: &OfflineArgs, cfg: &controller::ControllerConfig) -> anyhow::Result<()> {
+    let engine = FuzzyEngine::from_config(cfg.rule_base_for_axis(0))?;
     let grid: Vec<[f64; 2]> = (0..101)
         .flat_map(|i| (0..101).map(move |j| [-1.0 + 0.02 * i as f64, -1.0 + 0.02 * j as f64]))
         .collect();
@@ -541,24 +671,7 @@ fn offline_bench(a: &OfflineArgs) -> anyhow::Result<ExitCode> {
         ("baseline: multiply the inputs", &baseline),
         ("FuzzyEngine::infer", &infer),
     ] {
-        println!(
-            "  {:<32} {:>10.1} {:>10.1} {:>10.1}",
-            label,
-            ns_per(p.p50, m),
-            ns_per(p.p90, m),
-            ns_per(p.max, m)
-        );
+        print_ns_row(32, label, p, m);
     }
-    println!(
-        "\nfuzzy-SMC offline run: {fsmc_factor:.0}× faster than real time (p50; target ≥ {:.0}×)",
-        a.min_realtime_factor
-    );
-    if fsmc_factor < a.min_realtime_factor {
-        eprintln!(
-            "error: below the target of {:.0}× real time",
-            a.min_realtime_factor
-        );
-        return Ok(ExitCode::FAILURE);
-    }
-    Ok(ExitCode::SUCCESS)
+    Ok(())
 }
