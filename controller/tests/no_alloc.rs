@@ -1,4 +1,5 @@
-//! `Controller::step` and `FuzzyEngine::infer` allocate nothing (real-time discipline).
+//! `Controller::step` (under every law, with every estimator) and `FuzzyEngine::infer` allocate
+//! nothing (real-time discipline).
 //!
 //! A counting global allocator counts allocations made on the current thread only, so tests
 //! running in parallel on other threads cannot disturb the count.
@@ -12,7 +13,10 @@ use std::cell::Cell;
 mod common;
 
 use common::paper_config;
-use controller::{Controller, FuzzyEngine, JointReference, JointState, Law, Region};
+use controller::{
+    Controller, EstimatorConfig, EstimatorKind, FuzzyEngine, JointReference, JointState, Law,
+    Region,
+};
 use nalgebra::Vector2;
 
 struct CountingAllocator;
@@ -86,6 +90,88 @@ fn ticks() -> Vec<(JointReference, JointState)> {
         .collect()
 }
 
+/// The regions a law's ticks must visit for an allocation count to prove something.
+fn expected_regions(law: Law) -> &'static [Region] {
+    match law {
+        Law::Fsmc => &[Region::Fuzzy, Region::Outside, Region::Proportional],
+        Law::SmcTwoDeadZones => &[
+            Region::DeadZone1,
+            Region::DeadZone2,
+            Region::Outside,
+            Region::Proportional,
+        ],
+        Law::Pd => &[Region::Pd],
+    }
+}
+
+/// Counts per joint revolution of the encoder the estimator ticks are read through.
+const COUNTS_PER_REV: u32 = 1 << 20;
+
+/// Ticks as a drive reports them: the angle on a 2^20 counts/rev grid, the velocity the change of
+/// counts over the tick. The error on both axes swings through a decaying oscillation, far from the
+/// switching line and back through every dead zone, so the estimators' estimates (made from the
+/// angle) visit every region too.
+fn encoder_ticks() -> Vec<(JointReference, JointState)> {
+    let period_s = 0.001;
+    let count_rad = std::f64::consts::TAU / f64::from(COUNTS_PER_REV);
+    let on_grid = |q: f64| (q / count_rad).round() * count_rad;
+    let r = JointReference {
+        q_rad: Vector2::new(-0.8, 1.75),
+        qd_rad_s: Vector2::zeros(),
+        qdd_rad_s2: Vector2::zeros(),
+    };
+    let angle = |k: usize| {
+        let t = k as f64 * period_s;
+        let e = 0.05 * (-t / 0.4).exp() * (std::f64::consts::TAU * 2.0 * t).cos();
+        r.q_rad.map(|q| on_grid(q + e))
+    };
+    (1..2000)
+        .map(|k| {
+            let (q, q_before) = (angle(k), angle(k - 1));
+            let x = JointState {
+                q_rad: q,
+                qd_rad_s: (q - q_before) / period_s,
+            };
+            (r, x)
+        })
+        .collect()
+}
+
+#[test]
+fn step_allocates_nothing_under_any_law_with_any_estimator() {
+    let ticks = encoder_ticks();
+    for law in Law::ALL {
+        for kind in EstimatorKind::ALL {
+            let mut cfg = paper_config(law);
+            cfg.estimator = EstimatorConfig {
+                kind,
+                encoder_counts_per_rev: COUNTS_PER_REV,
+                ..EstimatorConfig::default()
+            };
+            let mut controller = Controller::new(&cfg, 0.001).expect("valid config");
+            assert_eq!(controller.estimator().kind(), kind);
+            let mut outputs = Vec::with_capacity(2 * ticks.len());
+            let n = allocations_during(|| {
+                for (r, x) in &ticks {
+                    outputs.push(controller.step(r, x));
+                }
+                controller.reset();
+                for (r, x) in &ticks {
+                    outputs.push(controller.step(r, x));
+                }
+            });
+            assert_eq!(n, 0, "{law} + {kind}: Controller::step allocated {n} times");
+            let regions: Vec<Region> = outputs.iter().flat_map(|o| o.region).collect();
+            for region in expected_regions(law) {
+                assert!(
+                    regions.contains(region),
+                    "{law} + {kind}: never in {region}"
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn step_allocates_nothing_under_any_law() {
     let ticks = ticks();
@@ -108,17 +194,7 @@ fn step_allocates_nothing_under_any_law() {
         }
         assert_eq!(n, 0, "{law}: Controller::step allocated {n} times");
         // The ticks did exercise the law's regions (else the count proves little).
-        let expected: &[Region] = match law {
-            Law::Fsmc => &[Region::Fuzzy, Region::Outside, Region::Proportional],
-            Law::SmcTwoDeadZones => &[
-                Region::DeadZone1,
-                Region::DeadZone2,
-                Region::Outside,
-                Region::Proportional,
-            ],
-            Law::Pd => &[Region::Pd],
-        };
-        for region in expected {
+        for region in expected_regions(law) {
             assert!(regions.contains(region), "{law}: never in {region}");
         }
     }
