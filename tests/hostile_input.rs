@@ -437,7 +437,7 @@ fn the_experiment_opt_out_runs_and_says_so() {
 #[test]
 fn cli_misuse_is_refused_by_name() {
     let system = common::system("cli");
-    let cases: [(&[&str], &str); 7] = [
+    let cases: [(&[&str], &str); 8] = [
         (
             &[
                 "launch",
@@ -466,6 +466,10 @@ fn cli_misuse_is_refused_by_name() {
             "--grid",
         ),
         (&["bench", "offline", "--runs", "0"], "--runs"),
+        (
+            &["bench", "offline", "--max-fsmc-observer-step-ns", "nan"],
+            "--max-fsmc-observer-step-ns",
+        ),
         (&["reset", "--wait", "nan", "--system", &system], "--wait"),
         (&["reset", "--wait", "0", "--system", "../../x"], "--system"),
         (
