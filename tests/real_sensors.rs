@@ -136,3 +136,92 @@ fn the_real_arm_files_differ_only_in_the_law() {
     assert_eq!(fsmc_law.as_str(), Some("fsmc"));
     assert_eq!(smc_law.as_str(), Some("smc-two-dead-zones"));
 }
+
+/// Issue 10, acceptance 4, on the real arm: the trace of `base` with `sim_keys` in `[plant.sim]`.
+fn run_disturbed(dir: &Path, base: &str, sim_keys: &str) -> scara::offline::OfflineRun {
+    let path = layer(
+        dir,
+        &format!("d-{base}"),
+        base,
+        &format!("[plant.sim]\n{sim_keys}\n"),
+    );
+    let loaded = config::load(&path, &Overrides::default()).unwrap();
+    offline::simulate(&loaded.config).unwrap()
+}
+
+/// For each axis: the first and one past the last tick outside every dead zone, if any.
+fn excursions(run: &scara::offline::OfflineRun) -> [Option<(usize, usize)>; 2] {
+    [0, 1].map(|axis| {
+        let records = &run.trace.records;
+        let first = records.iter().position(|r| !r.in_dead_zone[axis])?;
+        let last = records.iter().rposition(|r| !r.in_dead_zone[axis])?;
+        Some((first, last + 1))
+    })
+}
+
+/// No NaN and no voltage beyond the controller's clamp (itself within the arm's u_max).
+fn assert_sane(what: &str, run: &scara::offline::OfflineRun) {
+    for r in &run.trace.records {
+        for u in r.u_v {
+            assert!(
+                u.is_finite() && u.abs() <= 10.0,
+                "{what}: u = {u} at tick {}",
+                r.tick
+            );
+        }
+        assert!(r.e_rad.iter().all(|e| e.is_finite()), "{what}: NaN error");
+    }
+}
+
+#[test]
+fn on_the_real_arm_an_offset_start_leaves_the_zones_and_both_laws_return_latching_the_hierarchy() {
+    use controller::Region;
+    let dir = tempfile::tempdir().unwrap();
+    for base in ["real-arm.toml", "real-arm-smc.toml"] {
+        let run = run_disturbed(dir.path(), base, "initial_offset_rad = [0.02, 0.02]");
+        assert_sane(base, &run);
+        for (axis, ex) in excursions(&run).iter().enumerate() {
+            let (first, back) = ex.unwrap_or_else(|| panic!("{base} axis {}: never out", axis + 1));
+            assert_eq!(first, 0, "{base}: the offset starts outside");
+            // Back within 0.1 s and in a zone for the rest of the run.
+            assert!(
+                back < 100,
+                "{base} axis {}: back only at tick {back}",
+                axis + 1
+            );
+        }
+        // The hierarchy held axis 2 proportional at first, then latched it to sliding.
+        let records = &run.trace.records;
+        assert_eq!(records[0].region[1], Region::Proportional as u8, "{base}");
+        let slides = records
+            .iter()
+            .position(|r| r.region[1] != Region::Proportional as u8)
+            .unwrap();
+        assert!(
+            records[slides..]
+                .iter()
+                .all(|r| r.region[1] != Region::Proportional as u8),
+            "{base}: the hierarchy let go"
+        );
+    }
+}
+
+#[test]
+fn on_the_real_arm_a_payload_pickup_is_ridden_out_or_left_and_reentered() {
+    let dir = tempfile::tempdir().unwrap();
+    for base in ["real-arm.toml", "real-arm-smc.toml"] {
+        // 4 kg at 1 s (mid-move, no reference acceleration): neither law leaves its zones.
+        let run = run_disturbed(dir.path(), base, "payload_step = { at_s = 1.0, kg = 4.0 }");
+        assert_sane(base, &run);
+        assert_eq!(excursions(&run), [None, None], "{base}: 4 kg at 1 s");
+        // 20 kg at 0.3 s (accelerating): axis 2 leaves and is back before the move ends.
+        let run = run_disturbed(dir.path(), base, "payload_step = { at_s = 0.3, kg = 20.0 }");
+        assert_sane(base, &run);
+        let (first, back) = excursions(&run)[1].unwrap_or_else(|| panic!("{base}: 20 kg"));
+        assert!(first >= 300, "{base}: out before the pickup, at {first}");
+        assert!(
+            back < run.trace.move_end_tick as usize,
+            "{base}: back at {back}"
+        );
+    }
+}
