@@ -408,10 +408,17 @@ mod tests {
 
     #[test]
     fn the_stall_voltage_is_off_when_absent_and_lies_within_the_voltage_limit() {
-        // Absent (the shipped file): off on both axes.
-        assert_eq!(shipped_config().encoder_stall_v, [0.0, 0.0]);
+        // The shipped file sets 0.1 V on both axes; without the line: off on both.
+        assert_eq!(shipped_config().encoder_stall_v, [0.1, 0.1]);
+        let absent: String = shipped_toml()
+            .lines()
+            .filter(|l| !l.starts_with("encoder_stall_v"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        let cfg: BridgeConfig = toml::from_str(&absent).unwrap();
+        assert_eq!(cfg.encoder_stall_v, [0.0, 0.0]);
         let text = shipped_toml().replace(
-            "encoder_stall_v = [0.0, 0.0]",
+            "encoder_stall_v = [0.1, 0.1]",
             "encoder_stall_v = [0.1, 0.2]",
         );
         assert!(text.contains("[0.1, 0.2]"), "{text}");
