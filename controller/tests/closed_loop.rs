@@ -136,7 +136,7 @@ fn hierarchy_lets_axis_2_slide_early_in_the_run() {
 fn fuzzy_smc_chatters_less_than_the_two_dead_zone_smc() {
     let (fsmc, smc) = (run(Law::Fsmc), run(Law::SmcTwoDeadZones));
     for i in 0..2 {
-        // The paper's claim (Figs. 8 vs 11, 14 vs 16); model.md expects one to three orders of
+        // The paper's claim (Figs. 8 vs 11, 14 vs 16); docs/model.md expects one to three orders of
         // magnitude on the reference model: ask for at least one.
         assert!(
             fsmc.u_variation_v_per_s[i] * 10.0 < smc.u_variation_v_per_s[i],

@@ -1,7 +1,7 @@
 //! Monitor of the SCARA control stack: the one place where every tracking and chattering metric of
-//! a run is defined (model.md, "Metrics"), the loop's timing figures, and the live monitor's core
-//! (sliding windows, region times, alarms: [`live`]). The monitor process (`scara monitor`) is a
-//! shell around [`LiveMonitor`].
+//! a run is defined (docs/model.md, "Metrics"), the loop's timing figures, and the live monitor's
+//! core (sliding windows, region times, alarms: [`live`]). The monitor process (`scara monitor`)
+//! is a shell around [`LiveMonitor`].
 //!
 //! The offline simulation, the live monitor (over sliding windows of the same slices) and the
 //! reports all compute their figures with this crate, so that they agree by construction:

@@ -4,9 +4,10 @@ use serde::{Deserialize, Serialize};
 
 /// One tick of a run, as recorded offline, in the multi-process runtime, and by the monitor.
 ///
-/// Plain data: angles and their derivatives in rad, rad/s, rad/s²; `e = q − q_ref` (model.md);
-/// `s = c e + ė` and `d = |s| / √(c² + 1)` (Eq. 10) as the controller computed them; `u_v` the
-/// command in volts; positions of the end point in metres. Index 0 is axis 1, index 1 axis 2.
+/// Plain data: angles and their derivatives in rad, rad/s, rad/s²; `e = q − q_ref` (Eq. 2,
+/// docs/model.md); `s = c e + ė` and `d = |s| / √(c² + 1)` (Eq. 10) as the controller computed
+/// them; `u_v` the command in volts; positions of the end point in metres. Index 0 is axis 1,
+/// index 1 axis 2.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct TickRecord {
     /// Tick number since the start of the run (tick 0 is at `t_s = 0`).

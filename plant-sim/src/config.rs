@@ -41,7 +41,8 @@ pub const MAX_INITIAL_OFFSET_RAD: f64 = 0.5;
 /// Latest `payload_step.at_s` (s): a week, the longest run `scara launch --duration` accepts.
 pub const MAX_PAYLOAD_STEP_AT_S: f64 = 604_800.0;
 
-/// `[plant.sim]`: the nonlinear two-link arm in the horizontal plane (`design/model.md`, "Plant").
+/// `[plant.sim]`: the nonlinear two-link arm in the horizontal plane (`docs/model.md`, "The
+/// plant").
 ///
 /// Link lengths are not here: they belong to `[arm]` and are passed to
 /// [`crate::DynamicParameters::from_config`] and [`crate::ScaraPlant::new`] as an argument.

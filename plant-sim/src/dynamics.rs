@@ -1,5 +1,5 @@
-//! The terms of the equation of motion as pure functions of the state (`design/model.md`,
-//! "Plant"; the full form of the paper's Eq. 1):
+//! The terms of the equation of motion as pure functions of the state (`docs/model.md`,
+//! "The plant"; the full form of the paper's Eq. 1):
 //!
 //! ```text
 //! M(q) q̈ + C(q, q̇) q̇ + B q̇ + Fc ⊙ tanh(q̇ / v_s) = k ⊙ sat(u, ±u_max)
@@ -222,7 +222,7 @@ mod tests {
             "{}",
             loaded[(1, 1)]
         );
-        // model.md rounds the increase to whole percent.
+        // docs/model.md rounds the increase to whole percent.
         let r11 = loaded[(0, 0)] / bare[(0, 0)] - 1.0;
         let r22 = loaded[(1, 1)] / bare[(1, 1)] - 1.0;
         assert!((r11 - 0.37).abs() <= 0.005, "+{r11}");

@@ -2,7 +2,7 @@
 //! paper's simplified model (Eq. 1, `J q̈ + B q̇ + F = k u`) linearises, as a pure, deterministic
 //! step function.
 //!
-//! The model (`design/model.md`, "Plant"):
+//! The model (`docs/model.md`, "The plant"):
 //!
 //! ```text
 //! M(q) q̈ + C(q, q̇) q̇ + B q̇ + Fc ⊙ tanh(q̇ / v_s) = k ⊙ sat(u, ±u_max)

@@ -1,6 +1,6 @@
 //! The dynamic parameters of the arm: the rigid-body inertia parameters a1, a2, a3 from masses,
-//! lengths, λ and payload, and the per-axis actuator and friction values (`design/model.md`,
-//! "Plant").
+//! lengths, λ and payload, and the per-axis actuator and friction values (`docs/model.md`,
+//! "The plant").
 
 use nalgebra::Vector2;
 
@@ -60,7 +60,7 @@ impl DynamicParameters {
 }
 
 /// (a1, a2, a3) = λ (p1, p2, p3) for two uniform rods of `link_masses_kg` and `link_lengths_m`
-/// and a point payload of `payload_kg` at the tip of link 2 (`design/model.md`, "Plant"):
+/// and a point payload of `payload_kg` at the tip of link 2 (`docs/model.md`, "The plant"):
 ///
 /// - p1 = m1 L1²/3 + m2 (L1² + L2²/3) + m_p (L1² + L2²)
 /// - p2 = m2 L2²/3 + m_p L2²
@@ -88,7 +88,7 @@ mod tests {
     use super::*;
     use crate::test_support::{PAPER_LINK_LENGTHS_M, nominal_q2_rad, paper_config};
 
-    /// `model.md` prints a to 6 decimals (±5e-7). It computed them with λ unrounded, while the
+    /// `docs/model.md` prints a to 6 decimals (±5e-7), computed with λ unrounded, while the
     /// config carries λ = 0.116765 rounded to 6 digits (relative ±5e-7 / 0.116765 = 4.3e-6).
     fn assert_matches_printed(a: [f64; 3], printed: [f64; 3]) {
         for i in 0..3 {

@@ -14,7 +14,7 @@ use crate::{DynamicParameters, JointMeasurement, SimConfig};
 /// (≈ 2.785) with margin, so friction cannot make the integration blow up.
 const MAX_STIFFNESS_PER_SUBSTEP: f64 = 2.0;
 
-/// The simulated SCARA arm (`design/model.md`, "Plant"), advanced one tick at a time.
+/// The simulated SCARA arm (`docs/model.md`, "The plant"), advanced one tick at a time.
 ///
 /// Per tick, [`ScaraPlant::advance`] takes the command through the extra delay line, saturates
 /// it at ±u_max, passes it through the actuator lag and integrates the equation of motion by RK4

@@ -1,6 +1,6 @@
 //! The paper path (Fig. 5) as configs/paper-common.toml sets it reproduces the figures in
-//! design/model.md: q1 −0.410 → −1.127 rad, q2 1.714 → 1.823 → 1.714 rad (axis 2 reverses),
-//! peak |θ̇d| ≈ 0.72, 0.20 rad/s.
+//! docs/model.md ("The path"): q1 −0.410 → −1.127 rad, q2 1.714 → 1.823 → 1.714 rad (axis 2
+//! reverses), peak |θ̇d| ≈ 0.72, 0.20 rad/s.
 
 use trajectory_planner::{ArmConfig, ContinuousPathPlan, PlannerConfig, ScaraKinematics};
 

@@ -1,4 +1,4 @@
-//! Chattering metrics (model.md, "Metrics") that need no filter: total variation of `u`, sign
+//! Chattering metrics (docs/model.md, "Metrics") that need no filter: total variation of `u`, sign
 //! changes of `s`, the dead zone and the share of ticks per controller region.
 //!
 //! The high-pass RMS of `u` and of the joint velocity are in [`highpass`](super::highpass).

@@ -8,11 +8,11 @@ pub const MIN_HIGHPASS_ORDER: usize = 2;
 /// Largest Butterworth order accepted by [`MetricsConfig::validate`].
 pub const MAX_HIGHPASS_ORDER: usize = 8;
 
-/// The `[metrics]` section: the high-pass that separates chattering from the motion (model.md,
+/// The `[metrics]` section: the high-pass that separates chattering from the motion (docs/model.md,
 /// "Metrics"). Every caller (offline run, live monitor, reports) builds its metrics from this.
 ///
 /// Defaults (used for a missing key or a missing section): `highpass_cutoff_hz = 50.0`,
-/// `highpass_order = 4`, the values of model.md.
+/// `highpass_order = 4`, the values of docs/model.md.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MetricsConfig {

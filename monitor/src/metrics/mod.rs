@@ -1,4 +1,4 @@
-//! Every tracking and chattering metric of a run (model.md, "Metrics"), defined once.
+//! Every tracking and chattering metric of a run (docs/model.md, "Metrics"), defined once.
 //!
 //! The offline simulation, the live monitor (over sliding windows) and the reports all compute
 //! their figures here, from the same slices, so they agree by construction:

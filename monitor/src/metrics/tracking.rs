@@ -1,4 +1,4 @@
-//! Tracking metrics (model.md, "Metrics"): joint errors and the Cartesian end-point error.
+//! Tracking metrics (docs/model.md, "Metrics"): joint errors and the Cartesian end-point error.
 //!
 //! The joint-error statistics are [`rms`](super::stats::rms) and
 //! [`max_abs`](super::stats::max_abs) of `e_rad`, scaled to mrad by the caller
