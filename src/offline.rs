@@ -124,7 +124,9 @@ pub fn joint_state(m: &JointMeasurement) -> JointState {
 }
 
 /// One row of the trace, from what each core produced at this tick. The multi-process runtime
-/// builds its rows with this same function.
+/// builds the same row from the bus messages instead (`process::launch::record`, from the plant's
+/// `JointState` and the controller's `Command`); the lockstep tests compare the two traces byte
+/// for byte, so the two cannot drift apart unseen.
 pub fn tick_record(
     tick: u64,
     period_s: f64,
