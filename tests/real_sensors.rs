@@ -225,3 +225,44 @@ fn on_the_real_arm_a_payload_pickup_is_ridden_out_or_left_and_reentered() {
         );
     }
 }
+
+#[test]
+fn scara_check_shows_what_the_estimator_does_with_the_sensor() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_scara"))
+        .args(["check", config_path("real-arm.toml").to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("observer on a 1048576 counts/rev encoder"),
+        "{text}"
+    );
+    for axis in ["axis 1: poles ", "axis 2: poles "] {
+        let line = text
+            .lines()
+            .find(|l| l.trim_start().starts_with(axis))
+            .unwrap();
+        let first: f64 = line.trim_start()[axis.len()..]
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(first > 1.0 && first < 500.0, "{line}");
+        assert!(line.contains("mrad/s"), "{line}");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let fd = layer(
+        dir.path(),
+        "fd.toml",
+        "real-arm.toml",
+        "[controller.estimator]\nkind = \"filtered-difference\"\n",
+    );
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_scara"))
+        .args(["check", fd.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("velocity delay 1.644 ms"), "{text}");
+}

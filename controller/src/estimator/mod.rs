@@ -167,6 +167,14 @@ impl Estimator {
         }
     }
 
+    /// The two axis observers, under `"observer"`.
+    pub fn observers(&self) -> Option<&[AxisObserver; 2]> {
+        match self {
+            Estimator::Observer { axes, .. } => Some(axes),
+            _ => None,
+        }
+    }
+
     /// The kind of estimator.
     pub fn kind(&self) -> EstimatorKind {
         match self {

@@ -66,6 +66,7 @@ pub struct AxisObserver {
     gain: Vector3<f64>,
     /// The steady-state error covariance after each measurement.
     p_post: Matrix3<f64>,
+    period_s: f64,
     /// [θ̂, θ̂̇, d̂] after the last measurement; `None` until the first.
     x: Option<Vector3<f64>>,
 }
@@ -96,6 +97,7 @@ impl AxisObserver {
             b,
             gain: steady.gain,
             p_post,
+            period_s,
             x: None,
         })
     }
@@ -103,6 +105,25 @@ impl AxisObserver {
     /// The steady-state gain L.
     pub fn gain(&self) -> Vector3<f64> {
         self.gain
+    }
+
+    /// The observer's poles as continuous-time frequencies |ln z| / (2π T) (Hz), slowest first:
+    /// the eigenvalues z of its error dynamics (I − L c) A. They set how fast the estimate
+    /// follows what the model does not explain.
+    pub fn poles_hz(&self) -> [f64; 3] {
+        let mut c = Matrix3::zeros();
+        c[(0, 0)] = 1.0;
+        let error_dynamics = (Matrix3::identity() - self.gain * c.row(0)) * self.a;
+        let tau = std::f64::consts::TAU * self.period_s;
+        let mut hz = [0.0; 3];
+        for (h, z) in hz
+            .iter_mut()
+            .zip(error_dynamics.complex_eigenvalues().iter())
+        {
+            *h = z.ln().norm() / tau;
+        }
+        hz.sort_by(f64::total_cmp);
+        hz
     }
 
     /// The standard deviations the filter expects of its errors in steady state, (θ, θ̇, d) in

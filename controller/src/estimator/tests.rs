@@ -261,3 +261,18 @@ fn observer_follows_a_ramp_and_a_sine_and_learns_a_constant_disturbance() {
         rms(&errors)
     );
 }
+
+#[test]
+fn observer_poles_are_stable_and_scale_with_the_sixth_root_of_the_noise_ratio() {
+    // With a random-walk disturbance the filter's bandwidth goes as (σ_w² / r)^(1/6): 64 times
+    // the angle noise variance (2^20 → 2^17 counts) halves it.
+    let step_2_17 = 8.0 * STEP_2_20;
+    let fine = observer();
+    let coarse = AxisObserver::new(axis1(), 0.01, step_2_17 * step_2_17 / 12.0, T).expect("valid");
+    let (fine_hz, coarse_hz) = (fine.poles_hz(), coarse.poles_hz());
+    for hz in fine_hz.iter().chain(&coarse_hz) {
+        assert!(*hz > 1.0 && *hz < 500.0, "{fine_hz:?} {coarse_hz:?}");
+    }
+    let ratio = fine_hz[0] / coarse_hz[0];
+    assert!((ratio - 2.0).abs() < 0.05, "{fine_hz:?} vs {coarse_hz:?}");
+}

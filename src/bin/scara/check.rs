@@ -31,6 +31,7 @@ pub fn check(a: &CheckArgs) -> anyhow::Result<ExitCode> {
     for w in &loaded.warnings {
         eprintln!("warning: {w}");
     }
+    print_estimator(cfg)?;
     let conditions = existence::evaluate(&cfg.controller);
     println!(
         "sliding-mode existence conditions (Eq. 5 split into Eqs. 6-9) on [controller.identified]:"
@@ -101,4 +102,51 @@ pub fn check(a: &CheckArgs) -> anyhow::Result<ExitCode> {
         );
         Ok(ExitCode::SUCCESS)
     }
+}
+
+/// What the estimator between encoder and law does with this sensor: its delay and noise, and
+/// for the observer its poles and the errors it expects (README, "Real sensors").
+fn print_estimator(cfg: &scara::config::SystemConfig) -> anyhow::Result<()> {
+    use controller::estimator::filtered_difference;
+    let e = &cfg.controller.estimator;
+    let period_s = cfg.system.tick_period_s;
+    let sensor = match e.encoder_counts_per_rev {
+        0 => "no encoder resolution given".to_owned(),
+        n => format!("a {n} counts/rev encoder"),
+    };
+    let sigma_urad = e.angle_noise_variance_rad2().sqrt() * 1e6;
+    println!(
+        "estimator (controller.estimator): {} on {sensor} (angle noise σ {sigma_urad:.3} µrad)",
+        e.kind
+    );
+    match e.kind {
+        controller::EstimatorKind::None => {
+            println!("  the law sees the measured angle and velocity; ṡ_f from the change of s");
+        }
+        controller::EstimatorKind::FilteredDifference => println!(
+            "  velocity delay {:.3} ms, noise gain {:.3} σ/T (cut-off {} Hz)",
+            filtered_difference::delay_s(e.cutoff_hz, period_s) * 1e3,
+            filtered_difference::velocity_noise_gain(e.cutoff_hz, period_s) * period_s,
+            e.cutoff_hz
+        ),
+        controller::EstimatorKind::Differentiator => println!(
+            "  exact for |θ⃛| ≤ L = {:?} rad/s³; velocity error of order L^(1/3) ε^(2/3)",
+            e.lipschitz_rad_s3
+        ),
+        controller::EstimatorKind::Observer => {
+            let est = controller::Estimator::new(e, &cfg.controller.identified, period_s)?;
+            for (i, axis) in est.observers().into_iter().flatten().enumerate() {
+                let [p1, p2, p3] = axis.poles_hz();
+                let (q, qd, d) = axis.expected_error_std();
+                println!(
+                    "  axis {}: poles {p1:.1} / {p2:.1} / {p3:.1} Hz; expected error σ: θ {:.3} µrad, θ̇ {:.3} mrad/s, d {:.3} mN·m",
+                    i + 1,
+                    q * 1e6,
+                    qd * 1e3,
+                    d * 1e3
+                );
+            }
+        }
+    }
+    Ok(())
 }
