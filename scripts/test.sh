@@ -6,10 +6,6 @@ cd "$(dirname "$0")/.."
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets --release -- -D warnings
 cargo test --workspace --release
-# The pure cores must never depend on the bus or on iceoryx2.
-for core in trajectory-planner controller plant-sim monitor; do
-    if cargo tree -p "$core" -e normal --prefix none | grep -E -q "^(bus|iceoryx2) "; then
-        echo "error: $core depends on the bus: the cores must stay free of IPC" >&2
-        exit 1
-    fi
-done
+# Every crate keeps the dependency rule of its module doc (the pure cores free of IPC, the bus
+# free of the cores, device-link and config-rules on their own).
+./scripts/check-deps.sh

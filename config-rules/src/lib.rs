@@ -6,7 +6,8 @@
 //! came from, so a user reads e.g. `configs/fsmc.toml: controller.axis1.sliding.c_per_s: must be
 //! positive (got -4)`.
 //!
-//! Must never depend on anything but `std`: every core uses it, and cores stay free of I/O.
+//! Must never depend on anything but `std` and `thiserror` (for the error's `Display`): every core
+//! uses it, and cores stay free of I/O. `scripts/check-deps.sh` enforces it.
 
 use std::fmt::Display;
 

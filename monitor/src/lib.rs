@@ -11,7 +11,8 @@
 //! A pure core: plain data in, plain data out, deterministic. It must never depend on IPC, the
 //! clock (`std::time`), threads, file or network I/O, global state or printing; the process shells
 //! feed it records and publish its results. Its only non-std dependencies are `config-rules`,
-//! `serde` and the `sci-rs` signal-processing routines (Butterworth design and `sosfiltfilt`).
+//! `serde`, the `sci-rs` signal-processing routines (Butterworth design and `sosfiltfilt`) and
+//! `hdrhistogram` (latency percentiles); `scripts/check-deps.sh` enforces it.
 
 pub mod live;
 pub mod metrics;
