@@ -293,27 +293,67 @@ fn plant_open_loop_follows_the_input_and_rejects_bad_rows() {
     assert!(stderr(&o).contains("line 3"), "{}", stderr(&o));
 }
 
-/// The rows `scara bench offline` prints under "law + estimator": every law with every estimator,
-/// each with its p50, p90 and max.
-fn estimator_rows(out: &str) -> Vec<(String, [f64; 3])> {
+/// The rows of the `scara bench offline` step table whose title line starts with `title` and
+/// whose column names start with `first`: each label with its seven figures, the mean per step
+/// over a run (p50, p90, max) then the single step (p50, p99, p99.9, worst).
+fn step_rows(out: &str, title: &str, first: &str) -> Vec<(String, [f64; 7])> {
     let table = out
-        .split("law + estimator")
-        .nth(1)
-        .unwrap_or_else(|| panic!("no law × estimator table: {out}"));
+        .split_once(&format!("\n{title}"))
+        .unwrap_or_else(|| panic!("no table {title:?}: {out}"))
+        .1;
     table
         .lines()
+        .skip_while(|l| !l.trim_start().starts_with(first))
         .skip(1)
         .take_while(|l| !l.trim().is_empty())
-        .filter_map(|l| {
+        .map(|l| {
             let fields: Vec<&str> = l.split_whitespace().collect();
-            let (label, figures) = fields.split_at(fields.len().checked_sub(3)?);
+            let (label, figures) = fields.split_at(fields.len().saturating_sub(7));
             let figures: Vec<f64> = figures
                 .iter()
-                .map(|f| f.parse().ok())
-                .collect::<Option<_>>()?;
-            Some((label.join(" "), [figures[0], figures[1], figures[2]]))
+                .map(|f| f.parse().unwrap_or_else(|_| panic!("{f:?} in {l:?}")))
+                .collect();
+            let figures: [f64; 7] = figures
+                .try_into()
+                .unwrap_or_else(|_| panic!("not 7 figures: {l:?}"));
+            (label.join(" "), figures)
         })
         .collect()
+}
+
+/// Every step table's header says what its two groups of columns are and what the single step is
+/// less of; every row is ordered within each group.
+fn assert_step_table(out: &str, title: &str, first: &str, expected: &[String]) {
+    let table = out.split_once(&format!("\n{title}")).map_or("", |t| t.1);
+    let header: Vec<&str> = table.lines().take(6).collect();
+    let header = header.join("\n");
+    for words in [
+        "mean per step over a run: p50/p90/max of 1 run; single step: p50/p99/p99.9/worst of 3001 steps, each timed alone",
+        "the p50 of an empty timed call (CLOCK_MONOTONIC; in this run: p50 ",
+        "mean per step over a run (ns)",
+        "single step (ns)",
+    ] {
+        assert!(header.contains(words), "{title}: no {words:?}: {header}");
+    }
+    let columns = ["p50", "p90", "max", "p50", "p99", "p99.9", "worst"];
+    let names = header.lines().find(|l| l.trim_start().starts_with(first));
+    let names: Vec<&str> = names.map_or(vec![], |l| l.split_whitespace().collect());
+    assert!(names.ends_with(&columns), "{title}: {names:?}");
+    let rows = step_rows(out, title, first);
+    let labels: Vec<&str> = rows.iter().map(|(l, _)| l.as_str()).collect();
+    assert_eq!(labels, expected, "{out}");
+    for (label, [m50, m90, mmax, s50, s99, s999, worst]) in &rows {
+        let all = [m50, m90, mmax, s50, s99, s999, worst];
+        assert!(
+            all.iter().all(|f| f.is_finite() && **f >= 0.0),
+            "{label}: {all:?}"
+        );
+        assert!(m50 <= m90 && m90 <= mmax, "{label}: run means {all:?}");
+        assert!(
+            s50 <= s99 && s99 <= s999 && s999 <= worst,
+            "{label}: single {all:?}"
+        );
+    }
 }
 
 #[test]
@@ -325,54 +365,90 @@ fn bench_offline_reports_every_law_with_every_estimator_and_the_observer_target(
         "offline",
         "--runs",
         "1",
-        "--min-realtime-factor",
-        "0",
+        "--max-plant-alone-ratio",
+        "1e9",
         "--max-fsmc-observer-step-ns",
         "1e9",
     ];
     let o = scara(&lenient);
     assert!(o.status.success(), "{}{}", stdout(&o), stderr(&o));
     let out = stdout(&o);
-    let rows = estimator_rows(&out);
-    let labels: Vec<&str> = rows.iter().map(|(l, _)| l.as_str()).collect();
-    assert_eq!(labels[0], "baseline: read the inputs only", "{out}");
-    let mut expected = vec!["baseline: read the inputs only".to_owned()];
+    let baseline = "baseline: read the inputs only".to_owned();
+    let mut expected = vec![baseline.clone()];
+    expected.extend(["fsmc", "smc-two-dead-zones", "pd"].map(String::from));
+    assert_step_table(
+        &out,
+        "controller step over the 3001 ticks",
+        "law",
+        &expected,
+    );
+    let mut expected = vec![baseline];
     for law in ["fsmc", "smc-two-dead-zones", "pd"] {
         for kind in ["none", "filtered-difference", "observer", "differentiator"] {
             expected.push(format!("{law} + {kind}"));
         }
     }
-    assert_eq!(labels, expected, "{out}");
-    for (label, [p50, p90, max]) in &rows {
-        assert!(
-            p50.is_finite() && p50 <= p90 && p90 <= max,
-            "{label}: {p50} {p90} {max}"
-        );
-    }
+    let title = "controller step with each estimator";
+    assert_step_table(&out, title, "law + estimator", &expected);
     assert!(
         out.contains("configs/real-arm.toml run (angles on its 1048576 counts/rev grid)"),
         "{out}"
     );
-    let target = out
-        .lines()
-        .find(|l| l.starts_with("fuzzy-SMC + observer step: "))
-        .unwrap_or_else(|| panic!("no target line: {out}"));
+    let line = |start: &str| {
+        out.lines()
+            .find(|l| l.starts_with(start))
+            .unwrap_or_else(|| panic!("no line {start:?}: {out}"))
+    };
+    let target = line("fuzzy-SMC + observer step: ");
     assert!(
-        target.contains("ns (p50), ×")
+        target.contains("ns (mean per step over a run, p50 of the runs; single step: p50 ")
             && target.contains("the fuzzy-SMC step without an estimator")
             && target.ends_with("(target ≤ 1000000000 ns)"),
         "{target}"
     );
+    // The absolute factor is printed; it gates only when asked to.
+    let absolute = line("fuzzy-SMC offline run: ");
+    assert!(
+        absolute.contains("faster than real time (p50; not gating: 300× on a quiet machine"),
+        "{absolute}"
+    );
+    let ratio = line("fuzzy-SMC offline run: ×");
+    assert!(
+        ratio.contains("the time of the plant alone over the same ticks (p50 over p50")
+            && ratio.ends_with("target ≤ ×1000000000)"),
+        "{ratio}"
+    );
 
-    // A target no step can meet: the command says so and exits non-zero.
-    let mut strict = lenient;
-    strict[7] = "0.001";
+    // Targets no machine can meet: the command says so for each, and exits non-zero.
+    let strict = [
+        "bench",
+        "offline",
+        "--runs",
+        "1",
+        "--min-realtime-factor",
+        "1e12",
+        "--max-plant-alone-ratio",
+        "0.001",
+        "--max-fsmc-observer-step-ns",
+        "0.001",
+    ];
     let o = scara(&strict);
     assert_eq!(o.status.code(), Some(1), "{}", stdout(&o));
-    assert!(stdout(&o).contains("(target ≤ 0.001 ns)"), "{}", stdout(&o));
-    assert!(
-        stderr(&o).contains("the fuzzy-SMC + observer step is above the target of 0.001 ns"),
-        "{}",
-        stderr(&o)
-    );
+    for (shown, said) in [
+        (
+            "faster than real time (p50; target ≥ 1000000000000×)",
+            "below the target of 1000000000000× real time",
+        ),
+        (
+            "target ≤ ×0.001)",
+            "the time of the plant alone, above the target of ×0.001",
+        ),
+        (
+            "(target ≤ 0.001 ns)",
+            "the fuzzy-SMC + observer step is above the target of 0.001 ns",
+        ),
+    ] {
+        assert!(stdout(&o).contains(shown), "{shown}: {}", stdout(&o));
+        assert!(stderr(&o).contains(said), "{said}: {}", stderr(&o));
+    }
 }

@@ -470,6 +470,18 @@ fn cli_misuse_is_refused_by_name() {
             &["bench", "offline", "--max-fsmc-observer-step-ns", "nan"],
             "--max-fsmc-observer-step-ns",
         ),
+        (
+            &["bench", "offline", "--max-plant-alone-ratio", "nan"],
+            "--max-plant-alone-ratio",
+        ),
+        (
+            &["bench", "offline", "--max-plant-alone-ratio", "0"],
+            "--max-plant-alone-ratio",
+        ),
+        (
+            &["bench", "offline", "--min-realtime-factor", "inf"],
+            "--min-realtime-factor",
+        ),
         (&["reset", "--wait", "nan", "--system", &system], "--wait"),
         (&["reset", "--wait", "0", "--system", "../../x"], "--system"),
         (

@@ -133,7 +133,10 @@ fn print_latency(a: &BridgeArgs, sim: &LaunchSummary, bridged: &LaunchSummary) {
         "  {:<34} {:>9} {:>9} {:>9} {:>9} {:>8}",
         "sample → command sent (µs)", "p50", "p99", "p99.9", "max", "misses"
     );
-    for (label, s) in [("baseline: simulated arm", sim), ("hardware bridge", bridged)] {
+    for (label, s) in [
+        ("baseline: simulated arm", sim),
+        ("hardware bridge", bridged),
+    ] {
         let l = &s.latency_us;
         println!(
             "  {label:<34} {:>9.1} {:>9.1} {:>9.1} {:>9.1} {:>8}",

@@ -119,7 +119,9 @@ fn realtime_target(a: &OfflineArgs, run: &RunFigures) -> bool {
     let factor = run.realtime_factor;
     match a.min_realtime_factor {
         Some(min) => {
-            println!("fuzzy-SMC offline run: {factor:.0}× faster than real time (p50; target ≥ {min}×)");
+            println!(
+                "fuzzy-SMC offline run: {factor:.0}× faster than real time (p50; target ≥ {min}×)"
+            );
             if factor < min {
                 eprintln!("error: below the target of {min}× real time");
                 return false;
