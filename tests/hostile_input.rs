@@ -437,7 +437,7 @@ fn the_experiment_opt_out_runs_and_says_so() {
 #[test]
 fn cli_misuse_is_refused_by_name() {
     let system = common::system("cli");
-    let cases: [(&[&str], &str); 8] = [
+    let cases: [(&[&str], &str); 11] = [
         (
             &[
                 "launch",
