@@ -285,8 +285,9 @@ fn refuse_if_running(system: &str) -> anyhow::Result<()> {
     use iceoryx2::node::NodeView;
     use iceoryx2::prelude::*;
     let mut alive = Vec::new();
-    // A monitor may be waiting for the set: it is a reader, not a member.
-    let members: Vec<String> = [Role::Plant, Role::Controller, Role::Planner, Role::Bridge]
+    // A monitor may be waiting for the set: it is a reader, not a member. The bridge joins as the
+    // plant (its node is `<system>-plant`), so these three cover both plant kinds.
+    let members: Vec<String> = [Role::Plant, Role::Controller, Role::Planner]
         .iter()
         .map(|r| format!("{system}-{}", r.name()))
         .collect();

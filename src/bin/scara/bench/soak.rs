@@ -18,14 +18,9 @@ use serde::Serialize;
 
 use super::SoakArgs;
 
-/// The set's members, as their bus nodes are named (`<system>-<role>`).
-const ROLES: [Role; 5] = [
-    Role::Monitor,
-    Role::Controller,
-    Role::Planner,
-    Role::Plant,
-    Role::Bridge,
-];
+/// The set's members, as their bus nodes are named (`<system>-<role>`; the bridge joins as the
+/// plant, so `Role::Plant` covers it).
+const ROLES: [Role; 4] = [Role::Monitor, Role::Controller, Role::Planner, Role::Plant];
 
 /// A process sampled.
 #[derive(Debug, Clone, Serialize)]
