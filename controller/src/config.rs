@@ -12,8 +12,20 @@ use crate::estimator::EstimatorConfig;
 use crate::fuzzy::RuleBaseConfig;
 
 /// Which control law runs (`controller.law`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Hash,
+    Serialize,
+    Deserialize,
+    strum::IntoStaticStr,
+    strum::EnumIter,
+)]
 #[serde(rename_all = "kebab-case")]
+#[strum(serialize_all = "kebab-case")]
 pub enum Law {
     /// `"fsmc"`: fuzzy-sliding mode control (Eq. 11), the paper's proposal.
     Fsmc,
@@ -29,11 +41,7 @@ impl Law {
 
     /// The configuration spelling (`"fsmc"`, `"smc-two-dead-zones"`, `"pd"`).
     pub fn name(self) -> &'static str {
-        match self {
-            Law::Fsmc => "fsmc",
-            Law::SmcTwoDeadZones => "smc-two-dead-zones",
-            Law::Pd => "pd",
-        }
+        self.into()
     }
 
     /// Whether the law is a sliding-mode law (and so runs the hierarchy).

@@ -6,26 +6,44 @@ use serde::{Deserialize, Serialize};
 ///
 /// The [`code`](Region::code) and [`name`](Region::name) are stable: they go on the bus and into
 /// CSV traces. Never renumber; add new regions at the end.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Hash,
+    Serialize,
+    Deserialize,
+    strum::IntoStaticStr,
+    strum::EnumString,
+    strum::EnumIter,
+)]
 #[repr(u8)]
 pub enum Region {
     /// Sliding law outside every dead zone: ψf with the full M1 (Eq. 4).
     #[serde(rename = "outside")]
+    #[strum(serialize = "outside")]
     Outside = 0,
     /// Two-dead-zone SMC, outer zone: D ≤ eps1, M1 = `m1_eps1_v`.
     #[serde(rename = "dead-zone-1")]
+    #[strum(serialize = "dead-zone-1")]
     DeadZone1 = 1,
     /// Two-dead-zone SMC, inner zone: D ≤ eps2, M1 = `m1_eps2_v`.
     #[serde(rename = "dead-zone-2")]
+    #[strum(serialize = "dead-zone-2")]
     DeadZone2 = 2,
     /// Fuzzy-SMC inside its dead zone: ψfuzzy replaces ψf (Eq. 11).
     #[serde(rename = "fuzzy")]
+    #[strum(serialize = "fuzzy")]
     Fuzzy = 3,
     /// Axis 2 under proportional control, before the hierarchy lets it slide.
     #[serde(rename = "proportional")]
+    #[strum(serialize = "proportional")]
     Proportional = 4,
     /// PD + feed-forward baseline.
     #[serde(rename = "pd")]
+    #[strum(serialize = "pd")]
     Pd = 5,
 }
 
@@ -52,20 +70,13 @@ impl Region {
 
     /// The region of a [`name`](Region::name); `None` for a name no region has.
     pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|r| r.name() == name)
+        name.parse().ok()
     }
 
     /// The stable name (the serde spelling too): `outside`, `dead-zone-1`, `dead-zone-2`, `fuzzy`,
     /// `proportional`, `pd`.
     pub fn name(self) -> &'static str {
-        match self {
-            Region::Outside => "outside",
-            Region::DeadZone1 => "dead-zone-1",
-            Region::DeadZone2 => "dead-zone-2",
-            Region::Fuzzy => "fuzzy",
-            Region::Proportional => "proportional",
-            Region::Pd => "pd",
-        }
+        self.into()
     }
 
     /// Whether the region is a dead zone around the switching line: `DeadZone1`, `DeadZone2` or
@@ -106,6 +117,12 @@ mod tests {
         }
         assert_eq!(Region::from_name("dead-zone1"), None);
         assert_eq!(Region::from_name("Outside"), None);
+    }
+
+    #[test]
+    fn all_is_every_variant_in_code_order() {
+        use strum::IntoEnumIterator;
+        assert_eq!(Region::iter().collect::<Vec<_>>(), Region::ALL.to_vec());
     }
 
     #[test]

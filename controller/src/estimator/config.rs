@@ -8,8 +8,21 @@ use config_rules::{InvalidKey, Rule, count_in_range, each_positive_at_most, in_r
 use serde::{Deserialize, Serialize};
 
 /// Which estimator runs (`controller.estimator.kind`).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    Default,
+    PartialEq,
+    Eq,
+    Hash,
+    Serialize,
+    Deserialize,
+    strum::IntoStaticStr,
+    strum::EnumIter,
+)]
 #[serde(rename_all = "kebab-case")]
+#[strum(serialize_all = "kebab-case")]
 pub enum EstimatorKind {
     /// `"none"`: the measured angle and velocity as given; `ṡ_f` from the per-sample change of
     /// `s` (the paper's law on an ideal sensor). The default.
@@ -36,12 +49,7 @@ impl EstimatorKind {
 
     /// The configuration spelling.
     pub fn name(self) -> &'static str {
-        match self {
-            EstimatorKind::None => "none",
-            EstimatorKind::FilteredDifference => "filtered-difference",
-            EstimatorKind::Observer => "observer",
-            EstimatorKind::Differentiator => "differentiator",
-        }
+        self.into()
     }
 }
 

@@ -276,3 +276,33 @@ fn observer_poles_are_stable_and_scale_with_the_sixth_root_of_the_noise_ratio() 
     let ratio = fine_hz[0] / coarse_hz[0];
     assert!((ratio - 2.0).abs() < 0.05, "{fine_hz:?} vs {coarse_hz:?}");
 }
+
+#[test]
+fn law_and_estimator_names_are_their_config_spellings_and_all_lists_every_variant() {
+    use super::EstimatorKind;
+    use crate::config::Law;
+    use strum::IntoEnumIterator;
+    #[derive(serde::Deserialize)]
+    struct Row<T> {
+        v: T,
+    }
+    assert_eq!(Law::iter().collect::<Vec<_>>(), Law::ALL.to_vec());
+    assert_eq!(
+        EstimatorKind::iter().collect::<Vec<_>>(),
+        EstimatorKind::ALL.to_vec()
+    );
+    for law in Law::ALL {
+        let row: Row<Law> = toml::from_str(&format!("v = {:?}", law.name())).expect("parses");
+        assert_eq!(row.v, law);
+    }
+    for kind in EstimatorKind::ALL {
+        let row: Row<EstimatorKind> =
+            toml::from_str(&format!("v = {:?}", kind.name())).expect("parses");
+        assert_eq!(row.v, kind);
+    }
+    assert_eq!(Law::SmcTwoDeadZones.name(), "smc-two-dead-zones");
+    assert_eq!(
+        EstimatorKind::FilteredDifference.name(),
+        "filtered-difference"
+    );
+}
