@@ -409,8 +409,13 @@ mod tests {
     use super::*;
     use std::mem::{align_of, size_of};
 
+    // The wire layout of LAYOUT_VERSION 1, pinned in numbers: a change of a size or an offset
+    // fails here even when `docs/messages.md` is edited with it (then bump `LAYOUT_VERSION` and
+    // these numbers). The page itself is checked against the types by
+    // `bus/tests/docs_messages_md.rs`.
     #[test]
-    fn sizes_and_alignments_are_what_docs_messages_md_says() {
+    fn sizes_and_alignments_are_pinned_for_layout_version_1() {
+        assert_eq!(LAYOUT_VERSION, 1);
         assert_eq!((size_of::<JointState>(), align_of::<JointState>()), (80, 8));
         assert_eq!((size_of::<Reference>(), align_of::<Reference>()), (88, 8));
         assert_eq!((size_of::<Command>(), align_of::<Command>()), (176, 8));
@@ -423,7 +428,7 @@ mod tests {
     }
 
     #[test]
-    fn offsets_are_what_docs_messages_md_says() {
+    fn offsets_are_pinned_for_layout_version_1() {
         use std::mem::offset_of;
         assert_eq!(offset_of!(JointState, tick), 8);
         assert_eq!(offset_of!(JointState, t_deadline_ns), 24);
