@@ -5,6 +5,13 @@ cd "$(dirname "$0")/.."
 ./scripts/setup.sh
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets --release -- -D warnings
+# device-link is no_std and allocation-free, proved by a build: a no_std static library with its
+# own panic handler and no allocator links it (device-link/no-std-check); std anywhere in its
+# dependency graph is a duplicate `panic_impl`, alloc a missing global allocator.
+if ! cargo rustc --release -p device-link-no-std-check --crate-type staticlib -- -C panic=abort; then
+    echo "error: device-link (or a crate it depends on) uses std or alloc: it must stay no_std and allocation-free" >&2
+    exit 1
+fi
 cargo test --workspace --release
 # The pure cores must never depend on the bus or on iceoryx2.
 for core in trajectory-planner controller plant-sim monitor; do

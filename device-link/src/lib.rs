@@ -5,7 +5,9 @@
 //! `docs/device-protocol.md`.
 //!
 //! `no_std` and allocation-free, so firmware on the board side can use the same code. It must
-//! never depend on `std`, an allocator, the bus, or any other crate of the stack.
+//! never depend on `std`, an allocator, the bus, or any other crate of the stack. A build proves
+//! the first two: `scripts/test.sh` links this crate into a `no_std` static library with its own
+//! panic handler and no allocator (`device-link/no-std-check`).
 //!
 //! - [`StateDatagram::encode`] / [`CommandDatagram::encode`] write every byte of a fixed-size
 //!   array and cannot fail; `encode_to_array` returns a fresh array.
