@@ -226,7 +226,10 @@ fn parse_page(page: &str) -> Result<Vec<DocMessage>, String> {
             in_table = true;
             continue;
         }
-        if row.iter().all(|c| c.chars().all(|ch| ch == '-' || ch == ':')) {
+        if row
+            .iter()
+            .all(|c| c.chars().all(|ch| ch == '-' || ch == ':'))
+        {
             continue; // the header's rule
         }
         let [offset, doc_type, name, ..] = row[..] else {
@@ -352,7 +355,10 @@ fn every_size_offset_and_type_in_docs_messages_md_is_the_types() {
     assert_eq!(messages.len(), 6, "message sections found: {messages:?}");
     let rows: usize = messages.iter().map(|m| m.rows.len()).sum();
     assert_eq!(rows, 8 + 8 + 16 + 16 + 17 + 4, "field rows found");
-    let version = format!("`layout_version` (now **{}**)", bus::messages::LAYOUT_VERSION);
+    let version = format!(
+        "`layout_version` (now **{}**)",
+        bus::messages::LAYOUT_VERSION
+    );
     assert!(page.contains(&version), "the page does not say {version}");
     let wrong = disagreements(&page, &layouts());
     assert!(wrong.is_empty(), "\n{}", wrong.join("\n"));
@@ -364,12 +370,24 @@ fn an_edit_of_the_page_alone_is_caught() {
     let page = page();
     let layouts = layouts();
     let edits = [
-        ("## `scara::Command` — 176 bytes", "## `scara::Command` — 184 bytes"),
-        ("| 64 | u64 | `loop_allocations` |", "| 68 | u64 | `loop_allocations` |"),
-        ("| 112 | u32 | `fault_causes` |", "| 112 | u64 | `fault_causes` |"),
+        (
+            "## `scara::Command` — 176 bytes",
+            "## `scara::Command` — 184 bytes",
+        ),
+        (
+            "| 64 | u64 | `loop_allocations` |",
+            "| 68 | u64 | `loop_allocations` |",
+        ),
+        (
+            "| 112 | u32 | `fault_causes` |",
+            "| 112 | u64 | `fault_causes` |",
+        ),
         ("| 16 | u64 | `t_sent_ns` |", "| 16 | u64 | `t_sent` |"),
         ("| 8 | u64 | `seq` | request number |\n", ""),
-        ("| offset | type | field | meaning |", "| type | offset | field | meaning |"),
+        (
+            "| offset | type | field | meaning |",
+            "| type | offset | field | meaning |",
+        ),
     ];
     for (from, to) in edits {
         assert!(page.contains(from), "`{from}` is not on the page");
@@ -377,6 +395,32 @@ fn an_edit_of_the_page_alone_is_caught() {
         assert!(
             !disagreements(&edited, &layouts).is_empty(),
             "not caught: `{from}` → `{to}`"
+        );
+    }
+}
+
+/// The page's list of fault causes ("bits 8-15 the fault's causes: 8 position limit, ...") is
+/// `plant_status::FAULT_CAUSES`, bit for bit.
+#[test]
+fn the_fault_causes_of_docs_messages_md_are_the_names_of_the_types() {
+    use bus::messages::plant_status::{CAUSE_SHIFT, FAULT_CAUSES};
+    let page = page();
+    let marker = "the fault's causes: ";
+    let list = page
+        .split_once(marker)
+        .and_then(|(_, rest)| rest.split_once(" |"))
+        .map(|(list, _)| list)
+        .unwrap_or_else(|| panic!("the page has no \"{marker}...\" in a table"));
+    let items: Vec<&str> = list.split(", ").collect();
+    assert_eq!(items.len(), FAULT_CAUSES.len(), "{items:?}");
+    for (i, (item, name)) in items.iter().zip(FAULT_CAUSES).enumerate() {
+        let bit = CAUSE_SHIFT as usize + i;
+        let text = item
+            .strip_prefix(&format!("{bit} "))
+            .unwrap_or_else(|| panic!("cause {i}: `{item}` does not start with its bit {bit}"));
+        assert!(
+            text.contains(name),
+            "bit {bit}: the page says `{text}`, the type `{name}`"
         );
     }
 }
