@@ -45,8 +45,15 @@ pub(crate) fn item_docs(kind: &str, name: &str) -> Option<ItemDocs> {
     }
     let mut item = item?;
     doc.clear();
+    // Brackets still open from an item that spans lines (a function's body, an array): its
+    // lines are not members.
+    let mut open = 0_i32;
     for line in lines {
         let t = line.trim();
+        if open > 0 {
+            open += nesting(t);
+            continue;
+        }
         if t == "}" {
             break;
         }
@@ -61,7 +68,13 @@ pub(crate) fn item_docs(kind: &str, name: &str) -> Option<ItemDocs> {
             .strip_prefix("pub const ")
             .or_else(|| t.strip_prefix("pub "))
             .unwrap_or(t);
-        let split = member.find([':', '=']).filter(|_| !doc.is_empty());
+        // A member is a field, a variant or a constant on one line; a function, or an item
+        // whose value goes on over the next lines, is none (its text is Rust, not a value).
+        open = nesting(t);
+        let is_fn = member.starts_with("fn ") || member.starts_with("const fn ");
+        let split = member
+            .find([':', '='])
+            .filter(|_| !doc.is_empty() && open == 0 && !is_fn);
         if let Some(at) = split {
             let name = member[..at].trim().to_owned();
             let rest = member[at + 1..]
@@ -74,6 +87,17 @@ pub(crate) fn item_docs(kind: &str, name: &str) -> Option<ItemDocs> {
         doc.clear();
     }
     Some(item)
+}
+
+/// Brackets a line opens minus those it closes (`{`, `[`, `(`).
+fn nesting(line: &str) -> i32 {
+    line.chars()
+        .map(|c| match c {
+            '{' | '[' | '(' => 1,
+            '}' | ']' | ')' => -1,
+            _ => 0,
+        })
+        .sum()
 }
 
 fn join(lines: &[&str]) -> String {
@@ -128,6 +152,9 @@ fn expansion(name: &str) -> Option<String> {
             .members
             .iter()
             .map(|(constant, value, doc)| {
+                if name == "plant_status" && constant == "CAUSE_SHIFT" {
+                    return fault_causes();
+                }
                 let value = value.rsplit('=').next().unwrap_or(value).trim();
                 let at = match value.strip_prefix("1 << ") {
                     Some(bit) => format!("bit {bit}"),
@@ -149,6 +176,24 @@ fn expansion(name: &str) -> Option<String> {
         return Some(parts.join("; "));
     }
     None
+}
+
+/// The fault's cause bits of `JointState.status`, from the names the monitor shows
+/// (`plant_status::FAULT_CAUSES`, compiled in): "bits 8-15 the fault's causes: bit 8 position
+/// limit, ...".
+fn fault_causes() -> String {
+    use bus::messages::plant_status::{CAUSE_SHIFT, FAULT_CAUSES};
+    let names: Vec<String> = FAULT_CAUSES
+        .iter()
+        .enumerate()
+        .map(|(i, name)| format!("bit {} {name}", CAUSE_SHIFT as usize + i))
+        .collect();
+    format!(
+        "bits {}-{} the fault's causes (with FAULT): {}",
+        CAUSE_SHIFT,
+        CAUSE_SHIFT as usize + FAULT_CAUSES.len() - 1,
+        names.join(", ")
+    )
 }
 
 /// The description of one field: its doc comment in plain text, the lists it refers to spelled
@@ -308,10 +353,27 @@ mod tests {
         assert!(property(&h, "state").contains("2 Primed"));
         assert!(property(&h, "cpu_time_ns").contains("(ns)"));
         assert!(!property(&h, "cpu_time_ns").contains("CLOCK_MONOTONIC"));
+        assert!(
+            status.ends_with(
+                "bits 8-15 the fault's causes (with FAULT): bit 8 position limit, bit 9 velocity \
+                 limit, bit 10 encoder mismatch, bit 11 link loss, bit 12 device fault, bit 13 \
+                 enable timeout, bit 14 command timeout, bit 15 stopped"
+            ),
+            "{status}"
+        );
         let r = json_schema::<Reference>();
         assert!(property(&r, "xy_m").contains("(m)"));
         for schema in [js, cmd, h, r] {
             assert!(!schema.contains("[`"), "rustdoc markup left: {schema}");
+            // Rust source text read as a member (a function's signature, an array's opening).
+            let v: Value = serde_json::from_str(&schema).expect("schema is JSON");
+            let properties = v["properties"].as_object().expect("properties");
+            for (field, p) in properties {
+                let text = p["description"].as_str().unwrap_or_default();
+                for source in ["fn ", "&'static", "&str", "[[]", "{", "}", "=>", "->"] {
+                    assert!(!text.contains(source), "Rust `{source}` in {field}: {text}");
+                }
+            }
         }
     }
 }
