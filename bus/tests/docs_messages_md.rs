@@ -59,7 +59,15 @@ macro_rules! layout {
     }};
 }
 
+/// Every message of the page.
 fn layouts() -> Vec<Layout> {
+    let mut all = tick_layouts();
+    all.extend(status_layouts());
+    all
+}
+
+/// The messages of every tick: joint state, reference, command.
+fn tick_layouts() -> Vec<Layout> {
     vec![
         layout!(JointState {
             layout_version,
@@ -99,6 +107,12 @@ fn layouts() -> Vec<Layout> {
             region,
             reserved,
         }),
+    ]
+}
+
+/// The status messages: health, link status, control.
+fn status_layouts() -> Vec<Layout> {
+    vec![
         layout!(Health {
             layout_version,
             role,
@@ -295,30 +309,7 @@ fn disagreements(page: &str, layouts: &[Layout]) -> Vec<String> {
                 at(doc.line)
             ));
         }
-        for row in &doc.rows {
-            let Some(field) = layout.fields.iter().find(|f| f.name == row.name) else {
-                continue;
-            };
-            if row.offset != field.offset {
-                out.push(format!(
-                    "{}::{}: says offset {}, the type has {}",
-                    at(row.line),
-                    row.name,
-                    row.offset,
-                    field.offset
-                ));
-            }
-            if rust_type(&row.doc_type) != field.type_name {
-                out.push(format!(
-                    "{}::{}: says type {}, the type has {} ({} bytes)",
-                    at(row.line),
-                    row.name,
-                    row.doc_type,
-                    field.type_name,
-                    field.size
-                ));
-            }
-        }
+        row_disagreements(doc, layout, &mut out);
         // The rows tile the message: each field ends where the next begins, the last at the end.
         for pair in layout.fields.windows(2) {
             if pair[0].offset + pair[0].size != pair[1].offset {
@@ -341,6 +332,36 @@ fn disagreements(page: &str, layouts: &[Layout]) -> Vec<String> {
         }
     }
     out
+}
+
+/// The rows of `doc` whose offset or type is not the field's of `layout`.
+fn row_disagreements(doc: &DocMessage, layout: &Layout, out: &mut Vec<String>) {
+    let name = layout.type_name;
+    let at = |line: usize| format!("docs/messages.md:{line}: {name}");
+    for row in &doc.rows {
+        let Some(field) = layout.fields.iter().find(|f| f.name == row.name) else {
+            continue;
+        };
+        if row.offset != field.offset {
+            out.push(format!(
+                "{}::{}: says offset {}, the type has {}",
+                at(row.line),
+                row.name,
+                row.offset,
+                field.offset
+            ));
+        }
+        if rust_type(&row.doc_type) != field.type_name {
+            out.push(format!(
+                "{}::{}: says type {}, the type has {} ({} bytes)",
+                at(row.line),
+                row.name,
+                row.doc_type,
+                field.type_name,
+                field.size
+            ));
+        }
+    }
 }
 
 fn page() -> String {
