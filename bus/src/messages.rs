@@ -76,6 +76,21 @@ pub mod plant_status {
     pub const fn cause(index: u32) -> u32 {
         1 << (CAUSE_SHIFT + index)
     }
+
+    /// Cause bit: a joint outside its position limits (the bridge's safety layer).
+    pub const CAUSE_POSITION_LIMIT: u32 = cause(0);
+    /// Cause bit: a joint faster than its velocity limit.
+    pub const CAUSE_VELOCITY_LIMIT: u32 = cause(1);
+    /// Cause bit: an encoder that does not follow its velocity or does not move under voltage.
+    pub const CAUSE_ENCODER_MISMATCH: u32 = cause(2);
+    /// Cause bit: too many state datagrams missing in a row.
+    pub const CAUSE_LINK_LOSS: u32 = cause(3);
+    /// Cause bit: the drive reported a fault.
+    pub const CAUSE_DEVICE_FAULT: u32 = cause(4);
+    /// Cause bit: the drive did not report enabled in time.
+    pub const CAUSE_ENABLE_TIMEOUT: u32 = cause(5);
+    /// Cause bit: no usable command for more than the hold (the command gate).
+    pub const CAUSE_COMMAND_TIMEOUT: u32 = cause(6);
 }
 
 /// One tick of the planner's reference, published ahead of time.
@@ -444,6 +459,22 @@ mod tests {
         assert_eq!(offset_of!(Health, loop_allocations), 64);
         assert_eq!(offset_of!(Health, loop_pooled_blocks), 72);
         assert_eq!(offset_of!(Health, counters), 88);
+    }
+
+    #[test]
+    fn named_cause_bits_read_back_as_their_names() {
+        use plant_status::*;
+        for (bit, name) in [
+            (CAUSE_POSITION_LIMIT, "position limit"),
+            (CAUSE_VELOCITY_LIMIT, "velocity limit"),
+            (CAUSE_ENCODER_MISMATCH, "encoder mismatch"),
+            (CAUSE_LINK_LOSS, "link loss"),
+            (CAUSE_DEVICE_FAULT, "device fault"),
+            (CAUSE_ENABLE_TIMEOUT, "enable timeout"),
+            (CAUSE_COMMAND_TIMEOUT, "command timeout"),
+        ] {
+            assert_eq!(causes(bit).collect::<Vec<_>>(), [name]);
+        }
     }
 
     #[test]

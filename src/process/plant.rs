@@ -187,7 +187,7 @@ impl PlantLoop {
         let mut status = match applied {
             Applied::Holding => plant_status::HOLDING,
             // The gate latches only one fault: commands that stopped coming.
-            Applied::Faulted => plant_status::FAULT | plant_status::cause(6),
+            Applied::Faulted => plant_status::FAULT | plant_status::CAUSE_COMMAND_TIMEOUT,
             Applied::Idle | Applied::OnTime => 0,
         };
         if k + 1 == self.run_ticks {
@@ -248,7 +248,7 @@ impl PlantLoop {
             let now = monotonic_ns();
             // A stop is not a fault: `STOPPED` at zero volts, and `FAULT` only if one is latched.
             let fault = match self.gate.fault() {
-                Some(_) => plant_status::FAULT | plant_status::cause(6),
+                Some(_) => plant_status::FAULT | plant_status::CAUSE_COMMAND_TIMEOUT,
                 None => 0,
             };
             self.states.send(JointState {
