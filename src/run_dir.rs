@@ -20,7 +20,8 @@ use monitor::{RunMetrics, Trace};
 pub struct RunInfo {
     /// A short label for legends: the config file's stem (`fsmc`), plus the payload when not zero.
     pub label: String,
-    /// The configuration file the run came from.
+    /// The configuration file the run came from (`(embedded) <path>` for the copy compiled
+    /// into the binary, see [`LoadedConfig::origin`]).
     pub config: String,
     /// The control law (`fsmc`, `smc-two-dead-zones`, `pd`).
     pub law: String,
@@ -71,7 +72,7 @@ impl RunInfo {
         };
         Self {
             label,
-            config: loaded.path().display().to_string(),
+            config: loaded.origin(),
             law: cfg.controller.law.name().to_owned(),
             source: source.to_owned(),
             payload_kg,

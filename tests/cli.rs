@@ -58,6 +58,33 @@ fn simulate_without_config_uses_the_embedded_default_from_any_directory() {
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
     assert_eq!(v["law"], "fsmc");
+    assert_eq!(v["config"], "(embedded) configs/fsmc.toml");
+}
+
+#[test]
+fn simulate_says_whether_its_config_is_the_embedded_default_or_a_file() {
+    let dir = tempfile::tempdir().unwrap();
+    // From a directory without `configs/`, the file is the compiled-in copy.
+    let embedded = Command::new(env!("CARGO_BIN_EXE_scara"))
+        .arg("simulate")
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(embedded.status.success(), "{}", stderr(&embedded));
+    let header = stdout(&embedded)
+        .lines()
+        .next()
+        .unwrap_or_default()
+        .to_owned();
+    assert!(
+        header.ends_with(", config (embedded) configs/fsmc.toml"),
+        "{header}"
+    );
+    // From the repository with `--config`, the file on disk, without the mark.
+    let named = scara(&["simulate", "--config", "configs/fsmc.toml"]);
+    assert!(named.status.success(), "{}", stderr(&named));
+    let header = stdout(&named).lines().next().unwrap_or_default().to_owned();
+    assert!(header.ends_with(", config configs/fsmc.toml"), "{header}");
 }
 
 #[test]
@@ -374,5 +401,56 @@ fn bench_offline_reports_every_law_with_every_estimator_and_the_observer_target(
         stderr(&o).contains("the fuzzy-SMC + observer step is above the target of 0.001 ns"),
         "{}",
         stderr(&o)
+    );
+}
+
+#[test]
+fn launch_refuses_both_duration_and_cycles_before_starting_anything() {
+    // Each names a run length: neither may silently win over the other.
+    let o = scara(&[
+        "launch",
+        "--system",
+        "cli-both-lengths",
+        "--duration",
+        "1",
+        "--cycles",
+        "2",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("'--duration <S>' cannot be used with '--cycles <N>'"),
+        "{err}"
+    );
+    assert!(stdout(&o).is_empty(), "nothing ran: {}", stdout(&o));
+}
+
+#[test]
+fn device_emulator_help_says_where_each_fault_tick_counts_from() {
+    let o = scara(&["device-emulator", "--help"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let help = stdout(&o);
+    // The flag's line and its continuation lines, up to the next flag, as one sentence.
+    let flag = |name: &str| {
+        let mut lines = help
+            .lines()
+            .skip_while(|l| !l.trim_start().starts_with(&format!("--{name} ")));
+        let first = lines.next().unwrap_or_else(|| panic!("--{name} in {help}"));
+        let rest = lines.take_while(|l| !l.trim_start().starts_with('-'));
+        std::iter::once(first)
+            .chain(rest)
+            .flat_map(str::split_whitespace)
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let stuck = flag("stuck-from");
+    assert!(
+        stuck.contains("counts from the emulator's start"),
+        "{stuck}"
+    );
+    let burst = flag("loss-burst-at");
+    assert!(
+        burst.contains("counts from the drive's first enable"),
+        "{burst}"
     );
 }

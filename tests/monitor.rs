@@ -223,6 +223,9 @@ fn a_recording_holds_every_channel_at_1_khz() {
         "report reads recordings: {}",
         text(&o).1
     );
+    // The run is labelled as `scara simulate` labels it: the stem of the user's file.
+    let recorded = scara::recording::read_recording(&file).unwrap();
+    assert_eq!(recorded.info.label, "fsmc");
 }
 
 #[test]
@@ -319,4 +322,42 @@ fn killing_and_restarting_the_monitor_leaves_the_loop_untouched() {
         "latency p50 {p50} µs from the kill through the restart vs {base_p50} µs before it"
     );
     assert_eq!(killed["lost"]["controller_states_missed"], 0);
+}
+
+/// `scara launch` on a terminal (under `script`, which gives it a pseudo-terminal): the monitor's
+/// terminal UI, then the launcher's summary.
+#[test]
+fn on_a_terminal_the_metrics_print_once_and_the_alarms_reach_the_printed_log() {
+    let _s = serial();
+    let system = system("tty");
+    let dir = tempfile::tempdir().unwrap();
+    // A chattering threshold every run crosses, so that the monitor raises an alarm.
+    let cfg = hand_config(dir.path(), &system, "[monitor]\nalarm_hp_rms_u_mv = 0.01\n");
+    let command = format!(
+        "{} launch {} --mode lockstep --cycles 1",
+        env!("CARGO_BIN_EXE_scara"),
+        cfg.display()
+    );
+    let o = std::process::Command::new("script")
+        .args(["-q", "-e", "-c", &command, "/dev/null"])
+        .stdin(Stdio::null())
+        .output()
+        .expect("`script` (util-linux) runs");
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}\n{err}");
+    assert_eq!(
+        out.matches("end-point error, final (mm)").count(),
+        1,
+        "one metrics table: {out}"
+    );
+    let log = out
+        .lines()
+        .find_map(|l| l.split("logs of this run: ").nth(1).map(str::trim))
+        .unwrap_or_else(|| panic!("the log's path in {out}"));
+    let log = std::fs::read_to_string(log).unwrap();
+    assert!(
+        log.lines()
+            .any(|l| l.starts_with("[monitor]") && l.contains("ALARM")),
+        "the monitor's alarm in the log: {log}"
+    );
 }

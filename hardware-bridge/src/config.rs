@@ -99,7 +99,8 @@ pub struct EmulatorConfig {
     pub corrupt_percent: f64,
     /// 0: none; 1 or 2: that encoder's position freezes from `stuck_from_tick` on.
     pub stuck_encoder_axis: u8,
-    /// The tick the stuck encoder freezes at.
+    /// The tick the stuck encoder freezes at, counted from the emulator's start (its first state
+    /// datagram is tick 0, whether or not the drive is enabled).
     pub stuck_from_tick: u64,
     /// Seed of the fault injection: the same seed gives the same run.
     pub seed: u64,

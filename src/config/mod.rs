@@ -52,6 +52,9 @@ pub struct LoadedConfig {
     /// path that leaves the bridge's limits after its start, and the existence conditions
     /// violated under `controller.enforce_existence_conditions = false`.
     pub warnings: Vec<String>,
+    /// Whether the files were the ones compiled into the binary (no `--config` given), not
+    /// read from disk: a file of that path on disk, if any, was not read.
+    pub embedded: bool,
 }
 
 impl LoadedConfig {
@@ -61,6 +64,16 @@ impl LoadedConfig {
             .files
             .first()
             .map_or(Path::new(""), PathBuf::as_path)
+    }
+
+    /// The configuration's origin as a user should read it: the path of the file named, or
+    /// `(embedded) <path>` when it is the copy compiled into the binary.
+    pub fn origin(&self) -> String {
+        if self.embedded {
+            format!("(embedded) {}", self.path().display())
+        } else {
+            self.path().display().to_string()
+        }
     }
 
     /// The effective configuration (all layers and overrides merged) as TOML.
@@ -182,6 +195,7 @@ fn load_unenforced(
     source: Source,
     overrides: &Overrides,
 ) -> Result<LoadedConfig, ConfigError> {
+    let embedded = matches!(source, Source::Embedded(_));
     let mut layers = layers::load(path, source)?;
     for (table, origin) in overrides.layers() {
         layers.overlay(table, Path::new(origin));
@@ -201,6 +215,7 @@ fn load_unenforced(
         config,
         layers,
         warnings,
+        embedded,
     })
 }
 

@@ -57,7 +57,8 @@ pub struct EmulatorOptions {
     pub corrupt_percent: Option<f64>,
     /// Send every state datagram this late (µs).
     pub delay_us: Option<u64>,
-    /// Freeze the encoder of axis `.0` (1 or 2) from tick `.1` on.
+    /// Freeze the encoder of axis `.0` (1 or 2) from tick `.1` on, counted from the emulator's
+    /// start (its first state datagram is tick 0, whether or not the drive is enabled).
     pub stuck_encoder: Option<(u8, u64)>,
     /// Seed of the injection.
     pub seed: Option<u64>,

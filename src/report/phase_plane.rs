@@ -6,7 +6,9 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::style::{FONT, run_colour};
+use super::style::{
+    FONT, LEGEND_WIDTH_PX, MARGIN_RIGHT_PX, TICKS, draw_legend, run_colour, tick_formatter,
+};
 use super::{ReportError, draw_error};
 use crate::run_dir::RunOnDisk;
 
@@ -14,7 +16,7 @@ use crate::run_dir::RunOnDisk;
 pub fn draw(path: &Path, runs: &[RunOnDisk]) -> Result<(), ReportError> {
     let err = draw_error(path);
     let height = 520 * runs.len() as u32;
-    let root = BitMapBackend::new(path, (1200, height)).into_drawing_area();
+    let root = BitMapBackend::new(path, (2 * (600 + LEGEND_WIDTH_PX), height)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
     let panels = root.split_evenly((runs.len(), 2));
     for (n, panel) in panels.iter().enumerate() {
@@ -44,18 +46,26 @@ pub fn draw(path: &Path, runs: &[RunOnDisk]) -> Result<(), ReportError> {
         let ed_span = ed_abs.max(1.3 * widest * (1.0 + lines.c_per_s)).max(1e-6);
         let e_span = e_abs.max(1e-6) * 1.1;
         let ed_span = ed_span * 1.1;
-        let mut chart = ChartBuilder::on(panel)
+        let (plot_area, legend_area) = panel.split_horizontally(600);
+        let mut chart = ChartBuilder::on(&plot_area)
             .caption(
                 format!("{} — axis {}: phase plane", run.info.label, axis + 1),
                 (FONT, 20),
             )
             .margin(12)
+            .margin_right(MARGIN_RIGHT_PX)
             .x_label_area_size(40)
             .y_label_area_size(80)
             .build_cartesian_2d(-e_span..e_span, -ed_span..ed_span)
             .map_err(|e| err(e.to_string()))?;
+        let x_label = tick_formatter(-e_span, e_span);
+        let y_label = tick_formatter(-ed_span, ed_span);
         chart
             .configure_mesh()
+            .x_labels(TICKS)
+            .y_labels(TICKS)
+            .x_label_formatter(&x_label)
+            .y_label_formatter(&y_label)
             .x_desc("e (mrad)")
             .y_desc("de/dt (mrad/s)")
             .label_style((FONT, 14))
@@ -73,9 +83,8 @@ pub fn draw(path: &Path, runs: &[RunOnDisk]) -> Result<(), ReportError> {
                 line(0.0),
                 BLACK.stroke_width(2),
             )))
-            .map_err(|e| err(e.to_string()))?
-            .label("switching line s = 0")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK));
+            .map_err(|e| err(e.to_string()))?;
+        let mut legend = vec![("switching line s = 0".to_owned(), BLACK)];
         for (k, eps) in lines.dead_zone_d.iter().enumerate() {
             // D = |s|/sqrt(c²+1) = ε  ⇔  ė = −c e ± ε sqrt(c²+1)   (Eq. 10)
             let offset = eps * 1e3 * (c * c + 1.0).sqrt();
@@ -85,18 +94,15 @@ pub fn draw(path: &Path, runs: &[RunOnDisk]) -> Result<(), ReportError> {
                 RGBColor(0xcc, 0x99, 0x33)
             };
             for sign in [1.0, -1.0] {
-                let series = chart
+                chart
                     .draw_series(std::iter::once(PathElement::new(
                         line(sign * offset),
                         style.stroke_width(1),
                     )))
                     .map_err(|e| err(e.to_string()))?;
-                if sign > 0.0 {
-                    series
-                        .label(format!("dead zone D = {eps:.4}"))
-                        .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], style));
-                }
             }
+            // D in the axes' milli-units: the lines' distance from s = 0 on this plane.
+            legend.push((format!("dead zone D = {:.2} mrad", eps * 1e3), style));
         }
         let colour = run_colour(n / 2);
         chart
@@ -107,17 +113,9 @@ pub fn draw(path: &Path, runs: &[RunOnDisk]) -> Result<(), ReportError> {
                     .filter(|(e, ed)| e.is_finite() && ed.is_finite()),
                 colour.stroke_width(1),
             ))
-            .map_err(|e| err(e.to_string()))?
-            .label("error state (e, de/dt)")
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour));
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FONT, 13))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
             .map_err(|e| err(e.to_string()))?;
+        legend.push(("error state (e, de/dt)".to_owned(), colour));
+        draw_legend(&legend_area, &legend, 14).map_err(|e| err(e.to_string()))?;
     }
     root.present().map_err(|e| err(e.to_string()))?;
     Ok(())

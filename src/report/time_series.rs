@@ -5,7 +5,10 @@ use std::path::Path;
 use monitor::TickRecord;
 use plotters::prelude::*;
 
-use super::style::{FONT, REFERENCE, run_colour};
+use super::style::{
+    FONT, LEGEND_WIDTH_PX, MARGIN_RIGHT_PX, REFERENCE, TICKS, draw_legend, run_colour,
+    tick_formatter,
+};
 use super::{ReportError, draw_error};
 use crate::run_dir::RunOnDisk;
 
@@ -79,7 +82,7 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
 /// Draws `plot` for `runs` into `path`.
 pub fn draw(path: &Path, plot: &TimePlot, runs: &[RunOnDisk]) -> Result<(), ReportError> {
     let err = draw_error(path);
-    let root = BitMapBackend::new(path, (1200, 900)).into_drawing_area();
+    let root = BitMapBackend::new(path, (1200 + LEGEND_WIDTH_PX, 900)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
     let panels = root.split_evenly((2, 1));
     for (axis, panel) in panels.iter().enumerate() {
@@ -95,20 +98,29 @@ pub fn draw(path: &Path, plot: &TimePlot, runs: &[RunOnDisk]) -> Result<(), Repo
             })
         });
         let (y_lo, y_hi) = range(all);
-        let mut chart = ChartBuilder::on(panel)
+        let t_hi = t_max.max(1e-3);
+        let (plot_area, legend_area) = panel.split_horizontally(1200);
+        let mut chart = ChartBuilder::on(&plot_area)
             .caption(format!("{} — axis {}", plot.title, axis + 1), (FONT, 22))
             .margin(12)
+            .margin_right(MARGIN_RIGHT_PX)
             .x_label_area_size(40)
             .y_label_area_size(80)
-            .build_cartesian_2d(0.0..t_max.max(1e-3), y_lo..y_hi)
+            .build_cartesian_2d(0.0..t_hi, y_lo..y_hi)
             .map_err(|e| err(e.to_string()))?;
+        let (x_label, y_label) = (tick_formatter(0.0, t_hi), tick_formatter(y_lo, y_hi));
         chart
             .configure_mesh()
+            .x_labels(TICKS)
+            .y_labels(TICKS)
+            .x_label_formatter(&x_label)
+            .y_label_formatter(&y_label)
             .x_desc("t (s)")
             .y_desc(plot.y_label)
             .label_style((FONT, 15))
             .draw()
             .map_err(|e| err(e.to_string()))?;
+        let mut legend = Vec::new();
         if let (Some(reference), Some(first)) = (plot.reference, runs.first()) {
             chart
                 .draw_series(LineSeries::new(
@@ -119,9 +131,8 @@ pub fn draw(path: &Path, plot: &TimePlot, runs: &[RunOnDisk]) -> Result<(), Repo
                         .map(|x| (x.t_s, reference(x, axis))),
                     REFERENCE.stroke_width(1),
                 ))
-                .map_err(|e| err(e.to_string()))?
-                .label("reference")
-                .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], REFERENCE));
+                .map_err(|e| err(e.to_string()))?;
+            legend.push(("reference".to_owned(), REFERENCE));
         }
         for (i, run) in runs.iter().enumerate() {
             let colour = run_colour(i);
@@ -133,18 +144,10 @@ pub fn draw(path: &Path, plot: &TimePlot, runs: &[RunOnDisk]) -> Result<(), Repo
                         .map(|x| (x.t_s, (plot.value)(x, axis))),
                     colour.stroke_width(1),
                 ))
-                .map_err(|e| err(e.to_string()))?
-                .label(run.info.label.clone())
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour));
+                .map_err(|e| err(e.to_string()))?;
+            legend.push((run.info.label.clone(), colour));
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FONT, 15))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
+        draw_legend(&legend_area, &legend, 15).map_err(|e| err(e.to_string()))?;
     }
     root.present().map_err(|e| err(e.to_string()))?;
     Ok(())

@@ -23,8 +23,9 @@ pub struct EmulatorArgs {
     /// Share of state datagrams not sent (%).
     #[arg(long, value_name = "P")]
     loss_percent: Option<f64>,
-    /// Drop every state datagram from this tick on (counted from the drive's first enable), for
-    /// --loss-burst-ticks ticks.
+    /// Drop every state datagram from this tick on, for --loss-burst-ticks ticks; TICK counts
+    /// from the drive's first enable (0 = the first state with the drive enabled, about the
+    /// start of the bridge's run), unlike --stuck-from.
     #[arg(long, value_name = "TICK", requires = "loss_burst_ticks")]
     loss_burst_at: Option<u64>,
     /// Length of the burst of --loss-burst-at.
@@ -40,7 +41,8 @@ pub struct EmulatorArgs {
     /// Freeze this axis's encoder (1 or 2) from --stuck-from on.
     #[arg(long, value_name = "AXIS", requires = "stuck_from")]
     stuck_encoder: Option<u8>,
-    /// The tick the encoder freezes at.
+    /// The tick the encoder freezes at; TICK counts from the emulator's start (0 = its first
+    /// state datagram, enabled or not, a bridge listening or not), unlike --loss-burst-at.
     #[arg(long, value_name = "TICK", requires = "stuck_encoder")]
     stuck_from: Option<u64>,
     /// Seed of the fault injection.

@@ -31,6 +31,9 @@ pub struct MonitorArgs {
     /// Stop after this long (s, at most a week).
     #[arg(long, value_name = "S", value_parser = super::args::duration_s)]
     duration: Option<f64>,
+    /// Print no final table (for `scara launch`, which prints the run's summary itself).
+    #[arg(long, hide = true)]
+    no_final_table: bool,
 }
 
 pub fn monitor(a: &MonitorArgs) -> anyhow::Result<ExitCode> {
@@ -45,6 +48,7 @@ pub fn monitor(a: &MonitorArgs) -> anyhow::Result<ExitCode> {
         record: a.record.clone(),
         follow: a.follow,
         duration_s: a.duration,
+        no_final_table: a.no_final_table,
     })?;
     Ok(ExitCode::SUCCESS)
 }

@@ -139,9 +139,15 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
     };
     let mut first_running: [Option<Health>; 6] = [None; 6];
 
-    // The children read the effective configuration from a file of their own.
+    // The children read the effective configuration from a file of their own, named as the
+    // user's (its stem labels the run in recordings, as in `scara simulate`).
     let dir = tempfile::Builder::new().prefix("scara-launch-").tempdir()?;
-    let config_path = dir.path().join("config.toml");
+    let config_path = dir.path().join(
+        loaded
+            .path()
+            .file_name()
+            .unwrap_or(std::ffi::OsStr::new("config.toml")),
+    );
     std::fs::write(&config_path, loaded.effective_toml())?;
     let exe = std::env::current_exe().context("locating the scara binary")?;
     let io = children::ChildIo {
@@ -322,8 +328,11 @@ fn spawn_monitor(
         "--config".to_owned(),
         config.display().to_string(),
     ];
-    if options.monitor == MonitorMode::Headless {
-        args.push("--headless".to_owned());
+    match options.monitor {
+        MonitorMode::Headless => args.push("--headless".to_owned()),
+        // The UI shares our terminal, where the summary (its metrics included) follows.
+        MonitorMode::Terminal => args.push("--no-final-table".to_owned()),
+        MonitorMode::Off => {}
     }
     if let Some(r) = &options.record {
         args.extend(["--record".to_owned(), r.display().to_string()]);
@@ -613,7 +622,7 @@ fn summarise(
         system: cfg.system.name.clone(),
         mode: cfg.runtime.mode.name().to_owned(),
         law: cfg.controller.law.name().to_owned(),
-        config: loaded.path().display().to_string(),
+        config: loaded.origin(),
         ticks_planned,
         ticks: recorder.ticks(),
         deadline_misses: plant[pk::DEADLINE_MISSES],

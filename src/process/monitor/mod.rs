@@ -59,6 +59,9 @@ pub struct MonitorOptions {
     pub follow: bool,
     /// Stop after this long (s).
     pub duration_s: Option<f64>,
+    /// Print no final table when the run ends: `scara launch` prints the run's summary (its
+    /// metrics included) on the same terminal.
+    pub no_final_table: bool,
 }
 
 /// Picks the configuration: the given file, else the running set's, else the embedded default.
@@ -329,7 +332,7 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
         } else if finished {
             // Following: this run's final line now (the terminal UI shows it on screen), then
             // wait for the next run.
-            if display != Display::Terminal {
+            if display != Display::Terminal && !o.no_final_table {
                 print_final(display, &live, &processes, &cfg, dropped, &plant);
                 between_runs = true;
             }
@@ -343,7 +346,7 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
     if terminal.is_some() {
         ratatui::restore();
     }
-    if !between_runs {
+    if !between_runs && !o.no_final_table {
         print_final(
             display,
             &live,
@@ -474,9 +477,12 @@ fn keys() -> anyhow::Result<Option<&'static str>> {
     Ok(None)
 }
 
-/// Headless: log to standard error. Terminal UI: log to a file, so lines never tear the screen.
+/// Headless, or standard error not a terminal: log to standard error. Terminal UI on the
+/// terminal's standard error: log to a file (its path returned), so lines never tear the screen.
 fn init_logging(display: Display, system: Option<&str>) -> anyhow::Result<Option<PathBuf>> {
-    if display != Display::Terminal {
+    // Standard error is the log unless it is the screen the UI draws on: under `scara launch`
+    // it is a pipe into the run's log, the file whose path the launcher prints.
+    if display != Display::Terminal || !std::io::stderr().is_terminal() {
         super::startup::init_logging();
         return Ok(None);
     }
