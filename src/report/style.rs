@@ -110,7 +110,7 @@ mod tests {
         RangedCoordf64::from(lo..hi)
             .key_points(TICKS)
             .iter()
-            .map(|v| f(v))
+            .map(&f)
             .collect()
     }
 
