@@ -151,6 +151,12 @@ fn expansion(name: &str) -> Option<String> {
         let parts: Vec<String> = m
             .members
             .iter()
+            // The named cause bits are the cause list's own entries, spelled out at CAUSE_SHIFT.
+            .filter(|(constant, _, _)| {
+                !(name == "plant_status"
+                    && constant.starts_with("CAUSE_")
+                    && *constant != "CAUSE_SHIFT")
+            })
             .map(|(constant, value, doc)| {
                 if name == "plant_status" && constant == "CAUSE_SHIFT" {
                     return fault_causes();
