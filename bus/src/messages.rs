@@ -253,17 +253,24 @@ pub enum Role {
 }
 
 impl Role {
+    /// Every role, in code order.
+    pub const ALL: [Role; 5] = [
+        Self::Planner,
+        Self::Controller,
+        Self::Plant,
+        Self::Monitor,
+        Self::Bridge,
+    ];
+
     /// From the wire value.
     pub fn from_code(code: u32) -> Option<Self> {
-        [
-            Self::Planner,
-            Self::Controller,
-            Self::Plant,
-            Self::Monitor,
-            Self::Bridge,
-        ]
-        .into_iter()
-        .find(|r| *r as u32 == code)
+        Self::ALL.into_iter().find(|r| *r as u32 == code)
+    }
+
+    /// This role's place in [`Role::ALL`]: the index of per-role tables, so that none is indexed
+    /// by the wire code.
+    pub fn index(self) -> usize {
+        self as usize - 1
     }
 
     /// The process's name (its `scara` subcommand).
@@ -487,6 +494,7 @@ mod tests {
             Role::Bridge,
         ] {
             assert_eq!(Role::from_code(r as u32), Some(r));
+            assert_eq!(Role::ALL[r.index()], r);
         }
         assert_eq!(Role::from_code(0), None);
         for s in 0..6 {

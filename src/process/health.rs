@@ -119,7 +119,37 @@ impl HealthReporter {
 /// The latest heartbeat of every role seen on the bus.
 pub struct Peers {
     subscriber: Subscriber<Health>,
-    latest: [Option<Health>; 6],
+    latest: PerRole<Option<Health>>,
+}
+
+/// One value per role, looked up by the role itself.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PerRole<T>([T; Role::ALL.len()]);
+
+impl<T: Copy> PerRole<T> {
+    /// `value` for every role.
+    pub fn new(value: T) -> Self {
+        Self([value; Role::ALL.len()])
+    }
+}
+
+impl<T: Default> Default for PerRole<T> {
+    fn default() -> Self {
+        Self(std::array::from_fn(|_| T::default()))
+    }
+}
+
+impl<T> std::ops::Index<Role> for PerRole<T> {
+    type Output = T;
+    fn index(&self, role: Role) -> &T {
+        &self.0[role.index()]
+    }
+}
+
+impl<T> std::ops::IndexMut<Role> for PerRole<T> {
+    fn index_mut(&mut self, role: Role) -> &mut T {
+        &mut self.0[role.index()]
+    }
 }
 
 impl Peers {
@@ -127,7 +157,7 @@ impl Peers {
     pub fn new(subscriber: Subscriber<Health>) -> Self {
         Self {
             subscriber,
-            latest: [None; 6],
+            latest: PerRole::new(None),
         }
     }
 
@@ -137,7 +167,7 @@ impl Peers {
             if h.layout_version == LAYOUT_VERSION
                 && let Some(role) = Role::from_code(h.role)
             {
-                self.latest[role as usize] = Some(h);
+                self.latest[role] = Some(h);
             }
         }
         Ok(())
@@ -145,7 +175,7 @@ impl Peers {
 
     /// The latest heartbeat of `role`.
     pub fn get(&self, role: Role) -> Option<&Health> {
-        self.latest[role as usize].as_ref()
+        self.latest[role].as_ref()
     }
 
     /// Whether `role` has reported `state` or a later one (a fault counts only as itself).
@@ -155,5 +185,22 @@ impl Peers {
             Some(LifeState::Faulted) => state == LifeState::Faulted,
             Some(s) => s >= state,
         }
+    }
+}
+
+#[cfg(test)]
+mod per_role_tests {
+    use super::*;
+
+    #[test]
+    fn every_role_has_its_own_slot() {
+        let mut t = PerRole::new(0u32);
+        for r in Role::ALL {
+            t[r] = r as u32 * 10;
+        }
+        for r in Role::ALL {
+            assert_eq!(t[r], r as u32 * 10, "{}", r.name());
+        }
+        assert_eq!(PerRole::<u8>::default(), PerRole::new(0));
     }
 }

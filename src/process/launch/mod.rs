@@ -21,7 +21,7 @@ use bus::messages::{
 use bus::{Bus, Mode, StopFlag};
 use trajectory_planner::ScaraKinematics;
 
-use super::health::Peers;
+use super::health::{Peers, PerRole};
 use super::planner::{self, RunLength};
 use crate::config::{LoadedConfig, PlantKind, SystemConfig};
 pub use children::signal;
@@ -137,7 +137,7 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
         PlantKind::Bridge => Some(link::LinkWatch::new(&bus)?),
         PlantKind::Sim => None,
     };
-    let mut first_running: [Option<Health>; 6] = [None; 6];
+    let mut first_running: PerRole<Option<Health>> = PerRole::new(None);
 
     // The children read the effective configuration from a file of their own, named as the
     // user's (its stem labels the run in recordings, as in `scara simulate`).
@@ -393,7 +393,7 @@ fn supervise(
     peers: &mut Peers,
     recorder: &mut Recorder,
     mut link: Option<&mut link::LinkWatch>,
-    first_running: &mut [Option<Health>; 6],
+    first_running: &mut PerRole<Option<Health>>,
 ) -> Option<String> {
     let startup_deadline = Instant::now() + Duration::from_secs_f64(cfg.runtime.startup_timeout_s);
     let heartbeat_timeout_ns = (cfg.runtime.heartbeat_timeout_s * 1e9) as u64;
@@ -411,11 +411,11 @@ fn supervise(
             return Some(format!("the launcher lost the bus: {e}"));
         }
         for m in set.iter() {
-            if first_running[m.role as usize].is_none()
+            if first_running[m.role].is_none()
                 && let Some(h) = peers.get(m.role)
                 && LifeState::from_code(h.state).is_some_and(|s| s >= LifeState::Running)
             {
-                first_running[m.role as usize] = Some(*h);
+                first_running[m.role] = Some(*h);
             }
         }
         if stop.is_raised() {
@@ -567,7 +567,7 @@ fn summarise(
     ticks_planned: u64,
     recorder: &Recorder,
     peers: &Peers,
-    first_running: &[Option<Health>; 6],
+    first_running: &PerRole<Option<Health>>,
     set: &[SetMember],
     floor: Option<floor::FloorStats>,
     link: Option<link::LinkSummary>,
@@ -582,7 +582,7 @@ fn summarise(
         .iter()
         .map(|m| {
             let h = peers.get(m.role);
-            let first = first_running[m.role as usize];
+            let first = first_running[m.role];
             let cpu_percent = match (first, h) {
                 (Some(a), Some(b)) if b.t_ns > a.t_ns => {
                     (b.cpu_time_ns.saturating_sub(a.cpu_time_ns)) as f64 / (b.t_ns - a.t_ns) as f64

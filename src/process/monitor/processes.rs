@@ -6,6 +6,7 @@ use bus::messages::{Health, LAYOUT_VERSION, LifeState, Role};
 use bus::realtime::RealtimeReport;
 
 use super::view::ProcessRow;
+use crate::process::health::PerRole;
 
 /// Roles shown, in order.
 pub const SHOWN: [Role; 4] = [Role::Plant, Role::Controller, Role::Planner, Role::Monitor];
@@ -24,7 +25,7 @@ struct Track {
 /// Heartbeats per role.
 #[derive(Debug, Clone, Default)]
 pub struct Processes {
-    tracks: [Track; 6],
+    tracks: PerRole<Track>,
 }
 
 impl Processes {
@@ -36,7 +37,7 @@ impl Processes {
         let Some(role) = Role::from_code(h.role) else {
             return;
         };
-        let t = &mut self.tracks[role as usize];
+        let t = &mut self.tracks[role];
         if t.latest.is_some_and(|l| l.pid != h.pid) {
             // A restarted process: start its CPU window again.
             t.anchor = None;
@@ -60,7 +61,7 @@ impl Processes {
         SHOWN
             .iter()
             .map(|&role| {
-                let t = &self.tracks[role as usize];
+                let t = &self.tracks[role];
                 match t.latest {
                     None => ProcessRow {
                         name: role.name(),
