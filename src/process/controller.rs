@@ -113,6 +113,8 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
                 && std::time::Instant::now() < deadline
                 && !p.stop.is_raised()
             {
+                // Alive while the planner catches up: waiting is not hanging.
+                p.health.send()?;
                 references.wait(Duration::from_millis(10))?;
                 drain_references(&references, &mut feed, state.tick, &mut counters)?;
             }

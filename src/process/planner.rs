@@ -106,6 +106,10 @@ pub fn run(config: Option<&Path>, length: RunLength) -> anyhow::Result<()> {
         while let Some(s) = states.receive()? {
             plant_tick = plant_tick.max(s.tick);
             if s.status & plant_status::FINAL != 0 {
+                // A planner that lagged more than the lead (descheduled, in lockstep) sees the
+                // final sample in the same batch as the ones it missed: the controller still
+                // waits for the references up to it, so they go out before the planner ends.
+                publish_up_to(&mut next, plant_tick + lead, &mut counters)?;
                 break 'run;
             }
         }
