@@ -24,6 +24,8 @@ const RELATIVE_TOLERANCE: f64 = 1e-15;
 pub struct SteadyState {
     /// The a-priori error covariance P (before each measurement).
     pub p_prior: Matrix3<f64>,
+    /// The a-posteriori error covariance P⁺ (after each measurement).
+    pub p_post: Matrix3<f64>,
     /// The gain L: the state moves by L · (y − c x̂⁻) at each measurement.
     pub gain: Vector3<f64>,
 }
@@ -43,6 +45,7 @@ pub fn steady_state(a: &Matrix3<f64>, q: &Matrix3<f64>, r: f64) -> Option<Steady
         if moved <= RELATIVE_TOLERANCE * scale {
             return Some(SteadyState {
                 p_prior: p,
+                p_post: measurement_update(&p, r),
                 gain: gain(&p, r),
             });
         }

@@ -89,14 +89,12 @@ impl AxisObserver {
                  Riccati recursion does not converge",
             )
         })?;
-        let pc = steady.p_prior.column(0).into_owned();
-        let p_post = steady.p_prior - pc * pc.transpose() / (steady.p_prior[(0, 0)] + r_rad2);
         Ok(Self {
             model,
             a,
             b,
             gain: steady.gain,
-            p_post,
+            p_post: steady.p_post,
             period_s,
             x: None,
         })
