@@ -57,6 +57,22 @@ only device-link "no std, no allocator, no other crate of the stack" crc
 never hardware-bridge "deterministic steps over plain data: no bus, iceoryx2, clocks or threads" \
     "${ipc[@]}" controller plant-sim trajectory-planner monitor
 
+never system-config "it reads files and validates data: no runtime, recording, report or UI" \
+    runtime recording report offline ratatui plotters mcap
+only offline "only the cores, the configuration, nalgebra and thiserror: no bus, clock, threads or files" \
+    system-config config-rules trajectory-planner plant-sim controller monitor nalgebra thiserror
+only recording "the bus's message types, never its ports: data in, files out" \
+    system-config trajectory-planner controller monitor bus serde serde_json toml thiserror mcap nalgebra
+never recording "data in, files out: no runtime, report or UI" runtime report ratatui plotters
+only report "files in, pictures and text out: no bus, runtime, clock or threads" \
+    recording offline system-config monitor serde serde_json thiserror plotters epaint_default_fonts
+never runtime "the binary parses, the runtime runs: no command-line parser" scara clap
+# The scara package is a thin command: its library only re-exports the crates above.
+if grep -vE '^(//!.*|pub use [a-z_:{}, ]+;|)$' src/lib.rs | grep -q .; then
+    echo "error: src/lib.rs holds more than re-exports: the scara package must stay a thin command over the crates" >&2
+    failed=1
+fi
+
 if [[ $failed -ne 0 ]]; then
     exit 1
 fi

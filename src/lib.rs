@@ -1,16 +1,17 @@
-//! The `scara` package: configuration loading, the offline composition of the cores, traces,
-//! tables and plots — the wiring behind the `scara` command.
+//! The `scara` package: the thin `scara` command over the project's crates, and the names its
+//! tests and the binary reach them by.
 //!
-//! The control, planning, plant and metric logic lives in the core crates (`controller`,
-//! `trajectory-planner`, `plant-sim`, `monitor`); this package only composes them and moves data
-//! between them, files and the terminal.
+//! - [`config`] (`system-config`): the one TOML file of a process set, layered and validated;
+//! - [`offline`] (`offline`): the cores composed in one process, no IPC (`scara simulate`);
+//! - [`recording`] (`recording`): the trace CSV, the run directory, MCAP recordings;
+//! - [`report`] (`report`): the metrics tables and the plots;
+//! - [`process`] (`runtime`): the process shells, the loop runner and the launcher.
+//!
+//! This package holds no logic of its own beyond parsing the command line: it must never
+//! implement a control, planning, plant, metric, recording or runtime step itself.
 
-pub mod config;
-pub mod offline;
-pub mod open_loop;
-pub mod process;
-pub mod recording;
-pub mod report;
-pub mod run_dir;
-pub mod table;
-pub mod trace_csv;
+pub use offline::{self, open_loop};
+pub use recording::{self, run_dir, trace_csv};
+pub use report::{self, table};
+pub use runtime as process;
+pub use system_config as config;

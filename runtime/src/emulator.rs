@@ -1,0 +1,264 @@
+//! `scara device-emulator`: a servo-controller board in software. It runs the plant model of
+//! `[plant.sim]` behind the device protocol, on its own 1 kHz clock, in its own process: every tick
+//! it samples the arm, sends a state datagram (encoder counts, velocities, status), waits briefly
+//! for the bridge's answer, and applies its voltage over the tick. It can lose, delay and corrupt
+//! datagrams and freeze an encoder, so the bridge can be shown and tested end to end on one
+//! machine.
+//!
+//! It reports what an encoder board reports, nothing the board could not know:
+//! - the encoder counts: the plant's measured angles (`ScaraPlant::measurement`, with the
+//!   resolution and noise of `[plant.sim.non_ideal]`) through the calibration of
+//!   `[plant.bridge.axis1/2]`, frozen from the stuck-encoder tick on if asked;
+//! - the velocity: the backward difference of those reported counts over the tick
+//!   ([`EncoderBoard`]), 0 at the first tick and 0 for a frozen encoder. Never the plant's exact
+//!   velocity: through the bridge the controller sees the velocity a real board gives it.
+
+use std::net::SocketAddr;
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::Context;
+use bus::StopFlag;
+use bus::clock::monotonic_ns;
+use bus::realtime::{self, Policy, RealtimeRequest};
+use bus::ticker::DeadlineTicker;
+use device_link::{CommandDatagram, STATE_LEN, StateDatagram};
+use hardware_bridge::EncoderBoard;
+use hardware_bridge::emulated_device::{
+    CommandVerdict, EmulatedDrive, FaultInjector, Injection, judge_command,
+};
+use nalgebra::Vector2;
+use plant_sim::ScaraPlant;
+
+use super::planner::{self, RunLength};
+use system_config::{self as config, Overrides};
+
+/// How long after sending a state the board waits for the answer before integrating the tick.
+const ANSWER_WINDOW_NS: u64 = 800_000;
+/// After a stall of the emulator's own host (a VM's, not a real board's: a board's clock does not
+/// stop), its ticker catches up tick by tick with every deadline already past. Each caught-up
+/// tick still waits this long for its answer, so the bridge's answers are seen and the board's
+/// watchdog counts only the bridge's silence, not the emulator's.
+const CATCH_UP_WAIT_NS: u64 = 300_000;
+
+/// What the emulator is asked, over the configuration's `[plant.bridge.emulator]`.
+#[derive(Debug, Clone, Default)]
+pub struct EmulatorOptions {
+    /// Address to listen on (default: `plant.bridge.device_addr`).
+    pub listen: Option<String>,
+    /// Where to send state datagrams (default: `plant.bridge.bind_addr`).
+    pub peer: Option<String>,
+    /// Share of state datagrams not sent (%).
+    pub loss_percent: Option<f64>,
+    /// Drop every state datagram of ticks `[first, first + count)`, counted from the tick the
+    /// drive was first enabled (the start of the bridge's run, to within a few ticks).
+    pub loss_burst: Option<(u64, u64)>,
+    /// Share of state datagrams corrupted (%).
+    pub corrupt_percent: Option<f64>,
+    /// Send every state datagram this late (µs).
+    pub delay_us: Option<u64>,
+    /// Freeze the encoder of axis `.0` (1 or 2) from tick `.1` on, counted from the emulator's
+    /// start (its first state datagram is tick 0, whether or not the drive is enabled).
+    pub stuck_encoder: Option<(u8, u64)>,
+    /// Seed of the injection.
+    pub seed: Option<u64>,
+    /// Stop after this long (s).
+    pub duration_s: Option<f64>,
+}
+
+fn addr(key: &str, value: &str) -> anyhow::Result<SocketAddr> {
+    let a: SocketAddr = value
+        .parse()
+        .with_context(|| format!("{key}: {value:?} is not an address and port"))?;
+    if a.port() == 0 {
+        anyhow::bail!("{key}: {value:?}: must name a port other than 0");
+    }
+    Ok(a)
+}
+
+/// Where the board sends its states: a port (not 0) on a host (not the unspecified address
+/// 0.0.0.0 or ::, which names no one), and not its own listening address.
+fn peer_addr(value: &str, listen: SocketAddr) -> anyhow::Result<SocketAddr> {
+    let peer = addr("--peer", value)?;
+    if peer.ip().is_unspecified() {
+        anyhow::bail!(
+            "--peer: {value:?}: must name a host to send to, not the unspecified address"
+        );
+    }
+    if peer == listen {
+        anyhow::bail!(
+            "--peer: {value:?}: must differ from the listening address: the board would talk to itself"
+        );
+    }
+    Ok(peer)
+}
+
+/// Runs the emulated board until a stop request (or `duration_s`).
+pub fn run(config_path: &Path, o: &EmulatorOptions) -> anyhow::Result<()> {
+    super::startup::init_logging();
+    let loaded = config::load(config_path, &Overrides::default())?;
+    let cfg = &loaded.config;
+    let bridge = cfg
+        .plant
+        .bridge()
+        .map_err(|e| config::ConfigError::Invalid {
+            file: loaded.path().to_owned(),
+            key: format!("plant.{}", e.key),
+            rule: e.rule,
+        })?;
+    let sim = cfg.plant.sim().map_err(|e| config::ConfigError::Invalid {
+        file: loaded.path().to_owned(),
+        key: format!("plant.{}", e.key),
+        rule: format!(
+            "{} (the device emulator runs the plant model of [plant.sim])",
+            e.rule
+        ),
+    })?;
+    let period_s = hardware_bridge::DEVICE_PERIOD_US as f64 * 1e-6;
+    let em = &bridge.emulator;
+    let listen = addr(
+        "--listen",
+        o.listen.as_deref().unwrap_or(&bridge.device_addr),
+    )?;
+    let peer = peer_addr(o.peer.as_deref().unwrap_or(&bridge.bind_addr), listen)?;
+    let socket =
+        super::udp::open(listen, peer).with_context(|| format!("listening on {listen}"))?;
+    let start_q = planner::schedule(cfg, RunLength::default())?.initial_q_rad();
+    let arm = trajectory_planner::ScaraKinematics::new(&cfg.arm).map_err(|e| e.within("arm"))?;
+    let mut plant = ScaraPlant::new(sim, arm.link_lengths_m(), start_q, period_s)
+        .map_err(|e| e.within("plant.sim"))?;
+    let calibration = bridge.calibration();
+    let mut drive = EmulatedDrive::new(em.watchdog_ticks);
+    let stuck = o
+        .stuck_encoder
+        .or((em.stuck_encoder_axis > 0).then_some((em.stuck_encoder_axis, em.stuck_from_tick)));
+    let mut inject = FaultInjector::new(
+        o.seed.unwrap_or(em.seed),
+        o.loss_percent.unwrap_or(em.loss_percent),
+        o.corrupt_percent.unwrap_or(em.corrupt_percent),
+        o.loss_burst,
+    );
+    let delay_ns = o.delay_us.unwrap_or(em.delay_us) * 1000;
+    let stop = StopFlag::install()?;
+    let (report, warnings) = realtime::apply(&RealtimeRequest {
+        core: Some(em.core),
+        policy: if em.priority > 0 {
+            Policy::Fifo
+        } else {
+            Policy::Other
+        },
+        priority: em.priority,
+        lock_memory: cfg.runtime.lock_memory,
+        timer_slack_ns: 1,
+    });
+    for w in warnings {
+        tracing::warn!("device-emulator: {w}");
+    }
+    tracing::info!(
+        "device-emulator: listening on {listen}, sending to {peer}; core {}, {}",
+        report.core,
+        report.policy_name()
+    );
+
+    let period_ns = hardware_bridge::DEVICE_PERIOD_US * 1000;
+    let mut ticker = DeadlineTicker::new(monotonic_ns() + period_ns, period_ns);
+    let started = Instant::now();
+    let (mut status, mut fault) = (0u16, 0u16);
+    let mut frozen: Option<i32> = None;
+    let mut board = EncoderBoard::new();
+    let mut enabled_at: Option<u64> = None;
+    let mut buf = [0u8; 64];
+    let (mut sent, mut commands, mut undecodable, mut late) = (0u64, 0u64, 0u64, 0u64);
+    let (mut bad_value, mut future_tick) = (0u64, 0u64);
+    let limit_v = bridge.voltage_limit_v;
+    while !stop.is_raised()
+        && o.duration_s
+            .is_none_or(|d| started.elapsed().as_secs_f64() < d)
+    {
+        let Some(tick) = ticker.wait() else {
+            continue;
+        };
+        let k = tick.index;
+        let m = plant.measurement();
+        let mut counts = calibration.counts([m.q_rad.x, m.q_rad.y]);
+        if let Some((axis, from)) = stuck
+            && k >= from
+        {
+            let i = usize::from(axis.clamp(1, 2) - 1);
+            counts[i] = *frozen.get_or_insert(counts[i]);
+        }
+        let state = StateDatagram {
+            seq: k as u32,
+            tick: k,
+            device_time_us: k * hardware_bridge::DEVICE_PERIOD_US,
+            encoder_counts: counts,
+            velocity_counts_per_s: board.read(counts),
+            status,
+            fault,
+        };
+        let mut bytes = state.encode_to_array();
+        if enabled_at.is_none() && status & device_link::status::ENABLED != 0 {
+            enabled_at = Some(k);
+        }
+        // Bursts count from the first enable; before it, none.
+        let since_enable = enabled_at.map_or(u64::MAX, |e| k - e);
+        match inject.decide(since_enable, STATE_LEN) {
+            Injection::Drop => {}
+            Injection::Corrupt { index } => {
+                bytes[index] ^= 0xFF;
+                send_late(&socket, &bytes, tick.deadline_ns + delay_ns);
+                sent += 1;
+            }
+            Injection::Send => {
+                send_late(&socket, &bytes, tick.deadline_ns + delay_ns);
+                sent += 1;
+            }
+        }
+        // The answer to this state (or a late one): applied from its arrival to the next.
+        let until =
+            (tick.deadline_ns + delay_ns + ANSWER_WINDOW_NS).max(monotonic_ns() + CATCH_UP_WAIT_NS);
+        while super::udp::wait_readable_until(&socket, until) {
+            let Ok(n) = socket.recv(&mut buf) else {
+                continue;
+            };
+            match CommandDatagram::decode(&buf[..n]) {
+                Ok(c) => {
+                    let verdict = judge_command(c.tick, c.volts, k, limit_v);
+                    match verdict {
+                        CommandVerdict::BadValue => bad_value += 1,
+                        CommandVerdict::FutureTick => future_tick += 1,
+                        CommandVerdict::Late => late += 1,
+                        CommandVerdict::OnTime => {}
+                    }
+                    if !verdict.is_applied() {
+                        continue;
+                    }
+                    commands += 1;
+                    drive.on_command(c.control, c.volts);
+                    if verdict == CommandVerdict::OnTime {
+                        break;
+                    }
+                }
+                Err(_) => undecodable += 1,
+            }
+        }
+        let (s, f, u) = drive.tick();
+        (status, fault) = (s, f);
+        plant.advance(Vector2::new(u[0], u[1]));
+    }
+    tracing::info!(
+        "device-emulator: {sent} states sent, {} dropped, {} corrupted; {commands} commands applied ({late} late); refused: {undecodable} undecodable, {bad_value} with a voltage not finite or beyond the rating, {future_tick} for a tick not yet sent; {} tick overruns",
+        inject.dropped,
+        inject.corrupted,
+        ticker.overruns()
+    );
+    Ok(())
+}
+
+/// Sends `bytes` once CLOCK_MONOTONIC reaches `at_ns` (the injected delay; now if already past).
+fn send_late(socket: &std::net::UdpSocket, bytes: &[u8], at_ns: u64) {
+    if monotonic_ns() < at_ns {
+        bus::clock::sleep_until_ns(at_ns);
+    }
+    let _ = socket.send(bytes);
+}

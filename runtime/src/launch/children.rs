@@ -1,0 +1,190 @@
+//! The launcher's children: spawned in their own process group (a Ctrl-C in the terminal reaches
+//! only the launcher, which stops them in order), their standard error relayed line by line with
+//! their name in front, and stopped with SIGTERM, then SIGKILL if they do not go.
+
+use std::collections::VecDeque;
+use std::io::{BufRead, BufReader, Write};
+use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::path::Path;
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use bus::messages::Role;
+
+/// Lines of a child's standard error kept to explain its death.
+const TAIL_LINES: usize = 20;
+
+/// Where relayed lines of the children go: the launcher's standard error, or a log file while
+/// a terminal UI owns the screen.
+pub type LogSink = Arc<Mutex<Box<dyn std::io::Write + Send>>>;
+
+/// A sink on the launcher's standard error.
+pub fn stderr_sink() -> LogSink {
+    Arc::new(Mutex::new(Box::new(std::io::stderr())))
+}
+
+/// How a child's standard streams are wired.
+#[derive(Clone)]
+pub struct ChildIo {
+    /// Its standard error, line by line, prefixed with its name.
+    pub log: LogSink,
+    /// Its standard output is relayed like its standard error (a headless monitor's lines).
+    pub relay_stdout: bool,
+    /// It gets the launcher's terminal (stdin and stdout): the monitor's terminal UI.
+    pub terminal: bool,
+}
+
+/// One process of the set.
+pub struct SetMember {
+    /// Which process.
+    pub role: Role,
+    child: Child,
+    tail: Arc<Mutex<VecDeque<String>>>,
+    /// How it ended, once it has.
+    pub exit: Option<ExitStatus>,
+}
+
+impl SetMember {
+    /// Starts `scara <args>` as `role`.
+    pub fn spawn(role: Role, exe: &Path, args: &[String], io: &ChildIo) -> std::io::Result<Self> {
+        let mut command = Command::new(exe);
+        command
+            .args(args)
+            .env("SCARA_SUPERVISED", "1")
+            .env(
+                crate::startup::LOG_COLOUR_ENV,
+                crate::startup::child_log_colour(),
+            )
+            .stderr(Stdio::piped());
+        if io.terminal {
+            // The UI needs the terminal's foreground group to read keys: stay in ours.
+            command.stdin(Stdio::inherit()).stdout(Stdio::inherit());
+        } else {
+            command
+                .stdin(Stdio::null())
+                .stdout(if io.relay_stdout {
+                    Stdio::piped()
+                } else {
+                    Stdio::null()
+                })
+                .process_group(0);
+        }
+        let mut child = command.spawn()?;
+        let tail = Arc::new(Mutex::new(VecDeque::with_capacity(TAIL_LINES)));
+        let relay = |stream: Box<dyn std::io::Read + Send>, keep: bool| {
+            let tail = Arc::clone(&tail);
+            let log = Arc::clone(&io.log);
+            let name = role.name();
+            std::thread::spawn(move || {
+                for line in BufReader::new(stream).lines().map_while(Result::ok) {
+                    if let Ok(mut sink) = log.lock() {
+                        let _ = writeln!(sink, "[{name}] {line}");
+                    }
+                    if keep && let Ok(mut t) = tail.lock() {
+                        if t.len() == TAIL_LINES {
+                            t.pop_front();
+                        }
+                        t.push_back(line);
+                    }
+                }
+            });
+        };
+        if let Some(stderr) = child.stderr.take() {
+            relay(Box::new(stderr), true);
+        }
+        if let Some(stdout) = child.stdout.take() {
+            relay(Box::new(stdout), false);
+        }
+        Ok(Self {
+            role,
+            child,
+            tail,
+            exit: None,
+        })
+    }
+
+    /// The OS process id.
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
+    /// Whether it has ended (and records how).
+    pub fn poll(&mut self) -> Option<ExitStatus> {
+        if self.exit.is_none()
+            && let Ok(Some(status)) = self.child.try_wait()
+        {
+            self.exit = Some(status);
+        }
+        self.exit
+    }
+
+    /// Asks it to stop (SIGTERM), waits up to `grace`, then kills it. Returns how it ended.
+    pub fn stop(&mut self, grace: Duration) -> Option<ExitStatus> {
+        if self.poll().is_some() {
+            return self.exit;
+        }
+        signal(self.pid(), libc::SIGTERM);
+        let deadline = Instant::now() + grace;
+        while Instant::now() < deadline {
+            if self.poll().is_some() {
+                return self.exit;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        tracing::warn!(
+            "{} did not stop within {grace:?}: killing it",
+            self.role.name()
+        );
+        let _ = self.child.kill();
+        self.exit = self.child.wait().ok();
+        self.exit
+    }
+
+    /// Its last lines of standard error.
+    pub fn tail(&self) -> Vec<String> {
+        self.tail
+            .lock()
+            .map(|t| t.iter().cloned().collect())
+            .unwrap_or_default()
+    }
+}
+
+/// Sends `sig` to process `pid` (one this program spawned).
+pub fn signal(pid: u32, sig: libc::c_int) {
+    // SAFETY: kill(2) with a pid we spawned and a valid signal number.
+    #[allow(unsafe_code)]
+    unsafe {
+        libc::kill(pid as libc::pid_t, sig);
+    }
+}
+
+/// "exited normally", "exited with code 3", "killed by signal 9 (SIGKILL)".
+pub fn describe(status: &ExitStatus) -> String {
+    if let Some(code) = status.code() {
+        return if code == 0 {
+            "exited normally".to_owned()
+        } else {
+            format!("exited with code {code}")
+        };
+    }
+    match status.signal() {
+        Some(sig) => format!("killed by signal {sig} ({})", signal_name(sig)),
+        None => "ended".to_owned(),
+    }
+}
+
+fn signal_name(sig: i32) -> &'static str {
+    match sig {
+        libc::SIGKILL => "SIGKILL",
+        libc::SIGTERM => "SIGTERM",
+        libc::SIGINT => "SIGINT",
+        libc::SIGSEGV => "SIGSEGV",
+        libc::SIGABRT => "SIGABRT",
+        libc::SIGBUS => "SIGBUS",
+        libc::SIGFPE => "SIGFPE",
+        libc::SIGILL => "SIGILL",
+        libc::SIGHUP => "SIGHUP",
+        _ => "signal",
+    }
+}
