@@ -5,11 +5,13 @@
 //! - [`offline`] (`offline`): the cores composed in one process, no IPC (`scara simulate`);
 //! - [`recording`] (`recording`): the trace CSV, the run directory, MCAP recordings;
 //! - [`report`] (`report`): the metrics tables and the plots;
-//! - [`process`] (`runtime`): the process shells, the loop runner and the launcher.
+//! - [`process`] (`runtime`): the process shells and the loop runner;
+//! - [`launch`] (`launcher`): `scara launch`, which starts, supervises, records and stops the set.
 //!
 //! This package holds no logic of its own beyond parsing the command line: it must never
 //! implement a control, planning, plant, metric, recording or runtime step itself.
 
+pub use launcher as launch;
 pub use offline::{self, open_loop};
 pub use recording::{self, run_dir, trace_csv};
 pub use report::{self, table};

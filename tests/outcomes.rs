@@ -249,14 +249,14 @@ fn commands_far_ahead_at_the_last_tick_past_or_twice_are_counted_and_never_appli
     let loaded = scara::config::load(std::path::Path::new(cfg), &Default::default()).unwrap();
     let kin = trajectory_planner::ScaraKinematics::new(&loaded.config.arm).unwrap();
     let trace_dir = dir.path().join("recorded");
-    let setup = scara::process::launch::RecorderSetup {
+    let setup = scara::launch::RecorderSetup {
         period_s: 0.001,
         move_end_tick: 0,
         metrics: loaded.config.metrics,
         realtime: false,
         out: Some(trace_dir.clone()),
     };
-    let mut recorder = scara::process::launch::Recorder::new(&me, kin, &setup).unwrap();
+    let mut recorder = scara::launch::Recorder::new(&me, kin, &setup).unwrap();
     let mut plant = spawn_process(&["plant", "--config", cfg]);
     let mut planner = spawn_process(&["planner", "--config", cfg]);
     let ready = Health {

@@ -14,7 +14,7 @@ use bus::messages::{
     plant_status,
 };
 use monitor::{TickRecord, Trace};
-use scara::process::launch::record;
+use scara::launch::record;
 use scara::recording::{self, Channel, McapRecorder, RecordingError};
 use scara::run_dir::RunInfo;
 use trajectory_planner::ScaraKinematics;

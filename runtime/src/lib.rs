@@ -1,6 +1,7 @@
 //! The process shells of the set: each wires one core to the bus and the clock, and nothing else.
 //! The planner streams the plan, the controller runs the law on each joint state, the plant is the
-//! clock master, and `launch` brings them up, supervises them and stops them in order.
+//! clock master; the monitor watches. The `launcher` crate brings them up, supervises them and
+//! stops them in order.
 //!
 //! The shells live here rather than in the core crates because they need the whole system
 //! configuration (names, placement, mode); the cores stay free of the bus.
@@ -13,8 +14,9 @@ pub mod controller;
 pub mod due_command;
 pub mod emulator;
 pub mod health;
-pub mod launch;
+
 pub mod loop_log;
+pub mod memory;
 pub mod monitor;
 pub mod pairing;
 pub mod planner;

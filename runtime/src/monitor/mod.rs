@@ -94,7 +94,7 @@ fn configuration(o: &MonitorOptions) -> anyhow::Result<LoadedConfig> {
 
 /// Runs the monitor until the run ends (unless `follow`), `q`, or a stop request.
 pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
-    super::launch::return_large_blocks_to_the_os();
+    super::memory::return_large_blocks_to_the_os();
     let display = if o.json {
         Display::Json
     } else if o.headless || !std::io::stdout().is_terminal() {

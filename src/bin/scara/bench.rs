@@ -143,7 +143,7 @@ pub fn run(cmd: &BenchCommand) -> anyhow::Result<ExitCode> {
 }
 
 fn realtime_bench(a: &RealtimeArgs) -> anyhow::Result<ExitCode> {
-    use scara::process::launch::{self, LaunchOptions};
+    use scara::launch::{self, LaunchOptions};
     let overrides = Overrides {
         mode: Some(bus::Mode::Realtime),
         system_name: Some(format!("bench-{}", std::process::id())),

@@ -8,7 +8,7 @@ use clap::Args;
 use scara::config::{self, Overrides};
 use std::io::IsTerminal;
 
-use scara::process::launch::{self, LaunchOptions, MonitorMode};
+use scara::launch::{self, LaunchOptions, MonitorMode};
 
 /// Arguments of `scara launch`.
 #[derive(Args)]

@@ -6,7 +6,7 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use scara::config::{self, EMBEDDED_FILES, LoadedConfig, Overrides, Source};
-use scara::process::launch::{self, LaunchOptions, LaunchSummary};
+use scara::launch::{self, LaunchOptions, LaunchSummary};
 
 use super::BridgeArgs;
 

@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 use bus::messages::{Command, LAYOUT_VERSION, Role};
 use monitor::{Durations, Percentiles};
 use scara::config::{self, Overrides};
-use scara::process::launch::{self, LaunchOptions, MonitorMode};
+use scara::launch::{self, LaunchOptions, MonitorMode};
 use serde::Serialize;
 
 use super::SoakArgs;

@@ -53,8 +53,8 @@ impl SetMember {
             .args(args)
             .env("SCARA_SUPERVISED", "1")
             .env(
-                crate::startup::LOG_COLOUR_ENV,
-                crate::startup::child_log_colour(),
+                runtime::startup::LOG_COLOUR_ENV,
+                runtime::startup::child_log_colour(),
             )
             .stderr(Stdio::piped());
         if io.terminal {

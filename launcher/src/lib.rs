@@ -3,6 +3,10 @@
 //! safe before anything else goes — on the end of the run, Ctrl-C, SIGTERM, or the death or hang
 //! of any process. Then it prints the summary and, with `--out`, writes the run like
 //! `scara simulate --out`.
+//!
+//! Dependency rule (enforced by `scripts/check-deps.sh`): it starts the processes the `runtime`
+//! crate runs and never depends on the `scara` command's package or its command-line parser
+//! (`clap`): the binary parses, the launcher runs the set.
 
 mod children;
 mod floor;
@@ -21,12 +25,13 @@ use bus::messages::{
 use bus::{Bus, Mode, StopFlag};
 use trajectory_planner::ScaraKinematics;
 
-use super::health::{Peers, PerRole};
-use super::planner::{self, RunLength};
 pub use children::signal;
 use children::{SetMember, describe};
-pub use recorder::{LoopRow, Recorder, RecorderSetup, return_large_blocks_to_the_os};
+pub use recorder::{LoopRow, Recorder, RecorderSetup};
 pub use recording::record;
+use runtime::health::{Peers, PerRole};
+pub use runtime::memory::return_large_blocks_to_the_os;
+use runtime::planner::{self, RunLength};
 use summary::{CommandCounts, FloorSummary, LostCounts, ProcessSummary};
 pub use summary::{EXIT_ERROR, EXIT_FAILED, EXIT_FAULTED, FaultSummary, LaunchSummary, Outcome};
 use system_config::{LoadedConfig, PlantKind, SystemConfig};
@@ -110,7 +115,7 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
         let sink: children::LogSink = std::sync::Arc::new(std::sync::Mutex::new(Box::new(file)));
         (sink, Some(path))
     } else {
-        super::startup::init_logging();
+        runtime::startup::init_logging();
         (children::stderr_sink(), None)
     };
     let stop = StopFlag::install().context("installing the SIGINT/SIGTERM handler")?;
