@@ -36,7 +36,7 @@ fn kinds() -> [(BridgeFault, &'static str); 7] {
 #[test]
 fn each_bridge_fault_reads_back_on_the_bus_as_its_own_cause_name() {
     for (fault, name) in kinds() {
-        // As the bridge shell publishes it: the joint state's status (src/process/bridge.rs) ...
+        // As the bridge shell publishes it: the joint state's status (runtime/src/bridge.rs) ...
         let status = plant_status::FAULT | (fault.bit() << CAUSE_SHIFT);
         assert_eq!(
             plant_status::causes(status).collect::<Vec<_>>(),
@@ -44,7 +44,7 @@ fn each_bridge_fault_reads_back_on_the_bus_as_its_own_cause_name() {
             "{fault:?} (bit {:#x}) in JointState.status",
             fault.bit()
         );
-        // ... and LinkStatus.fault_causes, unshifted (src/process/launch/link.rs shifts it back).
+        // ... and LinkStatus.fault_causes, unshifted (launcher/src/link.rs shifts it back).
         let link = fault.bit();
         assert_eq!(
             plant_status::causes(link << CAUSE_SHIFT).collect::<Vec<_>>(),
