@@ -76,7 +76,7 @@ pub struct Recorder {
 /// The run's rows on disk.
 struct Spill {
     dir: PathBuf,
-    trace: BufWriter<File>,
+    trace: crate::trace_csv::TraceWriter<BufWriter<File>>,
     loop_rows: BufWriter<File>,
     /// The first write that failed: the files are incomplete from there.
     error: Option<String>,
@@ -94,14 +94,14 @@ impl Spill {
                 File::create(&path).with_context(|| format!("creating {}", path.display()))?;
             Ok(BufWriter::with_capacity(1 << 16, file))
         };
+        let trace = crate::trace_csv::TraceWriter::new(open("trace.csv")?)
+            .with_context(|| format!("writing {}", dir.join("trace.csv").display()))?;
         let mut spill = Self {
             dir: dir.to_owned(),
-            trace: open("trace.csv")?,
+            trace,
             loop_rows: open("loop.csv")?,
             error: None,
         };
-        let written = crate::trace_csv::write_header(&mut spill.trace);
-        spill.note(written, "trace.csv");
         let written = writeln!(spill.loop_rows, "{LOOP_CSV_HEADER}");
         spill.note(written, "loop.csv");
         Ok(spill)
@@ -135,7 +135,7 @@ impl Spill {
         );
         self.note(written, "loop.csv");
         if let Some(record) = record {
-            let written = crate::trace_csv::write_row(&mut self.trace, record);
+            let written = self.trace.row(record);
             self.note(written, "trace.csv");
         }
     }
