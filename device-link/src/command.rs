@@ -6,48 +6,65 @@
 //! bit for bit, NaN payload included. Range and finiteness are for the bridge (before sending)
 //! and the device (before applying) to judge.
 
-use crate::wire::{self, Reader, Writer};
-use crate::{COMMAND_KIND, COMMAND_LEN, COMMAND_MAGIC, DecodeError};
+use zerocopy::little_endian::{F32, U16, U32, U64};
+use zerocopy::{FromBytes, Immutable, IntoBytes, KnownLayout, Unaligned};
 
-/// Byte offsets of the fields of a command datagram (little-endian, no padding).
-///
-/// The offsets follow one another with no gap and end at [`COMMAND_LEN`]; a compile-time check
-/// holds them to it.
-pub mod layout {
-    /// `b"SCRC"`, 4 bytes.
-    pub const MAGIC: usize = 0;
-    /// Protocol version, u16.
-    pub const VERSION: usize = 4;
-    /// Kind, u16 = [`crate::COMMAND_KIND`].
-    pub const KIND: usize = 6;
-    /// [`crate::CommandDatagram::seq`], u32.
-    pub const SEQ: usize = 8;
-    /// [`crate::CommandDatagram::tick`], u64.
-    pub const TICK: usize = 12;
-    /// [`crate::CommandDatagram::volts`], IEEE-754 binary32 × 2 (axis 1, then axis 2).
-    pub const VOLTS: usize = 20;
-    /// [`crate::CommandDatagram::control`], u16.
-    pub const CONTROL: usize = 28;
-    /// Reserved, u16: written 0, ignored on decode (covered by the CRC all the same).
-    pub const RESERVED: usize = 30;
-    /// CRC-32C of bytes `0..CRC`, u32; the last field.
-    pub const CRC: usize = 32;
+use crate::wire;
+use crate::{COMMAND_KIND, COMMAND_LEN, COMMAND_MAGIC, DecodeError, VERSION};
+
+/// The command datagram as it is on the wire: little-endian fields, no padding, [`COMMAND_LEN`]
+/// bytes (`docs/device-protocol.md`). [`CommandDatagram`] is its value; this is its byte layout.
+#[derive(Debug, Clone, Copy, FromBytes, IntoBytes, KnownLayout, Immutable, Unaligned)]
+#[repr(C)]
+pub struct CommandFrame {
+    /// [`COMMAND_MAGIC`], `b"SCRC"`.
+    pub magic: [u8; 4],
+    /// Protocol version, [`crate::VERSION`].
+    pub version: U16,
+    /// Kind, [`COMMAND_KIND`].
+    pub kind: U16,
+    /// [`CommandDatagram::seq`].
+    pub seq: U32,
+    /// [`CommandDatagram::tick`].
+    pub tick: U64,
+    /// [`CommandDatagram::volts`], IEEE-754 binary32 (axis 1, then axis 2).
+    pub volts: [F32; 2],
+    /// [`CommandDatagram::control`].
+    pub control: U16,
+    /// Written 0, ignored on decode (covered by the CRC all the same).
+    pub reserved: U16,
+    /// CRC-32C of all the bytes before it; the last field.
+    pub crc: U32,
 }
 
-use layout as at;
+wire::frame!(CommandFrame, COMMAND_MAGIC, COMMAND_KIND);
 
-const _: () = {
-    assert!(at::MAGIC == wire::MAGIC_AT);
-    assert!(at::VERSION == wire::VERSION_AT);
-    assert!(at::KIND == wire::KIND_AT);
-    assert!(at::SEQ == wire::HEADER_END);
-    assert!(at::TICK == at::SEQ + 4);
-    assert!(at::VOLTS == at::TICK + 8);
-    assert!(at::CONTROL == at::VOLTS + 2 * 4);
-    assert!(at::RESERVED == at::CONTROL + 2);
-    assert!(at::CRC == at::RESERVED + 2);
-    assert!(COMMAND_LEN == at::CRC + 4);
-};
+const _: () = assert!(core::mem::size_of::<CommandFrame>() == COMMAND_LEN);
+
+/// Byte offsets of the fields of a command datagram: those of [`CommandFrame`].
+pub mod layout {
+    use super::CommandFrame;
+    use core::mem::offset_of;
+
+    /// `b"SCRC"`, 4 bytes.
+    pub const MAGIC: usize = offset_of!(CommandFrame, magic);
+    /// Protocol version, u16.
+    pub const VERSION: usize = offset_of!(CommandFrame, version);
+    /// Kind, u16 = [`crate::COMMAND_KIND`].
+    pub const KIND: usize = offset_of!(CommandFrame, kind);
+    /// [`crate::CommandDatagram::seq`], u32.
+    pub const SEQ: usize = offset_of!(CommandFrame, seq);
+    /// [`crate::CommandDatagram::tick`], u64.
+    pub const TICK: usize = offset_of!(CommandFrame, tick);
+    /// [`crate::CommandDatagram::volts`], IEEE-754 binary32 × 2 (axis 1, then axis 2).
+    pub const VOLTS: usize = offset_of!(CommandFrame, volts);
+    /// [`crate::CommandDatagram::control`], u16.
+    pub const CONTROL: usize = offset_of!(CommandFrame, control);
+    /// Reserved, u16: written 0, ignored on decode (covered by the CRC all the same).
+    pub const RESERVED: usize = offset_of!(CommandFrame, reserved);
+    /// CRC-32C of bytes `0..CRC`, u32; the last field.
+    pub const CRC: usize = offset_of!(CommandFrame, crc);
+}
 
 /// Bridge → device, one per state datagram.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -66,15 +83,21 @@ impl CommandDatagram {
     /// Writes the datagram into `out`: every byte of it, the reserved field 0, the CRC last.
     /// Cannot fail, allocates nothing; non-finite volts are written as they are.
     pub fn encode(&self, out: &mut [u8; COMMAND_LEN]) {
-        let mut w = Writer::start(out, COMMAND_MAGIC, COMMAND_KIND);
-        w.u32::<{ at::SEQ }>(self.seq);
-        w.u64::<{ at::TICK }>(self.tick);
         let [volts1, volts2] = self.volts;
-        w.f32::<{ at::VOLTS }>(volts1);
-        w.f32::<{ at::VOLTS + 4 }>(volts2);
-        w.u16::<{ at::CONTROL }>(self.control);
-        w.u16::<{ at::RESERVED }>(0);
-        w.seal::<{ at::CRC }>();
+        let mut frame = CommandFrame {
+            magic: COMMAND_MAGIC,
+            version: VERSION.into(),
+            kind: COMMAND_KIND.into(),
+            seq: self.seq.into(),
+            tick: self.tick.into(),
+            volts: [volts1.into(), volts2.into()],
+            control: self.control.into(),
+            reserved: U16::ZERO,
+            crc: U32::ZERO,
+        };
+        frame.crc = wire::crc_before(&frame).into();
+        // Same size, checked at compile time.
+        *out = zerocopy::transmute!(frame);
     }
 
     /// The datagram's bytes, as [`encode`](Self::encode) writes them.
@@ -95,13 +118,12 @@ impl CommandDatagram {
     /// The first check that fails, in this order: the length (exactly [`COMMAND_LEN`]), the magic,
     /// the version, the kind (a wrong kind is [`DecodeError::Magic`]), the CRC.
     pub fn decode(bytes: &[u8]) -> Result<Self, DecodeError> {
-        let r: Reader<'_, COMMAND_LEN> =
-            wire::open::<COMMAND_LEN, { at::CRC }>(bytes, COMMAND_MAGIC, COMMAND_KIND)?;
+        let f: &CommandFrame = wire::open(bytes)?;
         Ok(Self {
-            seq: r.u32::<{ at::SEQ }>(),
-            tick: r.u64::<{ at::TICK }>(),
-            volts: [r.f32::<{ at::VOLTS }>(), r.f32::<{ at::VOLTS + 4 }>()],
-            control: r.u16::<{ at::CONTROL }>(),
+            seq: f.seq.get(),
+            tick: f.tick.get(),
+            volts: f.volts.map(F32::get),
+            control: f.control.get(),
         })
     }
 }

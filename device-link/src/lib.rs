@@ -16,8 +16,11 @@
 //!   panic, whatever the bytes.
 //! - The codec moves bytes and judges no values: a non-finite voltage decodes as it was sent (bit
 //!   for bit); the device and the bridge decide what to do with it.
-//! - Field offsets are public ([`state_layout`], [`command_layout`]) and checked against each
-//!   other and the lengths at compile time.
+//! - The wire form of each datagram is a zerocopy struct of little-endian fields ([`StateFrame`],
+//!   [`CommandFrame`]): its derives prove there is no padding, and the public field offsets
+//!   ([`state_layout`], [`command_layout`]) are its `offset_of!`, its size the datagram's length
+//!   (checked at compile time). `tests/docs_device_protocol_md.rs` holds
+//!   `docs/device-protocol.md`'s tables to them.
 
 #![no_std]
 
@@ -28,9 +31,9 @@ mod state;
 mod wire;
 
 pub use checksum::{CRC32C_CHECK, crc32c};
-pub use command::{CommandDatagram, layout as command_layout};
+pub use command::{CommandDatagram, CommandFrame, layout as command_layout};
 pub use error::DecodeError;
-pub use state::{StateDatagram, layout as state_layout};
+pub use state::{StateDatagram, StateFrame, layout as state_layout};
 
 /// Protocol version carried by every datagram.
 pub const VERSION: u16 = 1;

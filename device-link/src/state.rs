@@ -1,54 +1,76 @@
 //! The state datagram (device → bridge, every tick): its fields, its byte layout and its codec.
 //! `core` only; it must never depend on an allocator or anything outside this crate.
 
-use crate::wire::{self, Reader, Writer};
-use crate::{DecodeError, STATE_KIND, STATE_LEN, STATE_MAGIC};
+use zerocopy::little_endian::{I32, U16, U32, U64};
+use zerocopy::{FromBytes, Immutable, IntoBytes, KnownLayout, Unaligned};
 
-/// Byte offsets of the fields of a state datagram (little-endian, no padding).
-///
-/// The offsets follow one another with no gap and end at [`STATE_LEN`]; a compile-time check
-/// holds them to it.
-pub mod layout {
-    /// `b"SCRS"`, 4 bytes.
-    pub const MAGIC: usize = 0;
-    /// Protocol version, u16.
-    pub const VERSION: usize = 4;
-    /// Kind, u16 = [`crate::STATE_KIND`].
-    pub const KIND: usize = 6;
-    /// [`crate::StateDatagram::seq`], u32.
-    pub const SEQ: usize = 8;
-    /// [`crate::StateDatagram::tick`], u64.
-    pub const TICK: usize = 12;
-    /// [`crate::StateDatagram::device_time_us`], u64.
-    pub const DEVICE_TIME_US: usize = 20;
-    /// [`crate::StateDatagram::encoder_counts`], i32 × 2 (axis 1, then axis 2).
-    pub const ENCODER_COUNTS: usize = 28;
-    /// [`crate::StateDatagram::velocity_counts_per_s`], i32 × 2 (axis 1, then axis 2).
-    pub const VELOCITY_COUNTS_PER_S: usize = 36;
-    /// [`crate::StateDatagram::status`], u16.
-    pub const STATUS: usize = 44;
-    /// [`crate::StateDatagram::fault`], u16.
-    pub const FAULT: usize = 46;
-    /// CRC-32C of bytes `0..CRC`, u32; the last field.
-    pub const CRC: usize = 48;
+use crate::wire;
+use crate::{DecodeError, STATE_KIND, STATE_LEN, STATE_MAGIC, VERSION};
+
+/// The state datagram as it is on the wire: little-endian fields, no padding, [`STATE_LEN`]
+/// bytes (`docs/device-protocol.md`). [`StateDatagram`] is its value; this is its byte layout,
+/// for a reader that maps received bytes in place (firmware, a capture tool).
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, FromBytes, IntoBytes, KnownLayout, Immutable, Unaligned,
+)]
+#[repr(C)]
+pub struct StateFrame {
+    /// [`STATE_MAGIC`], `b"SCRS"`.
+    pub magic: [u8; 4],
+    /// Protocol version, [`crate::VERSION`].
+    pub version: U16,
+    /// Kind, [`STATE_KIND`].
+    pub kind: U16,
+    /// [`StateDatagram::seq`].
+    pub seq: U32,
+    /// [`StateDatagram::tick`].
+    pub tick: U64,
+    /// [`StateDatagram::device_time_us`].
+    pub device_time_us: U64,
+    /// [`StateDatagram::encoder_counts`] (axis 1, then axis 2).
+    pub encoder_counts: [I32; 2],
+    /// [`StateDatagram::velocity_counts_per_s`] (axis 1, then axis 2).
+    pub velocity_counts_per_s: [I32; 2],
+    /// [`StateDatagram::status`].
+    pub status: U16,
+    /// [`StateDatagram::fault`].
+    pub fault: U16,
+    /// CRC-32C of all the bytes before it; the last field.
+    pub crc: U32,
 }
 
-use layout as at;
+wire::frame!(StateFrame, STATE_MAGIC, STATE_KIND);
 
-const _: () = {
-    assert!(at::MAGIC == wire::MAGIC_AT);
-    assert!(at::VERSION == wire::VERSION_AT);
-    assert!(at::KIND == wire::KIND_AT);
-    assert!(at::SEQ == wire::HEADER_END);
-    assert!(at::TICK == at::SEQ + 4);
-    assert!(at::DEVICE_TIME_US == at::TICK + 8);
-    assert!(at::ENCODER_COUNTS == at::DEVICE_TIME_US + 8);
-    assert!(at::VELOCITY_COUNTS_PER_S == at::ENCODER_COUNTS + 2 * 4);
-    assert!(at::STATUS == at::VELOCITY_COUNTS_PER_S + 2 * 4);
-    assert!(at::FAULT == at::STATUS + 2);
-    assert!(at::CRC == at::FAULT + 2);
-    assert!(STATE_LEN == at::CRC + 4);
-};
+const _: () = assert!(core::mem::size_of::<StateFrame>() == STATE_LEN);
+
+/// Byte offsets of the fields of a state datagram: those of [`StateFrame`].
+pub mod layout {
+    use super::StateFrame;
+    use core::mem::offset_of;
+
+    /// `b"SCRS"`, 4 bytes.
+    pub const MAGIC: usize = offset_of!(StateFrame, magic);
+    /// Protocol version, u16.
+    pub const VERSION: usize = offset_of!(StateFrame, version);
+    /// Kind, u16 = [`crate::STATE_KIND`].
+    pub const KIND: usize = offset_of!(StateFrame, kind);
+    /// [`crate::StateDatagram::seq`], u32.
+    pub const SEQ: usize = offset_of!(StateFrame, seq);
+    /// [`crate::StateDatagram::tick`], u64.
+    pub const TICK: usize = offset_of!(StateFrame, tick);
+    /// [`crate::StateDatagram::device_time_us`], u64.
+    pub const DEVICE_TIME_US: usize = offset_of!(StateFrame, device_time_us);
+    /// [`crate::StateDatagram::encoder_counts`], i32 × 2 (axis 1, then axis 2).
+    pub const ENCODER_COUNTS: usize = offset_of!(StateFrame, encoder_counts);
+    /// [`crate::StateDatagram::velocity_counts_per_s`], i32 × 2 (axis 1, then axis 2).
+    pub const VELOCITY_COUNTS_PER_S: usize = offset_of!(StateFrame, velocity_counts_per_s);
+    /// [`crate::StateDatagram::status`], u16.
+    pub const STATUS: usize = offset_of!(StateFrame, status);
+    /// [`crate::StateDatagram::fault`], u16.
+    pub const FAULT: usize = offset_of!(StateFrame, fault);
+    /// CRC-32C of bytes `0..CRC`, u32; the last field.
+    pub const CRC: usize = offset_of!(StateFrame, crc);
+}
 
 /// Device → bridge, every tick.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -73,19 +95,24 @@ impl StateDatagram {
     /// Writes the datagram into `out`: every byte of it, the CRC last. Cannot fail, allocates
     /// nothing.
     pub fn encode(&self, out: &mut [u8; STATE_LEN]) {
-        let mut w = Writer::start(out, STATE_MAGIC, STATE_KIND);
-        w.u32::<{ at::SEQ }>(self.seq);
-        w.u64::<{ at::TICK }>(self.tick);
-        w.u64::<{ at::DEVICE_TIME_US }>(self.device_time_us);
         let [enc1, enc2] = self.encoder_counts;
-        w.i32::<{ at::ENCODER_COUNTS }>(enc1);
-        w.i32::<{ at::ENCODER_COUNTS + 4 }>(enc2);
         let [vel1, vel2] = self.velocity_counts_per_s;
-        w.i32::<{ at::VELOCITY_COUNTS_PER_S }>(vel1);
-        w.i32::<{ at::VELOCITY_COUNTS_PER_S + 4 }>(vel2);
-        w.u16::<{ at::STATUS }>(self.status);
-        w.u16::<{ at::FAULT }>(self.fault);
-        w.seal::<{ at::CRC }>();
+        let mut frame = StateFrame {
+            magic: STATE_MAGIC,
+            version: VERSION.into(),
+            kind: STATE_KIND.into(),
+            seq: self.seq.into(),
+            tick: self.tick.into(),
+            device_time_us: self.device_time_us.into(),
+            encoder_counts: [enc1.into(), enc2.into()],
+            velocity_counts_per_s: [vel1.into(), vel2.into()],
+            status: self.status.into(),
+            fault: self.fault.into(),
+            crc: U32::ZERO,
+        };
+        frame.crc = wire::crc_before(&frame).into();
+        // Same size, checked at compile time.
+        *out = zerocopy::transmute!(frame);
     }
 
     /// The datagram's bytes, as [`encode`](Self::encode) writes them.
@@ -103,22 +130,15 @@ impl StateDatagram {
     /// The first check that fails, in this order: the length (exactly [`STATE_LEN`]), the magic,
     /// the version, the kind (a wrong kind is [`DecodeError::Magic`]), the CRC.
     pub fn decode(bytes: &[u8]) -> Result<Self, DecodeError> {
-        let r: Reader<'_, STATE_LEN> =
-            wire::open::<STATE_LEN, { at::CRC }>(bytes, STATE_MAGIC, STATE_KIND)?;
+        let f: &StateFrame = wire::open(bytes)?;
         Ok(Self {
-            seq: r.u32::<{ at::SEQ }>(),
-            tick: r.u64::<{ at::TICK }>(),
-            device_time_us: r.u64::<{ at::DEVICE_TIME_US }>(),
-            encoder_counts: [
-                r.i32::<{ at::ENCODER_COUNTS }>(),
-                r.i32::<{ at::ENCODER_COUNTS + 4 }>(),
-            ],
-            velocity_counts_per_s: [
-                r.i32::<{ at::VELOCITY_COUNTS_PER_S }>(),
-                r.i32::<{ at::VELOCITY_COUNTS_PER_S + 4 }>(),
-            ],
-            status: r.u16::<{ at::STATUS }>(),
-            fault: r.u16::<{ at::FAULT }>(),
+            seq: f.seq.get(),
+            tick: f.tick.get(),
+            device_time_us: f.device_time_us.get(),
+            encoder_counts: f.encoder_counts.map(I32::get),
+            velocity_counts_per_s: f.velocity_counts_per_s.map(I32::get),
+            status: f.status.get(),
+            fault: f.fault.get(),
         })
     }
 }
