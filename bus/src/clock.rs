@@ -1,52 +1,30 @@
 //! CLOCK_MONOTONIC in nanoseconds: the time base of every message stamp, shared by all processes
 //! of a machine.
 
+use rustix::time::{ClockId, Timespec};
+
 /// Now, in nanoseconds of CLOCK_MONOTONIC.
 pub fn monotonic_ns() -> u64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: `ts` is a valid, writable timespec; CLOCK_MONOTONIC always exists on Linux.
-    #[allow(unsafe_code)]
-    unsafe {
-        libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts);
-    }
-    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+    ns(rustix::time::clock_gettime(ClockId::Monotonic))
 }
 
 /// CPU time the whole process has used so far (ns): user + system, all threads.
 pub fn process_cpu_ns() -> u64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: `ts` is a valid, writable timespec.
-    #[allow(unsafe_code)]
-    unsafe {
-        libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts);
-    }
+    ns(rustix::time::clock_gettime(ClockId::ProcessCPUTime))
+}
+
+fn ns(ts: Timespec) -> u64 {
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
 }
 
 /// Sleeps until the absolute CLOCK_MONOTONIC time `t_ns`. Returns early (with `false`) only when a
 /// signal interrupted the sleep, so a stop request is seen within the tick.
 pub fn sleep_until_ns(t_ns: u64) -> bool {
-    let ts = libc::timespec {
-        tv_sec: (t_ns / 1_000_000_000) as libc::time_t,
-        tv_nsec: (t_ns % 1_000_000_000) as libc::c_long,
+    let ts = Timespec {
+        tv_sec: (t_ns / 1_000_000_000) as i64,
+        tv_nsec: (t_ns % 1_000_000_000) as i64,
     };
-    // SAFETY: `ts` is a valid timespec; the remaining-time pointer may be null with TIMER_ABSTIME.
-    #[allow(unsafe_code)]
-    let rc = unsafe {
-        libc::clock_nanosleep(
-            libc::CLOCK_MONOTONIC,
-            libc::TIMER_ABSTIME,
-            &ts,
-            std::ptr::null_mut(),
-        )
-    };
-    rc == 0
+    rustix::thread::clock_nanosleep_absolute(ClockId::Monotonic, &ts).is_ok()
 }
 
 #[cfg(test)]

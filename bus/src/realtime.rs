@@ -75,10 +75,11 @@ pub fn apply(req: &RealtimeRequest) -> (RealtimeReport, Vec<String>) {
     if req.timer_slack_ns > 0 && !set_timer_slack(req.timer_slack_ns) {
         warnings.push("cannot set the timer slack; keeping the default".to_owned());
     }
-    if req.lock_memory && !lock_memory() {
+    if req.lock_memory
+        && let Err(e) = lock_memory()
+    {
         warnings.push(format!(
-            "mlockall not permitted ({}); memory stays pageable",
-            std::io::Error::last_os_error()
+            "mlockall not permitted ({e}); memory stays pageable"
         ));
     }
     if req.policy == Policy::Fifo
@@ -92,48 +93,60 @@ pub fn apply(req: &RealtimeRequest) -> (RealtimeReport, Vec<String>) {
     (current(), warnings)
 }
 
-/// Cores the machine has online (not just those this thread may use).
+/// Cores the machine has online (not just those this thread may use): the CPU list of
+/// `/sys/devices/system/cpu/online`, which is what glibc's `sysconf(_SC_NPROCESSORS_ONLN)` reads;
+/// where it cannot be read, the cores this thread may use.
 pub fn online_cores() -> usize {
-    // SAFETY: sysconf has no pointer arguments.
-    #[allow(unsafe_code)]
-    let n = unsafe { libc::sysconf(libc::_SC_NPROCESSORS_ONLN) };
-    usize::try_from(n).unwrap_or(1).max(1)
+    std::fs::read_to_string("/sys/devices/system/cpu/online")
+        .ok()
+        .and_then(|list| cpu_list_len(&list))
+        .or_else(|| std::thread::available_parallelism().ok().map(usize::from))
+        .unwrap_or(1)
+        .max(1)
+}
+
+/// The number of CPUs in a kernel CPU list ("0-3,8,10-11"); `None` if it is not one.
+fn cpu_list_len(list: &str) -> Option<usize> {
+    list.trim().split(',').try_fold(0, |n, range| {
+        let (first, last) = range.split_once('-').unwrap_or((range, range));
+        let (first, last) = (first.parse::<usize>().ok()?, last.parse::<usize>().ok()?);
+        Some(n + last.checked_sub(first)? + 1)
+    })
 }
 
 /// What the calling thread holds now.
 pub fn current() -> RealtimeReport {
-    #[allow(unsafe_code)]
-    // SAFETY: plain syscalls on the calling thread with valid out-pointers.
-    unsafe {
-        let policy = libc::sched_getscheduler(0);
-        let mut param = libc::sched_param { sched_priority: 0 };
-        libc::sched_getparam(0, &mut param);
-        let slack = libc::prctl(libc::PR_GET_TIMERSLACK, 0, 0, 0, 0);
-        RealtimeReport {
-            core: pinned_core(),
-            policy,
-            priority: param.sched_priority,
-            memory_locked: memory_locked(),
-            timer_slack_ns: slack.max(0) as u64,
-        }
+    let (policy, priority) = scheduling();
+    RealtimeReport {
+        core: pinned_core(),
+        policy,
+        priority,
+        memory_locked: memory_locked(),
+        timer_slack_ns: rustix::thread::current_timer_slack().unwrap_or(0),
     }
 }
 
-fn pinned_core() -> i32 {
+/// The calling thread's scheduling policy and real-time priority.
+fn scheduling() -> (i32, i32) {
+    let mut param = libc::sched_param { sched_priority: 0 };
+    // SAFETY: plain syscalls on the calling thread (pid 0) with a valid out-pointer.
+    // Unsafe because neither rustix nor nix wraps sched_getscheduler/sched_getparam.
     #[allow(unsafe_code)]
-    // SAFETY: `set` is a valid cpu_set_t the kernel fills in.
-    unsafe {
-        let mut set: libc::cpu_set_t = std::mem::zeroed();
-        if libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) != 0 {
-            return -1;
-        }
-        let cores: Vec<i32> = (0..libc::CPU_SETSIZE)
-            .filter(|&c| libc::CPU_ISSET(c as usize, &set))
-            .collect();
-        match cores.as_slice() {
-            [one] => *one,
-            _ => -1,
-        }
+    let policy = unsafe {
+        libc::sched_getparam(0, &mut param);
+        libc::sched_getscheduler(0)
+    };
+    (policy, param.sched_priority)
+}
+
+fn pinned_core() -> i32 {
+    let Ok(set) = rustix::thread::sched_getaffinity(None) else {
+        return -1;
+    };
+    let mut cores = (0..rustix::thread::CpuSet::MAX_CPU).filter(|&c| set.is_set(c));
+    match (cores.next(), cores.next()) {
+        (Some(one), None) => i32::try_from(one).unwrap_or(-1),
+        _ => -1,
     }
 }
 
@@ -152,27 +165,23 @@ fn memory_locked() -> bool {
 }
 
 fn set_timer_slack(ns: u64) -> bool {
-    #[allow(unsafe_code)]
-    // SAFETY: PR_SET_TIMERSLACK takes the slack as an unsigned long.
-    unsafe {
-        libc::prctl(libc::PR_SET_TIMERSLACK, ns as libc::c_ulong, 0, 0, 0) == 0
-    }
+    // 0 would reset the slack to the thread's default: the caller asks for at least 1 ns.
+    std::num::NonZeroU64::new(ns)
+        .is_some_and(|ns| rustix::thread::set_current_timer_slack(Some(ns)).is_ok())
 }
 
-fn lock_memory() -> bool {
-    #[allow(unsafe_code)]
-    // SAFETY: mlockall has no pointer arguments.
-    unsafe {
-        libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) == 0
-    }
+fn lock_memory() -> std::io::Result<()> {
+    use rustix::mm::MlockAllFlags;
+    rustix::mm::mlockall(MlockAllFlags::CURRENT | MlockAllFlags::FUTURE).map_err(Into::into)
 }
 
 fn set_fifo(priority: i32) -> std::io::Result<()> {
     let param = libc::sched_param {
         sched_priority: priority,
     };
-    #[allow(unsafe_code)]
     // SAFETY: `param` is a valid sched_param for the calling thread (pid 0).
+    // Unsafe because neither rustix nor nix wraps sched_setscheduler.
+    #[allow(unsafe_code)]
     let rc = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
     if rc == 0 {
         Ok(())

@@ -45,6 +45,9 @@ impl Default for StopFlag {
 /// `scara check f.toml | head` ends without a panic when `head` stops reading.
 pub fn default_sigpipe() {
     // SAFETY: resetting a signal's disposition to its default has no preconditions.
+    // Unsafe because no crate of the project has a safe call that sets a disposition back to
+    // SIG_DFL: rustix has none outside its unsafe `runtime` module, nix's `signal` is an unsafe
+    // fn, signal-hook only installs handlers (std's `#[unix_sigpipe]` is unstable).
     #[allow(unsafe_code)]
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
@@ -54,15 +57,6 @@ pub fn default_sigpipe() {
 /// Asks the kernel to send this process SIGTERM when its parent (the launcher) dies, so a set
 /// whose launcher was killed goes safe and stops instead of running on unsupervised.
 pub fn terminate_with_parent() {
-    // SAFETY: PR_SET_PDEATHSIG takes a signal number; no pointers involved.
-    #[allow(unsafe_code)]
-    unsafe {
-        libc::prctl(
-            libc::PR_SET_PDEATHSIG,
-            libc::SIGTERM as libc::c_ulong,
-            0,
-            0,
-            0,
-        );
-    }
+    // Fails only on a signal number the kernel does not know; SIGTERM is one it knows.
+    let _ = rustix::process::set_parent_process_death_signal(Some(rustix::process::Signal::TERM));
 }

@@ -2,7 +2,8 @@
 //! the next datagram (the device's datagram is the bridge's clock, as the timer is the plant's).
 
 use std::net::{SocketAddr, UdpSocket};
-use std::os::fd::AsRawFd;
+
+use rustix::event::{PollFd, PollFlags};
 
 /// A non-blocking UDP socket bound to `bind`, sending to `peer`.
 pub fn open(bind: SocketAddr, peer: SocketAddr) -> std::io::Result<UdpSocket> {
@@ -20,17 +21,12 @@ pub fn wait_readable_until(socket: &UdpSocket, until_ns: u64) -> bool {
         return false;
     }
     let left = until_ns - now;
-    let ts = libc::timespec {
-        tv_sec: (left / 1_000_000_000) as libc::time_t,
-        tv_nsec: (left % 1_000_000_000) as libc::c_long,
+    let ts = rustix::time::Timespec {
+        tv_sec: (left / 1_000_000_000) as i64,
+        tv_nsec: (left % 1_000_000_000) as i64,
     };
-    let mut fds = libc::pollfd {
-        fd: socket.as_raw_fd(),
-        events: libc::POLLIN,
-        revents: 0,
-    };
-    // SAFETY: one valid pollfd and a valid timespec for the duration of the call; no sigmask.
-    #[allow(unsafe_code)]
-    let n = unsafe { libc::ppoll(&mut fds, 1, &ts, std::ptr::null()) };
-    n > 0 && fds.revents & libc::POLLIN != 0
+    let mut fds = [PollFd::new(socket, PollFlags::IN)];
+    // rustix's poll with a timespec is ppoll(2) (no signal mask): microsecond resolution.
+    let ready = rustix::event::poll(&mut fds, Some(&ts)).is_ok_and(|n| n > 0);
+    ready && fds[0].revents().contains(PollFlags::IN)
 }

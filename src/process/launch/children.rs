@@ -152,10 +152,12 @@ impl SetMember {
 
 /// Sends `sig` to process `pid` (one this program spawned).
 pub fn signal(pid: u32, sig: libc::c_int) {
-    // SAFETY: kill(2) with a pid we spawned and a valid signal number.
-    #[allow(unsafe_code)]
-    unsafe {
-        libc::kill(pid as libc::pid_t, sig);
+    let pid = i32::try_from(pid)
+        .ok()
+        .and_then(rustix::process::Pid::from_raw);
+    if let (Some(pid), Some(sig)) = (pid, rustix::process::Signal::from_named_raw(sig)) {
+        // As kill(2) was: a child that has gone already is no error of the caller's.
+        let _ = rustix::process::kill_process(pid, sig);
     }
 }
 

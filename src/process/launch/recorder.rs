@@ -287,6 +287,8 @@ impl Recorder {
 pub fn return_large_blocks_to_the_os() {
     // SAFETY: mallopt(3) only sets a parameter of the allocator; called before the reader's
     // threads allocate concurrently, and glibc serialises it with its own locks anyway.
+    // Unsafe because mallopt is glibc's allocator, not a system call: neither rustix nor nix
+    // wraps it.
     #[allow(unsafe_code)]
     unsafe {
         libc::mallopt(libc::M_MMAP_THRESHOLD, 128 * 1024);

@@ -462,10 +462,10 @@ fn keys() -> anyhow::Result<Option<&'static str>> {
                 KeyCode::Char('q') | KeyCode::Esc => return Ok(Some("q")),
                 KeyCode::Char('c') if k.modifiers.contains(KeyModifiers::CONTROL) => {
                     if std::env::var_os("SCARA_SUPERVISED").is_some() {
-                        // SAFETY: kill(2) on our parent, the launcher, with SIGINT.
-                        #[allow(unsafe_code)]
-                        unsafe {
-                            libc::kill(libc::getppid(), libc::SIGINT);
+                        // Our parent, the launcher, with SIGINT.
+                        if let Some(launcher) = rustix::process::getppid() {
+                            let signal = rustix::process::Signal::INT;
+                            let _ = rustix::process::kill_process(launcher, signal);
                         }
                     }
                     return Ok(Some("Ctrl-C"));
