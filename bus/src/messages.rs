@@ -14,6 +14,7 @@ pub const LAYOUT_VERSION: u32 = 1;
 /// The plant's sample of the joints, published every tick (the plant is the clock master).
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[type_name("scara::JointState")]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[repr(C)]
 pub struct JointState {
     /// [`LAYOUT_VERSION`].
@@ -96,6 +97,7 @@ pub mod plant_status {
 /// One tick of the planner's reference, published ahead of time.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[type_name("scara::Reference")]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[repr(C)]
 pub struct Reference {
     /// [`LAYOUT_VERSION`].
@@ -119,6 +121,7 @@ pub struct Reference {
 /// The controller's answer to one joint-state sample.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[type_name("scara::Command")]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[repr(C)]
 pub struct Command {
     /// [`LAYOUT_VERSION`].
@@ -167,6 +170,7 @@ pub mod command_flags {
 /// every change. Published on `scara/<system>/link` (the simulated plant publishes none).
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[type_name("scara::LinkStatus")]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[repr(C)]
 pub struct LinkStatus {
     /// [`LAYOUT_VERSION`].
@@ -239,6 +243,7 @@ pub mod control_request {
 /// Which process a health message comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[repr(u32)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub enum Role {
     /// trajectory-planner
     Planner = 1,
@@ -288,6 +293,7 @@ impl Role {
 /// A process's lifecycle state, as published in its health.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 #[repr(u32)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub enum LifeState {
     /// Setting up.
     Starting = 0,
@@ -338,6 +344,7 @@ pub const HEALTH_COUNTERS: usize = 12;
 /// about 10 Hz from inside the loop, and on every change of state.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[type_name("scara::Health")]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[repr(C)]
 pub struct Health {
     /// [`LAYOUT_VERSION`].

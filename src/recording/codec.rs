@@ -144,13 +144,15 @@ macro_rules! array_field {
 
 array_field!(f64; 2, u8; 2, u8; 6, u64; bus::messages::HEALTH_COUNTERS);
 
-/// A bus message in its JSON form.
-pub(crate) trait JsonMessage: Sized {
+/// A bus message in its JSON form; its JSON Schema is derived from the type (`schemars`).
+pub(crate) trait JsonMessage: Sized + schemars::JsonSchema {
     /// The schema's name (`scara.JointState`).
     const SCHEMA_NAME: &'static str;
     /// The struct's name in `bus::messages`.
     const STRUCT: &'static str;
-    /// Every field, in order, with its JSON type.
+    /// Every field, in order, with its JSON type (held to the type's derived schema by the
+    /// schema's tests).
+    #[cfg(test)]
     const FIELDS: &'static [(&'static str, Kind)];
     /// Appends the message's JSON object to `out`.
     fn encode(&self, out: &mut Vec<u8>);
@@ -163,6 +165,7 @@ macro_rules! json_message {
         impl JsonMessage for $ty {
             const SCHEMA_NAME: &'static str = concat!("scara.", stringify!($ty));
             const STRUCT: &'static str = stringify!($ty);
+            #[cfg(test)]
             const FIELDS: &'static [(&'static str, Kind)] =
                 &[$((stringify!($field), <$kind as Field>::KIND)),*];
             fn encode(&self, out: &mut Vec<u8>) {

@@ -1,107 +1,98 @@
-//! The JSON Schema of each message, built from the messages' own documentation: the doc comments
-//! of `bus/src/messages.rs` (compiled in), with the flag bits, counter indices and codes they refer
-//! to spelled out, so a reader of the recording in Foxglove or PlotJuggler sees what each field is
-//! and in which unit, without this repository.
+//! The JSON Schema of each message, derived from the type by `schemars` (`bus` feature `schema`):
+//! its fields, their JSON types and their doc comments as descriptions. The descriptions are made
+//! plain text here, with the flag bits, counter indices and codes they link to spelled out from
+//! the named constants and enums of `bus::messages`, so a reader of the recording in Foxglove or
+//! PlotJuggler sees what each field is and in which unit, without this repository.
 
-use std::collections::BTreeMap;
+use bus::messages::{self, LifeState, Role};
+use schemars::JsonSchema;
+use serde_json::Value;
 
-use serde_json::{Value, json};
+use super::codec::JsonMessage;
 
-use super::codec::{JsonMessage, Kind, Scalar};
-
-/// The source the descriptions come from.
-const MESSAGES_RS: &str = include_str!("../../bus/src/messages.rs");
-
-/// Doc comments of one item (struct, enum, module) and of its members, from the source.
-#[derive(Debug, Default)]
-pub(crate) struct ItemDocs {
-    /// The item's doc comment.
-    pub doc: String,
-    /// Members in order: name, the text after the name (type or value), doc comment.
-    pub members: Vec<(String, String, String)>,
+/// One named constant of a set of bits or indices: its identifier and its value.
+struct Named {
+    name: &'static str,
+    value: u64,
 }
 
-/// The doc comments of `kind name` (`"struct"`, `"enum"`, `"mod"`) in `bus/src/messages.rs`.
-pub(crate) fn item_docs(kind: &str, name: &str) -> Option<ItemDocs> {
-    let opening = format!("pub {kind} {name} {{");
-    let mut doc: Vec<&str> = Vec::new();
-    let mut lines = MESSAGES_RS.lines();
-    let mut item = None;
-    for line in lines.by_ref() {
-        let t = line.trim();
-        if let Some(d) = t.strip_prefix("///") {
-            doc.push(d.trim());
-        } else if t.starts_with("#[") {
-            // attributes between the doc comment and the item keep the doc
-        } else if t == opening {
-            item = Some(ItemDocs {
-                doc: join(&doc),
-                members: Vec::new(),
-            });
-            break;
-        } else {
-            doc.clear();
-        }
-    }
-    let mut item = item?;
-    doc.clear();
-    // Brackets still open from an item that spans lines (a function's body, an array): its
-    // lines are not members.
-    let mut open = 0_i32;
-    for line in lines {
-        let t = line.trim();
-        if open > 0 {
-            open += nesting(t);
-            continue;
-        }
-        if t == "}" {
-            break;
-        }
-        if let Some(d) = t.strip_prefix("///") {
-            doc.push(d.trim());
-            continue;
-        }
-        if t.starts_with("#[") {
-            continue;
-        }
-        let member = t
-            .strip_prefix("pub const ")
-            .or_else(|| t.strip_prefix("pub "))
-            .unwrap_or(t);
-        // A member is a field, a variant or a constant on one line; a function, or an item
-        // whose value goes on over the next lines, is none (its text is Rust, not a value).
-        open = nesting(t);
-        let is_fn = member.starts_with("fn ") || member.starts_with("const fn ");
-        let split = member
-            .find([':', '='])
-            .filter(|_| !doc.is_empty() && open == 0 && !is_fn);
-        if let Some(at) = split {
-            let name = member[..at].trim().to_owned();
-            let rest = member[at + 1..]
-                .trim()
-                .trim_end_matches([',', ';'])
-                .trim()
-                .to_owned();
-            item.members.push((name, rest, join(&doc)));
-        }
-        doc.clear();
-    }
-    Some(item)
+/// The constants `$constant` of `bus::messages::$module`, each named by its own identifier.
+macro_rules! named {
+    ($module:ident: $($constant:ident),* $(,)?) => {
+        &[$(Named {
+            name: stringify!($constant),
+            value: messages::$module::$constant as u64,
+        }),*]
+    };
 }
 
-/// Brackets a line opens minus those it closes (`{`, `[`, `(`).
-fn nesting(line: &str) -> i32 {
-    line.chars()
-        .map(|c| match c {
-            '{' | '[' | '(' => 1,
-            '}' | ']' | ')' => -1,
-            _ => 0,
-        })
-        .sum()
+/// The status bits of [`messages::plant_status`]; the cause bits are its `FAULT_CAUSES`.
+const PLANT_STATUS: &[Named] = named!(plant_status: HOLDING, FAULT, FINAL, NOT_ENABLED, STOPPED);
+/// The bits of [`messages::command_flags`].
+const COMMAND_FLAGS: &[Named] = named!(command_flags: REFERENCE_HELD, STATE_INVALID);
+/// The indices of [`messages::plant_counters`].
+const PLANT_COUNTERS: &[Named] = named!(plant_counters:
+    DEADLINE_MISSES,
+    ON_TIME,
+    REJECTED_NOT_FINITE,
+    REJECTED_OUT_OF_RANGE,
+    REJECTED_BAD_TICK,
+    HELD,
+    FAULTED,
+    TICK_OVERRUNS,
+    REJECTED_LATE,
+    FLOODED_TICKS,
+);
+/// The indices of [`messages::controller_counters`].
+const CONTROLLER_COUNTERS: &[Named] = named!(controller_counters:
+    STATES,
+    STATES_MISSED,
+    REFERENCE_HELD,
+    REFERENCES,
+    INVALID_STATES,
+    COMMANDS,
+    REFERENCES_NOT_FINITE,
+    REFERENCES_BAD_TICK,
+);
+/// The indices of [`messages::planner_counters`].
+const PLANNER_COUNTERS: &[Named] = named!(planner_counters: REFERENCES);
+
+/// "bit 0 HOLDING; bit 1 FAULT; ...".
+fn bits(set: &[Named]) -> String {
+    let parts: Vec<String> = set
+        .iter()
+        .map(|b| format!("bit {} {}", b.value.trailing_zeros(), b.name))
+        .collect();
+    parts.join("; ")
 }
 
-fn join(lines: &[&str]) -> String {
-    lines.join(" ")
+/// "[0] DEADLINE_MISSES; [1] ON_TIME; ...".
+fn indices(set: &[Named]) -> String {
+    let parts: Vec<String> = set
+        .iter()
+        .map(|i| format!("[{}] {}", i.value, i.name))
+        .collect();
+    parts.join("; ")
+}
+
+/// "1 Planner (trajectory-planner); 2 Controller (controller); ...": each code with its variant
+/// and the variant's doc comment, from the enum's derived schema.
+fn codes<E: JsonSchema>(variants: impl Iterator<Item = (u32, String)>) -> String {
+    let schema = Value::from(schemars::schema_for!(E));
+    let doc_of = |variant: &str| -> String {
+        schema["oneOf"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .find(|v| v["const"] == variant)
+            .and_then(|v| v["description"].as_str())
+            .map(|d| format!(" ({})", plain(d).trim_end_matches('.')))
+            .unwrap_or_default()
+    };
+    let parts: Vec<String> = variants
+        .map(|(code, variant)| format!("{code} {variant}{}", doc_of(&variant)))
+        .collect();
+    parts.join("; ")
 }
 
 /// Rustdoc markup to plain text: "[`X`]" and "[`x`](y)" become "X" and "x", backticks go.
@@ -125,7 +116,7 @@ fn plain(doc: &str) -> String {
         }
     }
     out.push_str(rest);
-    out.replace('`', "")
+    out.replace('`', "").replace('\n', " ")
 }
 
 /// Names inside "[`...`]" links of a doc comment.
@@ -138,57 +129,34 @@ fn links(doc: &str) -> Vec<&str> {
         .collect()
 }
 
-/// What a link to `name` expands to, when `name` is a list of flag bits, counter indices or
-/// codes: "bit 0 HOLDING: ...; bit 1 FAULT: ...".
+/// What a link to `name` expands to, when `name` is a set of flag bits, counter indices or codes:
+/// "bit 0 HOLDING; bit 1 FAULT; ...".
 fn expansion(name: &str) -> Option<String> {
-    if name == "LAYOUT_VERSION" {
-        return Some(format!(
+    Some(match name {
+        "LAYOUT_VERSION" => format!(
             "the layout version of every message, now {}",
-            bus::messages::LAYOUT_VERSION
-        ));
-    }
-    if let Some(m) = item_docs("mod", name) {
-        let parts: Vec<String> = m
-            .members
-            .iter()
-            // The named cause bits are the cause list's own entries, spelled out at CAUSE_SHIFT.
-            .filter(|(constant, _, _)| {
-                !(name == "plant_status"
-                    && constant.starts_with("CAUSE_")
-                    && *constant != "CAUSE_SHIFT")
-            })
-            .map(|(constant, value, doc)| {
-                if name == "plant_status" && constant == "CAUSE_SHIFT" {
-                    return fault_causes();
-                }
-                let value = value.rsplit('=').next().unwrap_or(value).trim();
-                let at = match value.strip_prefix("1 << ") {
-                    Some(bit) => format!("bit {bit}"),
-                    None => format!("[{value}]"),
-                };
-                format!("{at} {constant}: {}", plain(doc).trim_end_matches('.'))
-            })
-            .collect();
-        return Some(parts.join("; "));
-    }
-    if let Some(e) = item_docs("enum", name) {
-        let parts: Vec<String> = e
-            .members
-            .iter()
-            .map(|(variant, code, doc)| {
-                format!("{code} {variant} ({})", plain(doc).trim_end_matches('.'))
-            })
-            .collect();
-        return Some(parts.join("; "));
-    }
-    None
+            messages::LAYOUT_VERSION
+        ),
+        "plant_status" => format!("{}; {}", bits(PLANT_STATUS), fault_causes()),
+        "command_flags" => bits(COMMAND_FLAGS),
+        "plant_counters" => indices(PLANT_COUNTERS),
+        "controller_counters" => indices(CONTROLLER_COUNTERS),
+        "planner_counters" => indices(PLANNER_COUNTERS),
+        "Role" => codes::<Role>(Role::ALL.into_iter().map(|r| (r as u32, format!("{r:?}")))),
+        "LifeState" => codes::<LifeState>(
+            (0..)
+                .map_while(LifeState::from_code)
+                .map(|s| (s as u32, format!("{s:?}"))),
+        ),
+        _ => return None,
+    })
 }
 
 /// The fault's cause bits of `JointState.status`, from the names the monitor shows
 /// (`plant_status::FAULT_CAUSES`, compiled in): "bits 8-15 the fault's causes: bit 8 position
 /// limit, ...".
 fn fault_causes() -> String {
-    use bus::messages::plant_status::{CAUSE_SHIFT, FAULT_CAUSES};
+    use messages::plant_status::{CAUSE_SHIFT, FAULT_CAUSES};
     let names: Vec<String> = FAULT_CAUSES
         .iter()
         .enumerate()
@@ -237,60 +205,33 @@ fn field_description(field: &str, doc: &str) -> String {
     text
 }
 
-fn scalar_schema(s: Scalar) -> Value {
-    match s {
-        Scalar::U8 => json!({"type": "integer", "minimum": 0, "maximum": u8::MAX}),
-        Scalar::U32 => json!({"type": "integer", "minimum": 0, "maximum": u32::MAX}),
-        Scalar::I32 => json!({"type": "integer", "minimum": i32::MIN, "maximum": i32::MAX}),
-        Scalar::U64 => json!({"type": "integer", "minimum": 0}),
-        Scalar::F64 => json!({"type": "number"}),
-    }
-}
-
-fn kind_schema(k: Kind) -> Value {
-    match k {
-        Kind::Scalar(s) => scalar_schema(s),
-        Kind::Array(s, n) => json!({
-            "type": "array",
-            "items": scalar_schema(s),
-            "minItems": n,
-            "maxItems": n,
-        }),
-    }
-}
-
-/// The JSON Schema (draft 2020-12) of `M`, as text.
+/// The JSON Schema (draft 2020-12) of `M`, as text: `schemars`' schema of the type, titled with
+/// the schema's name, its descriptions in plain text with what they link to spelled out.
 pub(crate) fn json_schema<M: JsonMessage>() -> String {
-    let docs = item_docs("struct", M::STRUCT).unwrap_or_default();
-    let doc_of: BTreeMap<&str, &str> = docs
-        .members
-        .iter()
-        .map(|(name, _, doc)| (name.as_str(), doc.as_str()))
-        .collect();
-    let mut properties = serde_json::Map::new();
-    for (field, kind) in M::FIELDS {
-        let mut schema = kind_schema(*kind);
-        let doc = doc_of.get(field).copied().unwrap_or_default();
-        schema["description"] = Value::String(field_description(field, doc));
-        properties.insert((*field).to_owned(), schema);
-    }
-    let description = format!(
+    let mut schema = Value::from(schemars::schema_for!(M));
+    let type_doc = schema["description"]
+        .as_str()
+        .unwrap_or_default()
+        .to_owned();
+    schema["title"] = Value::from(M::SCHEMA_NAME);
+    schema["description"] = Value::String(format!(
         "{} Bus type scara::{}, layout version {}; little-endian #[repr(C)] on the bus, JSON here. \
          Times are CLOCK_MONOTONIC nanoseconds of the machine. JSON has no literal for a \
          non-finite number: NaN, +inf and -inf are written as the strings \"NaN\", \"Infinity\" \
          and \"-Infinity\".",
-        plain(&docs.doc),
+        plain(&type_doc),
         M::STRUCT,
-        bus::messages::LAYOUT_VERSION,
-    );
-    let schema = json!({
-        "$schema": "https://json-schema.org/draft/2020-12/schema",
-        "title": M::SCHEMA_NAME,
-        "description": description,
-        "type": "object",
-        "properties": properties,
-        "required": M::FIELDS.iter().map(|(f, _)| *f).collect::<Vec<_>>(),
-    });
+        messages::LAYOUT_VERSION,
+    ));
+    if let Some(properties) = schema["properties"].as_object_mut() {
+        for (field, property) in properties.iter_mut() {
+            let doc = property["description"]
+                .as_str()
+                .unwrap_or_default()
+                .to_owned();
+            property["description"] = Value::String(field_description(field, &doc));
+        }
+    }
     serde_json::to_string_pretty(&schema).expect("a serde_json::Value always serializes")
 }
 
@@ -299,25 +240,149 @@ mod tests {
     use super::*;
     use bus::messages::{Command, Health, JointState, LinkStatus, Reference};
 
-    /// The field list of the codec is the struct's, in order, and every field has a doc comment.
-    fn fields_match_the_source<M: JsonMessage>() {
-        let docs = item_docs("struct", M::STRUCT).expect("the struct is in messages.rs");
-        assert!(!docs.doc.is_empty(), "{} has no doc comment", M::STRUCT);
-        let source: Vec<&str> = docs.members.iter().map(|(n, _, _)| n.as_str()).collect();
-        let codec: Vec<&str> = M::FIELDS.iter().map(|(n, _)| *n).collect();
-        assert_eq!(source, codec, "{}", M::STRUCT);
-        for (name, _, doc) in &docs.members {
-            assert!(!doc.is_empty(), "{}::{name} has no doc comment", M::STRUCT);
+    use crate::recording::codec::{Kind, Scalar};
+
+    /// The JSON type a codec kind is written as.
+    fn json_type(kind: Kind) -> (&'static str, Option<(&'static str, usize)>) {
+        let scalar = |s: Scalar| match s {
+            Scalar::F64 => "number",
+            Scalar::U8 | Scalar::U32 | Scalar::I32 | Scalar::U64 => "integer",
+        };
+        match kind {
+            Kind::Scalar(s) => (scalar(s), None),
+            Kind::Array(s, n) => ("array", Some((scalar(s), n))),
         }
     }
 
+    /// The schema derived from the type has every field of the codec, and only those, each
+    /// required, with the JSON type the codec writes, and a doc comment.
+    fn schema_has_every_field_of_the_codec<M: JsonMessage>() {
+        let raw = Value::from(schemars::schema_for!(M));
+        assert!(
+            raw["description"].as_str().is_some_and(|d| !d.is_empty()),
+            "{} has no doc comment",
+            M::STRUCT
+        );
+        let properties = raw["properties"].as_object().expect("properties");
+        let mut schema: Vec<&str> = properties.keys().map(String::as_str).collect();
+        let mut codec: Vec<&str> = M::FIELDS.iter().map(|(n, _)| *n).collect();
+        schema.sort_unstable();
+        codec.sort_unstable();
+        assert_eq!(
+            schema,
+            codec,
+            "{}: fields of the type vs the codec",
+            M::STRUCT
+        );
+        let mut required: Vec<&str> = raw["required"]
+            .as_array()
+            .expect("required")
+            .iter()
+            .filter_map(Value::as_str)
+            .collect();
+        required.sort_unstable();
+        assert_eq!(required, codec, "{}: required", M::STRUCT);
+        for (name, kind) in M::FIELDS {
+            let p = &properties[*name];
+            let (ty, items) = json_type(*kind);
+            assert_eq!(p["type"], ty, "{}::{name}: {p}", M::STRUCT);
+            if let Some((item, n)) = items {
+                assert_eq!(p["items"]["type"], item, "{}::{name}: {p}", M::STRUCT);
+                assert_eq!(p["minItems"], n, "{}::{name}: {p}", M::STRUCT);
+                assert_eq!(p["maxItems"], n, "{}::{name}: {p}", M::STRUCT);
+            }
+            let doc = p["description"].as_str().unwrap_or_default();
+            assert!(!doc.is_empty(), "{}::{name} has no doc comment", M::STRUCT);
+        }
+        let text: Value = serde_json::from_str(&json_schema::<M>()).expect("schema is JSON");
+        assert_eq!(
+            text["$schema"],
+            "https://json-schema.org/draft/2020-12/schema"
+        );
+        assert_eq!(text["title"], M::SCHEMA_NAME);
+        assert_eq!(text["type"], "object");
+        let mut written: Vec<&str> = text["properties"]
+            .as_object()
+            .expect("properties")
+            .keys()
+            .map(String::as_str)
+            .collect();
+        written.sort_unstable();
+        assert_eq!(
+            written,
+            codec,
+            "{}: fields of the recording's schema",
+            M::STRUCT
+        );
+    }
+
     #[test]
-    fn every_message_field_is_documented_in_the_source_and_in_the_codec() {
-        fields_match_the_source::<JointState>();
-        fields_match_the_source::<Reference>();
-        fields_match_the_source::<Command>();
-        fields_match_the_source::<Health>();
-        fields_match_the_source::<LinkStatus>();
+    fn every_message_schema_has_every_field_with_its_type_and_doc() {
+        schema_has_every_field_of_the_codec::<JointState>();
+        schema_has_every_field_of_the_codec::<Reference>();
+        schema_has_every_field_of_the_codec::<Command>();
+        schema_has_every_field_of_the_codec::<Health>();
+        schema_has_every_field_of_the_codec::<LinkStatus>();
+    }
+
+    /// The `pub const` names of `pub mod $module` in `bus/src/messages.rs` (read by this test
+    /// only, to hold the tables above to the source: the schema itself is built from the types).
+    fn constants_of(module: &str) -> Vec<String> {
+        let source = include_str!("../../bus/src/messages.rs");
+        let opening = format!("pub mod {module} {{");
+        source
+            .lines()
+            .skip_while(|l| l.trim() != opening)
+            .skip(1)
+            .take_while(|l| l.trim() != "}")
+            .filter_map(|l| l.trim().strip_prefix("pub const "))
+            .filter_map(|l| l.split(':').next())
+            .map(str::to_owned)
+            .collect()
+    }
+
+    fn names(set: &[Named]) -> Vec<String> {
+        set.iter().map(|n| n.name.to_owned()).collect()
+    }
+
+    #[test]
+    fn the_named_sets_are_every_constant_of_their_module() {
+        assert_eq!(names(COMMAND_FLAGS), constants_of("command_flags"));
+        assert_eq!(names(PLANT_COUNTERS), constants_of("plant_counters"));
+        assert_eq!(
+            names(CONTROLLER_COUNTERS),
+            constants_of("controller_counters")
+        );
+        assert_eq!(names(PLANNER_COUNTERS), constants_of("planner_counters"));
+        // plant_status: the status bits here, the cause bits in FAULT_CAUSES, each CAUSE_X
+        // constant the bit of the cause named "x" (in FAULT_CAUSES order).
+        use bus::messages::plant_status::{FAULT_CAUSES, cause};
+        let mut status = Vec::new();
+        for constant in constants_of("plant_status") {
+            match constant.strip_prefix("CAUSE_") {
+                Some("SHIFT") => {}
+                Some(cause_name) => {
+                    let name = cause_name.to_lowercase().replace('_', " ");
+                    assert!(FAULT_CAUSES.contains(&name.as_str()), "{constant}");
+                }
+                None if constant == "FAULT_CAUSES" => {}
+                None => status.push(constant),
+            }
+        }
+        assert_eq!(names(PLANT_STATUS), status);
+        for set in [PLANT_STATUS, COMMAND_FLAGS] {
+            for b in set {
+                assert!(b.value.is_power_of_two(), "{}: one bit", b.name);
+                assert!(b.value < u64::from(cause(0)), "{} among the causes", b.name);
+                let same = set.iter().filter(|o| o.value == b.value).count();
+                assert_eq!(same, 1, "{}: its bit alone", b.name);
+            }
+        }
+        for set in [PLANT_COUNTERS, CONTROLLER_COUNTERS, PLANNER_COUNTERS] {
+            let values: Vec<u64> = set.iter().map(|n| n.value).collect();
+            let expected: Vec<u64> = (0..set.len() as u64).collect();
+            assert_eq!(values, expected, "indices 0..n, in order");
+        }
     }
 
     fn property(schema: &str, field: &str) -> String {
