@@ -40,7 +40,7 @@ only() {
     done
 }
 
-ipc=(bus iceoryx2 core_affinity signal-hook tracing libc)
+ipc=(bus iceoryx2 core_affinity signal-hook tracing libc rustix)
 only config-rules "it must never depend on any crate but std and thiserror" thiserror
 only trajectory-planner "no other crate of the stack but config-rules, no I/O" config-rules nalgebra serde thiserror
 never trajectory-planner "a pure core: no IPC" "${ipc[@]}" "${stack[@]/config-rules/}"
@@ -53,7 +53,7 @@ only monitor "its only non-std dependencies are config-rules, serde, sci-rs and 
 never monitor "a pure core: no IPC" "${ipc[@]}"
 never bus "it moves the cores' data, it does not compute it" \
     controller plant-sim trajectory-planner monitor hardware-bridge device-link
-only device-link "no std, no allocator, no other crate of the stack" crc
+only device-link "no std, no allocator, no other crate of the stack: crc and zerocopy only" crc zerocopy
 never hardware-bridge "deterministic steps over plain data: no bus, iceoryx2, clocks or threads" \
     "${ipc[@]}" controller plant-sim trajectory-planner monitor
 

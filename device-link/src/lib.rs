@@ -5,7 +5,8 @@
 //! `docs/device-protocol.md`.
 //!
 //! `no_std` and allocation-free, so firmware on the board side can use the same code. It must
-//! never depend on `std`, an allocator, the bus, or any other crate of the stack. A build proves
+//! never depend on `std`, an allocator, the bus, or any other crate of the stack (its only
+//! dependencies are `crc` and `zerocopy`, `scripts/check-deps.sh`). A build proves
 //! the first two: `scripts/test.sh` links this crate into a `no_std` static library with its own
 //! panic handler and no allocator (`device-link/no-std-check`).
 //!
