@@ -209,6 +209,19 @@ mod tests {
     }
 
     #[test]
+    fn a_kernel_cpu_list_counts_its_cpus() {
+        assert_eq!(cpu_list_len("0\n"), Some(1));
+        assert_eq!(cpu_list_len("0-1\n"), Some(2));
+        assert_eq!(cpu_list_len("0-3,8,10-11"), Some(7));
+        assert_eq!(cpu_list_len(""), None);
+        assert_eq!(cpu_list_len("3-1"), None);
+        assert_eq!(cpu_list_len("0-x"), None);
+        // The online cores include every core this thread may use.
+        let usable = std::thread::available_parallelism().map_or(1, usize::from);
+        assert!(online_cores() >= usable, "{} < {usable}", online_cores());
+    }
+
+    #[test]
     fn pinning_and_slack_are_read_back() {
         // In a thread of its own, so the test harness's threads are untouched.
         std::thread::spawn(|| {
