@@ -5,7 +5,7 @@
 //! zerocopy's little-endian types ([`crate::StateFrame`], [`crate::CommandFrame`]): its derives
 //! prove it has no padding and any bytes of its size are one, so the offsets are the struct's
 //! (`offset_of!`), not numbers kept by hand. [`open`] checks a received frame in the protocol's
-//! order; [`seal`] writes the CRC of a frame being sent.
+//! order; [`crc_before`] is the CRC a frame being sent carries.
 //!
 //! No code path here can panic. `core` only; it must never depend on an allocator.
 
