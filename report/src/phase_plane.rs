@@ -6,9 +6,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::style::{
-    FONT, LEGEND_WIDTH_PX, MARGIN_RIGHT_PX, TICKS, draw_legend, run_colour, tick_formatter,
-};
+use super::style::{Frame, LEGEND_WIDTH_PX, draw_legend, framed_chart, run_colour};
 use super::{ReportError, draw_error};
 use recording::run_dir::RunOnDisk;
 
@@ -47,30 +45,19 @@ pub fn draw(path: &Path, runs: &[RunOnDisk]) -> Result<(), ReportError> {
         let e_span = e_abs.max(1e-6) * 1.1;
         let ed_span = ed_span * 1.1;
         let (plot_area, legend_area) = panel.split_horizontally(600);
-        let mut chart = ChartBuilder::on(&plot_area)
-            .caption(
-                format!("{} — axis {}: phase plane", run.info.label, axis + 1),
-                (FONT, 20),
-            )
-            .margin(12)
-            .margin_right(MARGIN_RIGHT_PX)
-            .x_label_area_size(40)
-            .y_label_area_size(80)
-            .build_cartesian_2d(-e_span..e_span, -ed_span..ed_span)
-            .map_err(|e| err(e.to_string()))?;
-        let x_label = tick_formatter(-e_span, e_span);
-        let y_label = tick_formatter(-ed_span, ed_span);
-        chart
-            .configure_mesh()
-            .x_labels(TICKS)
-            .y_labels(TICKS)
-            .x_label_formatter(&x_label)
-            .y_label_formatter(&y_label)
-            .x_desc("e (mrad)")
-            .y_desc("de/dt (mrad/s)")
-            .label_style((FONT, 14))
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
+        let mut chart = framed_chart(
+            &plot_area,
+            Frame {
+                caption: format!("{} — axis {}: phase plane", run.info.label, axis + 1),
+                caption_px: 20,
+                x: -e_span..e_span,
+                y: -ed_span..ed_span,
+                x_desc: "e (mrad)",
+                y_desc: "de/dt (mrad/s)",
+                label_px: 14,
+            },
+        )
+        .map_err(|e| err(e.to_string()))?;
         let c = lines.c_per_s;
         let line = |offset: f64| {
             [

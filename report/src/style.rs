@@ -1,5 +1,7 @@
 //! Colours, sizes, the compiled-in font, tick labels and legends shared by every plot.
 
+use std::ops::Range;
+
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::Ranged;
 use plotters::coord::types::RangedCoordf64;
@@ -79,6 +81,56 @@ pub fn tick_label(v: f64, decimals: usize) -> String {
         Some(unsigned) if unsigned.chars().all(|c| c == '0' || c == '.') => unsigned.to_owned(),
         _ => s,
     }
+}
+
+/// What a chart says around its data: its caption, its axes' spans and descriptions, and the
+/// size of its labels.
+pub struct Frame<'a> {
+    /// Caption above the chart.
+    pub caption: String,
+    /// Caption font size (px).
+    pub caption_px: u32,
+    /// Span of the x axis.
+    pub x: Range<f64>,
+    /// Span of the y axis.
+    pub y: Range<f64>,
+    /// Description of the x axis, with its unit.
+    pub x_desc: &'a str,
+    /// Description of the y axis, with its unit.
+    pub y_desc: &'a str,
+    /// Tick label font size (px).
+    pub label_px: u32,
+}
+
+/// A chart on `area` framed as every plot is: the shared margins and label areas, [`TICKS`]
+/// ticks per axis labelled by [`tick_formatter`], and the mesh drawn.
+pub fn framed_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    frame: Frame<'_>,
+) -> Result<
+    ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    DrawingAreaErrorKind<DB::ErrorType>,
+> {
+    let x_label = tick_formatter(frame.x.start, frame.x.end);
+    let y_label = tick_formatter(frame.y.start, frame.y.end);
+    let mut chart = ChartBuilder::on(area)
+        .caption(frame.caption, (FONT, frame.caption_px))
+        .margin(12)
+        .margin_right(MARGIN_RIGHT_PX)
+        .x_label_area_size(40)
+        .y_label_area_size(80)
+        .build_cartesian_2d(frame.x, frame.y)?;
+    chart
+        .configure_mesh()
+        .x_labels(TICKS)
+        .y_labels(TICKS)
+        .x_label_formatter(&x_label)
+        .y_label_formatter(&y_label)
+        .x_desc(frame.x_desc)
+        .y_desc(frame.y_desc)
+        .label_style((FONT, frame.label_px))
+        .draw()?;
+    Ok(chart)
 }
 
 /// Draws `entries` (label, colour), one line each, into `area`: the strip beside the chart,

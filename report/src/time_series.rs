@@ -5,10 +5,7 @@ use std::path::Path;
 use monitor::TickRecord;
 use plotters::prelude::*;
 
-use super::style::{
-    FONT, LEGEND_WIDTH_PX, MARGIN_RIGHT_PX, REFERENCE, TICKS, draw_legend, run_colour,
-    tick_formatter,
-};
+use super::style::{Frame, LEGEND_WIDTH_PX, REFERENCE, draw_legend, framed_chart, run_colour};
 use super::{ReportError, draw_error};
 use recording::run_dir::RunOnDisk;
 
@@ -100,26 +97,19 @@ pub fn draw(path: &Path, plot: &TimePlot, runs: &[RunOnDisk]) -> Result<(), Repo
         let (y_lo, y_hi) = range(all);
         let t_hi = t_max.max(1e-3);
         let (plot_area, legend_area) = panel.split_horizontally(1200);
-        let mut chart = ChartBuilder::on(&plot_area)
-            .caption(format!("{} — axis {}", plot.title, axis + 1), (FONT, 22))
-            .margin(12)
-            .margin_right(MARGIN_RIGHT_PX)
-            .x_label_area_size(40)
-            .y_label_area_size(80)
-            .build_cartesian_2d(0.0..t_hi, y_lo..y_hi)
-            .map_err(|e| err(e.to_string()))?;
-        let (x_label, y_label) = (tick_formatter(0.0, t_hi), tick_formatter(y_lo, y_hi));
-        chart
-            .configure_mesh()
-            .x_labels(TICKS)
-            .y_labels(TICKS)
-            .x_label_formatter(&x_label)
-            .y_label_formatter(&y_label)
-            .x_desc("t (s)")
-            .y_desc(plot.y_label)
-            .label_style((FONT, 15))
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
+        let mut chart = framed_chart(
+            &plot_area,
+            Frame {
+                caption: format!("{} — axis {}", plot.title, axis + 1),
+                caption_px: 22,
+                x: 0.0..t_hi,
+                y: y_lo..y_hi,
+                x_desc: "t (s)",
+                y_desc: plot.y_label,
+                label_px: 15,
+            },
+        )
+        .map_err(|e| err(e.to_string()))?;
         let mut legend = Vec::new();
         if let (Some(reference), Some(first)) = (plot.reference, runs.first()) {
             chart
