@@ -28,45 +28,39 @@ pub struct StreamSpec {
     pub has_event: bool,
 }
 
+impl StreamSpec {
+    /// A stream whose readers are woken by its event service.
+    const fn woken(name: &'static str, max_publishers: usize) -> Self {
+        Self {
+            name,
+            max_publishers,
+            has_event: true,
+        }
+    }
+
+    /// A stream its readers poll: no event service.
+    const fn polled(name: &'static str, max_publishers: usize) -> Self {
+        Self {
+            name,
+            max_publishers,
+            has_event: false,
+        }
+    }
+}
+
 /// The plant's joint states, woken by an event.
-pub const JOINT_STATE: StreamSpec = StreamSpec {
-    name: "joint_state",
-    max_publishers: 1,
-    has_event: true,
-};
+pub const JOINT_STATE: StreamSpec = StreamSpec::woken("joint_state", 1);
 /// The planner's references. Read when the controller wakes on a joint state; the event lets a
 /// lockstep controller wait for a reference that is not there yet.
-pub const REFERENCE: StreamSpec = StreamSpec {
-    name: "reference",
-    max_publishers: 1,
-    has_event: true,
-};
+pub const REFERENCE: StreamSpec = StreamSpec::woken("reference", 1);
 /// The controller's commands, woken by an event (the plant waits on it in lockstep).
-pub const COMMAND: StreamSpec = StreamSpec {
-    name: "command",
-    max_publishers: 1,
-    has_event: true,
-};
+pub const COMMAND: StreamSpec = StreamSpec::woken("command", 1);
 /// Every process's heartbeat.
-pub const HEALTH: StreamSpec = StreamSpec {
-    name: "health",
-    max_publishers: 8,
-    has_event: false,
-};
-
+pub const HEALTH: StreamSpec = StreamSpec::polled("health", 8);
 /// The hardware bridge's link and drive status.
-pub const LINK: StreamSpec = StreamSpec {
-    name: "link",
-    max_publishers: 1,
-    has_event: false,
-};
-
+pub const LINK: StreamSpec = StreamSpec::polled("link", 1);
 /// Operators' requests (`scara reset`), read by the plant side.
-pub const CONTROL: StreamSpec = StreamSpec {
-    name: "control",
-    max_publishers: 4,
-    has_event: false,
-};
+pub const CONTROL: StreamSpec = StreamSpec::polled("control", 4);
 
 /// The full service name of `spec` in system `system`.
 pub fn service_name(system: &str, spec: &StreamSpec) -> String {
