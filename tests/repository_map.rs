@@ -47,7 +47,10 @@ fn path_tokens(text: &str) -> BTreeSet<String> {
                 && !t.contains('*')
                 && !t.starts_with('-')
                 && !t.starts_with('/')
-                && (t.ends_with(".rs") || t.ends_with(".toml") || t.ends_with(".md") || t.ends_with('/'))
+                && (t.ends_with(".rs")
+                    || t.ends_with(".toml")
+                    || t.ends_with(".md")
+                    || t.ends_with('/'))
                 && t.contains('/')
         })
         .map(str::to_owned)
@@ -79,7 +82,10 @@ fn every_path_of_the_readme_map_exists() {
     let paths = map_paths(&read("README.md"));
     assert!(paths.len() > 10, "the map has its rows: {paths:?}");
     let missing: Vec<_> = paths.iter().filter(|p| !root().join(p).exists()).collect();
-    assert!(missing.is_empty(), "README map names paths not in the tree: {missing:?}");
+    assert!(
+        missing.is_empty(),
+        "README map names paths not in the tree: {missing:?}"
+    );
 }
 
 #[test]
@@ -96,7 +102,10 @@ fn every_top_level_directory_and_workspace_member_has_its_row() {
             .into_iter()
             .filter(|m| !m.contains('/') && !named(m)),
     );
-    assert!(absent.is_empty(), "no row in the README's repository map for: {absent:?}");
+    assert!(
+        absent.is_empty(),
+        "no row in the README's repository map for: {absent:?}"
+    );
 }
 
 #[test]
@@ -107,6 +116,9 @@ fn every_file_the_architecture_page_and_the_map_name_exists() {
             .into_iter()
             .filter(|p| !root().join(p).exists())
             .collect();
-        assert!(missing.is_empty(), "{doc} names files not in the tree: {missing:?}");
+        assert!(
+            missing.is_empty(),
+            "{doc} names files not in the tree: {missing:?}"
+        );
     }
 }
