@@ -30,6 +30,25 @@ pub enum PortError {
     Wait,
 }
 
+/// The process id of `<system>-<process>` (the node [`Bus::join`] names) if such a node is alive
+/// now, from iceoryx2's node registry. Takes milliseconds: never call it from a real-time loop.
+pub fn pid_of(system: &str, process: &str) -> Option<u32> {
+    use iceoryx2::node::NodeView;
+    let name = format!("{system}-{process}");
+    let mut found = None;
+    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+        if let NodeState::Alive(view) = &state
+            && let Some(d) = view.details()
+            && d.name().as_str() == name
+        {
+            found = Some(d.process_id().value() as u32);
+            return CallbackProgression::Stop;
+        }
+        CallbackProgression::Continue
+    });
+    found
+}
+
 /// One process's node on a system's bus.
 pub struct Bus {
     node: Node<ipc::Service>,

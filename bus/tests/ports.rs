@@ -78,3 +78,19 @@ fn two_systems_do_not_see_each_other() {
         .unwrap();
     assert_eq!(sub_a.receive().unwrap().map(|r| r.tick), Some(3));
 }
+
+#[test]
+fn pid_of_finds_a_joined_node_by_system_and_process_only() {
+    let sys = system("pid");
+    assert_eq!(
+        bus::ports::pid_of(&sys, "plant"),
+        None,
+        "nothing joined yet"
+    );
+    let plant = Bus::join(&sys, "plant").unwrap();
+    assert_eq!(bus::ports::pid_of(&sys, "plant"), Some(std::process::id()));
+    assert_eq!(bus::ports::pid_of(&sys, "controller"), None);
+    assert_eq!(bus::ports::pid_of(&system("other"), "plant"), None);
+    drop(plant);
+    assert_eq!(bus::ports::pid_of(&sys, "plant"), None, "the node left");
+}

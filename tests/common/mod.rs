@@ -65,23 +65,10 @@ pub fn json(o: &Output) -> serde_json::Value {
 
 /// The pid of `role` in `system`, from the bus's node registry, once it is up.
 pub fn pid_of(system: &str, role: &str, timeout: Duration) -> Option<u32> {
-    use iceoryx2::node::NodeView;
-    use iceoryx2::prelude::*;
-    let name = format!("{system}-{role}");
     let deadline = Instant::now() + timeout;
     while Instant::now() < deadline {
-        let mut found = None;
-        let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
-            if let NodeState::Alive(view) = &state
-                && let Some(d) = view.details()
-                && d.name().as_str() == name
-            {
-                found = Some(d.process_id().value() as u32);
-            }
-            CallbackProgression::Continue
-        });
-        if found.is_some() {
-            return found;
+        if let Some(pid) = bus::ports::pid_of(system, role) {
+            return Some(pid);
         }
         std::thread::sleep(Duration::from_millis(20));
     }

@@ -3,24 +3,12 @@
 
 use std::path::PathBuf;
 
-use iceoryx2::node::NodeView;
-use iceoryx2::prelude::*;
+use iceoryx2::prelude::{LogLevel, set_log_level};
 
 /// The pid of `<system>-<process>` if such a node is alive.
-pub fn pid_of(system: &str, process: &str) -> Option<u32> {
+fn pid_of(system: &str, process: &str) -> Option<u32> {
     set_log_level(LogLevel::Error);
-    let name = format!("{system}-{process}");
-    let mut found = None;
-    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
-        if let NodeState::Alive(view) = &state
-            && let Some(d) = view.details()
-            && d.name().as_str() == name
-        {
-            found = Some(d.process_id().value() as u32);
-        }
-        CallbackProgression::Continue
-    });
-    found
+    bus::ports::pid_of(system, process)
 }
 
 /// The `--config` file a running process of `system` was started with, if any.
