@@ -330,27 +330,28 @@ pub fn thread_pooled() -> u64 {
 /// The most blocks of each class ([`CLASS_BYTES`]) of the calling thread's pool ever in use at
 /// once (all 0 without a pool).
 pub fn pool_high_water() -> [usize; CLASSES] {
-    let slot = POOL_SLOT.try_with(Cell::get).unwrap_or(usize::MAX);
-    let mut marks = [0; CLASSES];
-    if slot < MAX_POOLS {
-        for (class, mark) in marks.iter_mut().enumerate() {
-            *mark = POOL_HIGH_WATER[slot][class].load(Ordering::Relaxed);
-        }
-    }
-    marks
+    per_class_of_own_pool(|slot, class| POOL_HIGH_WATER[slot][class].load(Ordering::Relaxed))
 }
 
 /// Blocks of each class ([`CLASS_BYTES`]) of the calling thread's pool in use now (all 0
 /// without a pool).
 pub fn pool_in_use() -> [usize; CLASSES] {
+    per_class_of_own_pool(|slot, class| {
+        POOL_USED[slot][class].load(Ordering::Relaxed).count_ones() as usize
+    })
+}
+
+/// `figure(slot, class)` for each class of the calling thread's pool (`slot`); all 0 without a
+/// pool.
+fn per_class_of_own_pool(figure: impl Fn(usize, usize) -> usize) -> [usize; CLASSES] {
     let slot = POOL_SLOT.try_with(Cell::get).unwrap_or(usize::MAX);
-    let mut counts = [0; CLASSES];
+    let mut figures = [0; CLASSES];
     if slot < MAX_POOLS {
-        for (class, count) in counts.iter_mut().enumerate() {
-            *count = POOL_USED[slot][class].load(Ordering::Relaxed).count_ones() as usize;
+        for (class, f) in figures.iter_mut().enumerate() {
+            *f = figure(slot, class);
         }
     }
-    counts
+    figures
 }
 
 /// Whether the counting allocator is the global allocator of this program (an allocation moves
