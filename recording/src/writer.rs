@@ -58,30 +58,21 @@ impl McapRecorder {
                 env!("CARGO_PKG_VERSION"),
                 mcap::VERSION
             ));
-        let mcap_error = |doing: &str| {
-            let path = path.to_owned();
-            let doing = doing.to_owned();
-            move |source| RecordingError::Mcap {
-                path,
-                doing,
-                source,
-            }
-        };
         let mut writer = options
             .create(BufWriter::new(file))
-            .map_err(mcap_error("writing the header"))?;
+            .map_err(mcap_error(path, "writing the header"))?;
         writer
             .write_metadata(&Metadata {
                 name: RUN_METADATA.to_owned(),
                 metadata: run,
             })
-            .map_err(mcap_error("writing the run metadata"))?;
+            .map_err(mcap_error(path, "writing the run metadata"))?;
         writer
             .write_metadata(&Metadata {
                 name: CONFIG_METADATA.to_owned(),
                 metadata: BTreeMap::from([(CONFIG_KEY.to_owned(), config_toml.to_owned())]),
             })
-            .map_err(mcap_error("writing the configuration metadata"))?;
+            .map_err(mcap_error(path, "writing the configuration metadata"))?;
         let mut channel_ids = [0; 5];
         for channel in Channel::ALL {
             let (name, struct_name, schema) = match channel {
@@ -94,7 +85,7 @@ impl McapRecorder {
             let doing = format!("adding channel {}", channel.topic());
             let schema_id = writer
                 .add_schema(name, SCHEMA_ENCODING, schema.as_bytes())
-                .map_err(mcap_error(&doing))?;
+                .map_err(mcap_error(path, &doing))?;
             let channel_metadata = BTreeMap::from([
                 ("bus_type".to_owned(), format!("scara::{struct_name}")),
                 (
@@ -109,11 +100,11 @@ impl McapRecorder {
                     MESSAGE_ENCODING,
                     &channel_metadata,
                 )
-                .map_err(mcap_error(&doing))?;
+                .map_err(mcap_error(path, &doing))?;
         }
         writer
             .flush()
-            .map_err(mcap_error("writing the header to the file"))?;
+            .map_err(mcap_error(path, "writing the header to the file"))?;
         Ok(Self {
             path: path.to_owned(),
             writer: Some(writer),
@@ -206,29 +197,31 @@ impl McapRecorder {
         let Some(mut writer) = self.writer.take() else {
             return Ok(self.stats);
         };
-        let path = self.path.clone();
-        let mcap_error = |doing: &str| {
-            let path = path.clone();
-            let doing = doing.to_owned();
-            move |source| RecordingError::Mcap {
-                path,
-                doing,
-                source,
-            }
-        };
         writer
             .write_metadata(&Metadata {
                 name: RECORDING_METADATA.to_owned(),
                 metadata: stats_metadata(&self.stats),
             })
-            .map_err(mcap_error("writing the recording metadata"))?;
-        writer.finish().map_err(mcap_error("writing the summary"))?;
+            .map_err(mcap_error(&self.path, "writing the recording metadata"))?;
+        writer
+            .finish()
+            .map_err(mcap_error(&self.path, "writing the summary"))?;
         let mut out = writer.into_inner();
         out.flush().map_err(|source| RecordingError::Io {
             path: self.path.clone(),
             source,
         })?;
         Ok(self.stats)
+    }
+}
+
+/// The error of the MCAP library's `source` while doing `doing` on `path`.
+fn mcap_error(path: &Path, doing: &str) -> impl FnOnce(mcap::McapError) -> RecordingError {
+    let (path, doing) = (path.to_owned(), doing.to_owned());
+    move |source| RecordingError::Mcap {
+        path,
+        doing,
+        source,
     }
 }
 
