@@ -314,6 +314,24 @@ fn unknown_output_label(key: String, outputs: &[(&str, f64)], label: &str) -> In
     )
 }
 
+/// Every set of `input` has its `line` (`"row"` or `"column"`) in the table: `has(label)`.
+fn every_set_has_its(
+    line: &str,
+    input: &InputVariableConfig,
+    has: impl Fn(&str) -> bool,
+) -> Result<(), InvalidKey> {
+    match input.sets.iter().find(|s| !has(&s.label)) {
+        Some(missing) => Err(InvalidKey::new(
+            format!("table.{line}s"),
+            format!(
+                "missing a {line} for `{}` set `{}`: every cell must be filled",
+                input.name, missing.label
+            ),
+        )),
+        None => Ok(()),
+    }
+}
+
 /// The table form: one rule per cell.
 fn compile_table(
     table: &RuleTableConfig,
@@ -339,19 +357,9 @@ fn compile_table(
         }
         columns.push(index);
     }
-    if let Some(missing) = column_input
-        .sets
-        .iter()
-        .find(|s| !table.columns.contains(&s.label))
-    {
-        return Err(InvalidKey::new(
-            "table.columns",
-            format!(
-                "missing a column for `{}` set `{}`: every cell must be filled",
-                column_input.name, missing.label
-            ),
-        ));
-    }
+    every_set_has_its("column", column_input, |label| {
+        table.columns.iter().any(|c| c == label)
+    })?;
     let mut rules = Vec::with_capacity(table.rows.len() * columns.len());
     for (row_label, cells) in &table.rows {
         let key = format!("table.rows.{row_label}");
@@ -376,19 +384,7 @@ fn compile_table(
             rules.push(CompiledRule { sets, y });
         }
     }
-    if let Some(missing) = row_input
-        .sets
-        .iter()
-        .find(|s| !table.rows.contains_key(&s.label))
-    {
-        return Err(InvalidKey::new(
-            "table.rows",
-            format!(
-                "missing a row for `{}` set `{}`: every cell must be filled",
-                row_input.name, missing.label
-            ),
-        ));
-    }
+    every_set_has_its("row", row_input, |label| table.rows.contains_key(label))?;
     Ok(rules)
 }
 
