@@ -186,9 +186,9 @@ pub(crate) fn claim_all(node: &Node<ipc::Service>, system: &str) -> Result<SetSe
 /// Checks `T`'s services where they exist: an error if one exists that this set may not run on.
 fn inspect<T: OnStream>(node: &Node<ipc::Service>, system: &str) -> Result<(), BusError> {
     // A service another process removes meanwhile (the inner error) is no reason to refuse.
-    let _ = try_pubsub::<T>(node, &service_name(system, &T::SPEC), false)?;
+    let _ = try_service::<PubSub<T>>(node, &service_name(system, &T::SPEC), &T::SPEC, false)?;
     if T::SPEC.has_event {
-        let _ = try_event(node, &event_name(system, &T::SPEC), &T::SPEC, false)?;
+        let _ = try_service::<Event>(node, &event_name(system, &T::SPEC), &T::SPEC, false)?;
     }
     Ok(())
 }
@@ -200,73 +200,140 @@ type Overtaken = String;
 /// overtaken look, or (outer) a service this set may not run on.
 type Look<F> = Result<Result<Option<F>, Overtaken>, BusError>;
 
-/// One look at pub/sub service `name`: opened and checked if it exists, created if it does not
-/// and `create` says so (`Ok(None)` otherwise).
-fn try_pubsub<T: OnStream>(
-    node: &Node<ipc::Service>,
-    name: &str,
-    create: bool,
-) -> Look<PubSubFactory<ipc::Service, T, ()>> {
-    let spec = T::SPEC;
-    let iox = iox_name(name)?;
-    let Some(details) = existing(node, name, MessagingPattern::PublishSubscribe)? else {
-        if !create {
-            return Ok(Ok(None));
+/// What one look at a service needs of its kind: publish/subscribe of `T` ([`PubSub`]), or
+/// event ([`Event`]).
+trait ServiceKind {
+    /// Its factory, once opened or created.
+    type Factory;
+    /// Its messaging pattern, to look it up.
+    const PATTERN: MessagingPattern;
+    /// What its one writer does on it, for an error: "publishes", "notifies".
+    const WRITES: &'static str;
+    /// Creates (`create`) or opens service `name` with the set's settings; the error is
+    /// iceoryx2's.
+    fn build(
+        node: &Node<ipc::Service>,
+        name: &ServiceName,
+        spec: &StreamSpec,
+        create: bool,
+    ) -> Result<Self::Factory, Overtaken>;
+    /// An error if existing service `name` is of another pattern or its static configuration is
+    /// not the set's.
+    fn check(
+        name: &str,
+        spec: &StreamSpec,
+        details: &ServiceDetails<ipc::Service>,
+    ) -> Result<(), BusError>;
+    /// The nodes that write on it now: its publishers, or its notifiers.
+    fn writers(factory: &Self::Factory) -> Vec<iceoryx2::identifiers::UniqueNodeId>;
+}
+
+/// The publish/subscribe service of `T`.
+struct PubSub<T>(core::marker::PhantomData<T>);
+/// An event service.
+struct Event;
+
+impl<T: OnStream> ServiceKind for PubSub<T> {
+    type Factory = PubSubFactory<ipc::Service, T, ()>;
+    const PATTERN: MessagingPattern = MessagingPattern::PublishSubscribe;
+    const WRITES: &'static str = "publishes";
+    fn build(
+        node: &Node<ipc::Service>,
+        name: &ServiceName,
+        spec: &StreamSpec,
+        create: bool,
+    ) -> Result<Self::Factory, Overtaken> {
+        let builder = pubsub_builder::<T>(node, name, spec);
+        if create {
+            builder.create().map_err(|e| format!("{e:?}"))
+        } else {
+            builder.open().map_err(|e| format!("{e:?}"))
         }
-        let created = pubsub_builder::<T>(node, &iox, &spec).create();
-        return Ok(created.map(Some).map_err(|e| format!("{e:?}")));
-    };
-    match details.static_details.messaging_pattern() {
-        Pattern::PublishSubscribe(cfg) => {
-            check_pubsub::<T>(name, &spec, cfg, details.static_details.attributes())?
-        }
-        _ => return Err(other_pattern(name)),
     }
-    let factory = match pubsub_builder::<T>(node, &iox, &spec).open() {
-        Ok(f) => f,
-        Err(e) => return Ok(Err(format!("{e:?}"))),
-    };
-    if spec.max_publishers == 1 {
+    fn check(
+        name: &str,
+        spec: &StreamSpec,
+        details: &ServiceDetails<ipc::Service>,
+    ) -> Result<(), BusError> {
+        match details.static_details.messaging_pattern() {
+            Pattern::PublishSubscribe(cfg) => {
+                check_pubsub::<T>(name, spec, cfg, details.static_details.attributes())
+            }
+            _ => Err(other_pattern(name)),
+        }
+    }
+    fn writers(factory: &Self::Factory) -> Vec<iceoryx2::identifiers::UniqueNodeId> {
         let mut publishers = Vec::new();
         factory.dynamic_config().list_publishers(|p| {
             publishers.push(p.node_id);
             CallbackProgression::Continue
         });
-        refuse_publishers(name, "publishes", &publishers, &details)?;
+        publishers
     }
-    Ok(Ok(Some(factory)))
 }
 
-/// One look at event service `name`, as [`try_pubsub`].
-fn try_event(
-    node: &Node<ipc::Service>,
-    name: &str,
-    spec: &StreamSpec,
-    create: bool,
-) -> Look<EventFactory<ipc::Service>> {
-    let iox = iox_name(name)?;
-    let Some(details) = existing(node, name, MessagingPattern::Event)? else {
-        if !create {
-            return Ok(Ok(None));
+impl ServiceKind for Event {
+    type Factory = EventFactory<ipc::Service>;
+    const PATTERN: MessagingPattern = MessagingPattern::Event;
+    const WRITES: &'static str = "notifies";
+    fn build(
+        node: &Node<ipc::Service>,
+        name: &ServiceName,
+        spec: &StreamSpec,
+        create: bool,
+    ) -> Result<Self::Factory, Overtaken> {
+        let builder = event_builder(node, name, spec);
+        if create {
+            builder.create().map_err(|e| format!("{e:?}"))
+        } else {
+            builder.open().map_err(|e| format!("{e:?}"))
         }
-        let created = event_builder(node, &iox, spec).create();
-        return Ok(created.map(Some).map_err(|e| format!("{e:?}")));
-    };
-    match details.static_details.messaging_pattern() {
-        Pattern::Event(cfg) => check_event(name, spec, cfg, details.static_details.attributes())?,
-        _ => return Err(other_pattern(name)),
     }
-    let factory = match event_builder(node, &iox, spec).open() {
-        Ok(f) => f,
-        Err(e) => return Ok(Err(format!("{e:?}"))),
-    };
-    if spec.max_publishers == 1 {
+    fn check(
+        name: &str,
+        spec: &StreamSpec,
+        details: &ServiceDetails<ipc::Service>,
+    ) -> Result<(), BusError> {
+        match details.static_details.messaging_pattern() {
+            Pattern::Event(cfg) => {
+                check_event(name, spec, cfg, details.static_details.attributes())
+            }
+            _ => Err(other_pattern(name)),
+        }
+    }
+    fn writers(factory: &Self::Factory) -> Vec<iceoryx2::identifiers::UniqueNodeId> {
         let mut notifiers = Vec::new();
         factory.dynamic_config().list_notifiers(|n| {
             notifiers.push(n.node_id);
             CallbackProgression::Continue
         });
-        refuse_publishers(name, "notifies", &notifiers, &details)?;
+        notifiers
+    }
+}
+
+/// One look at service `name` of kind `K`: opened and checked if it exists, created if it does
+/// not and `create` says so (`Ok(None)` otherwise). On a stream whose one publisher is the set's
+/// own process, an existing service that something already writes on is refused.
+fn try_service<K: ServiceKind>(
+    node: &Node<ipc::Service>,
+    name: &str,
+    spec: &StreamSpec,
+    create: bool,
+) -> Look<K::Factory> {
+    let iox = iox_name(name)?;
+    let Some(details) = existing(node, name, K::PATTERN)? else {
+        if !create {
+            return Ok(Ok(None));
+        }
+        return Ok(K::build(node, &iox, spec, true).map(Some));
+    };
+    K::check(name, spec, &details)?;
+    let factory = match K::build(node, &iox, spec, false) {
+        Ok(f) => f,
+        Err(e) => return Ok(Err(e)),
+    };
+    if spec.max_publishers == 1 {
+        refuse_publishers(name, K::WRITES, &K::writers(&factory), &details)?;
     }
     Ok(Ok(Some(factory)))
 }
@@ -280,11 +347,11 @@ const CLAIM_RETRY: core::time::Duration = core::time::Duration::from_millis(10);
 fn claim<T: OnStream>(node: &Node<ipc::Service>, system: &str) -> Result<Stream<T>, BusError> {
     let spec = T::SPEC;
     let name = service_name(system, &spec);
-    let pubsub = with_retries(&name, || try_pubsub::<T>(node, &name, true))?;
+    let pubsub = with_retries(&name, || try_service::<PubSub<T>>(node, &name, &spec, true))?;
     check_pubsub::<T>(&name, &spec, pubsub.static_config(), pubsub.attributes())?;
     let event = if spec.has_event {
         let ename = event_name(system, &spec);
-        let event = with_retries(&ename, || try_event(node, &ename, &spec, true))?;
+        let event = with_retries(&ename, || try_service::<Event>(node, &ename, &spec, true))?;
         check_event(&ename, &spec, event.static_config(), event.attributes())?;
         Some(event)
     } else {
