@@ -200,6 +200,22 @@ type Overtaken = String;
 /// overtaken look, or (outer) a service this set may not run on.
 type Look<F> = Result<Result<Option<F>, Overtaken>, BusError>;
 
+/// A service looked at: the node looking, its name (as text for errors, and iceoryx2's) and its
+/// stream's settings.
+struct At<'a> {
+    node: &'a Node<ipc::Service>,
+    name: &'a str,
+    iox: &'a ServiceName,
+    spec: &'a StreamSpec,
+}
+
+/// iceoryx2's error on creating or opening a service: the look was overtaken.
+fn overtaken(e: impl core::fmt::Debug) -> Overtaken {
+    format!("{e:?}")
+}
+
+type NodeIds = Vec<iceoryx2::identifiers::UniqueNodeId>;
+
 /// What one look at a service needs of its kind: publish/subscribe of `T` ([`PubSub`]), or
 /// event ([`Event`]).
 trait ServiceKind {
@@ -209,23 +225,14 @@ trait ServiceKind {
     const PATTERN: MessagingPattern;
     /// What its one writer does on it, for an error: "publishes", "notifies".
     const WRITES: &'static str;
-    /// Creates (`create`) or opens service `name` with the set's settings; the error is
-    /// iceoryx2's.
-    fn build(
-        node: &Node<ipc::Service>,
-        name: &ServiceName,
-        spec: &StreamSpec,
-        create: bool,
-    ) -> Result<Self::Factory, Overtaken>;
-    /// An error if existing service `name` is of another pattern or its static configuration is
-    /// not the set's.
-    fn check(
-        name: &str,
-        spec: &StreamSpec,
-        details: &ServiceDetails<ipc::Service>,
-    ) -> Result<(), BusError>;
+    /// Creates it with the set's settings.
+    fn create(at: &At) -> Result<Self::Factory, Overtaken>;
+    /// Opens it with the set's settings.
+    fn open(at: &At) -> Result<Self::Factory, Overtaken>;
+    /// An error if the existing service is of another pattern or not of the set's configuration.
+    fn check(at: &At, details: &ServiceDetails<ipc::Service>) -> Result<(), BusError>;
     /// The nodes that write on it now: its publishers, or its notifiers.
-    fn writers(factory: &Self::Factory) -> Vec<iceoryx2::identifiers::UniqueNodeId>;
+    fn writers(factory: &Self::Factory) -> NodeIds;
 }
 
 /// The publish/subscribe service of `T`.
@@ -237,38 +244,29 @@ impl<T: OnStream> ServiceKind for PubSub<T> {
     type Factory = PubSubFactory<ipc::Service, T, ()>;
     const PATTERN: MessagingPattern = MessagingPattern::PublishSubscribe;
     const WRITES: &'static str = "publishes";
-    fn build(
-        node: &Node<ipc::Service>,
-        name: &ServiceName,
-        spec: &StreamSpec,
-        create: bool,
-    ) -> Result<Self::Factory, Overtaken> {
-        let builder = pubsub_builder::<T>(node, name, spec);
-        if create {
-            builder.create().map_err(|e| format!("{e:?}"))
-        } else {
-            builder.open().map_err(|e| format!("{e:?}"))
-        }
+    fn create(at: &At) -> Result<Self::Factory, Overtaken> {
+        pubsub_builder::<T>(at.node, at.iox, at.spec)
+            .create()
+            .map_err(overtaken)
     }
-    fn check(
-        name: &str,
-        spec: &StreamSpec,
-        details: &ServiceDetails<ipc::Service>,
-    ) -> Result<(), BusError> {
-        match details.static_details.messaging_pattern() {
-            Pattern::PublishSubscribe(cfg) => {
-                check_pubsub::<T>(name, spec, cfg, details.static_details.attributes())
-            }
-            _ => Err(other_pattern(name)),
-        }
+    fn open(at: &At) -> Result<Self::Factory, Overtaken> {
+        pubsub_builder::<T>(at.node, at.iox, at.spec)
+            .open()
+            .map_err(overtaken)
     }
-    fn writers(factory: &Self::Factory) -> Vec<iceoryx2::identifiers::UniqueNodeId> {
-        let mut publishers = Vec::new();
+    fn check(at: &At, details: &ServiceDetails<ipc::Service>) -> Result<(), BusError> {
+        let Pattern::PublishSubscribe(cfg) = details.static_details.messaging_pattern() else {
+            return Err(other_pattern(at.name));
+        };
+        check_pubsub::<T>(at.name, at.spec, cfg, details.static_details.attributes())
+    }
+    fn writers(factory: &Self::Factory) -> NodeIds {
+        let mut ids = Vec::new();
         factory.dynamic_config().list_publishers(|p| {
-            publishers.push(p.node_id);
+            ids.push(p.node_id);
             CallbackProgression::Continue
         });
-        publishers
+        ids
     }
 }
 
@@ -276,38 +274,29 @@ impl ServiceKind for Event {
     type Factory = EventFactory<ipc::Service>;
     const PATTERN: MessagingPattern = MessagingPattern::Event;
     const WRITES: &'static str = "notifies";
-    fn build(
-        node: &Node<ipc::Service>,
-        name: &ServiceName,
-        spec: &StreamSpec,
-        create: bool,
-    ) -> Result<Self::Factory, Overtaken> {
-        let builder = event_builder(node, name, spec);
-        if create {
-            builder.create().map_err(|e| format!("{e:?}"))
-        } else {
-            builder.open().map_err(|e| format!("{e:?}"))
-        }
+    fn create(at: &At) -> Result<Self::Factory, Overtaken> {
+        event_builder(at.node, at.iox, at.spec)
+            .create()
+            .map_err(overtaken)
     }
-    fn check(
-        name: &str,
-        spec: &StreamSpec,
-        details: &ServiceDetails<ipc::Service>,
-    ) -> Result<(), BusError> {
-        match details.static_details.messaging_pattern() {
-            Pattern::Event(cfg) => {
-                check_event(name, spec, cfg, details.static_details.attributes())
-            }
-            _ => Err(other_pattern(name)),
-        }
+    fn open(at: &At) -> Result<Self::Factory, Overtaken> {
+        event_builder(at.node, at.iox, at.spec)
+            .open()
+            .map_err(overtaken)
     }
-    fn writers(factory: &Self::Factory) -> Vec<iceoryx2::identifiers::UniqueNodeId> {
-        let mut notifiers = Vec::new();
+    fn check(at: &At, details: &ServiceDetails<ipc::Service>) -> Result<(), BusError> {
+        let Pattern::Event(cfg) = details.static_details.messaging_pattern() else {
+            return Err(other_pattern(at.name));
+        };
+        check_event(at.name, at.spec, cfg, details.static_details.attributes())
+    }
+    fn writers(factory: &Self::Factory) -> NodeIds {
+        let mut ids = Vec::new();
         factory.dynamic_config().list_notifiers(|n| {
-            notifiers.push(n.node_id);
+            ids.push(n.node_id);
             CallbackProgression::Continue
         });
-        notifiers
+        ids
     }
 }
 
@@ -321,14 +310,20 @@ fn try_service<K: ServiceKind>(
     create: bool,
 ) -> Look<K::Factory> {
     let iox = iox_name(name)?;
+    let at = At {
+        node,
+        name,
+        iox: &iox,
+        spec,
+    };
     let Some(details) = existing(node, name, K::PATTERN)? else {
         if !create {
             return Ok(Ok(None));
         }
-        return Ok(K::build(node, &iox, spec, true).map(Some));
+        return Ok(K::create(&at).map(Some));
     };
-    K::check(name, spec, &details)?;
-    let factory = match K::build(node, &iox, spec, false) {
+    K::check(&at, &details)?;
+    let factory = match K::open(&at) {
         Ok(f) => f,
         Err(e) => return Ok(Err(e)),
     };
@@ -551,21 +546,19 @@ pub trait OnStream: ZeroCopySend + Copy + core::fmt::Debug + 'static {
     const SPEC: StreamSpec;
 }
 
-impl OnStream for JointState {
-    const SPEC: StreamSpec = JOINT_STATE;
+macro_rules! on_stream {
+    ($($message:ty => $spec:expr),* $(,)?) => {$(
+        impl OnStream for $message {
+            const SPEC: StreamSpec = $spec;
+        }
+    )*};
 }
-impl OnStream for Reference {
-    const SPEC: StreamSpec = REFERENCE;
-}
-impl OnStream for Command {
-    const SPEC: StreamSpec = COMMAND;
-}
-impl OnStream for Health {
-    const SPEC: StreamSpec = HEALTH;
-}
-impl OnStream for LinkStatus {
-    const SPEC: StreamSpec = LINK;
-}
-impl OnStream for Control {
-    const SPEC: StreamSpec = CONTROL;
-}
+
+on_stream!(
+    JointState => JOINT_STATE,
+    Reference => REFERENCE,
+    Command => COMMAND,
+    Health => HEALTH,
+    LinkStatus => LINK,
+    Control => CONTROL,
+);
