@@ -28,45 +28,39 @@ pub struct StreamSpec {
     pub has_event: bool,
 }
 
+impl StreamSpec {
+    /// A stream whose readers are woken by its event service.
+    const fn woken(name: &'static str, max_publishers: usize) -> Self {
+        Self {
+            name,
+            max_publishers,
+            has_event: true,
+        }
+    }
+
+    /// A stream its readers poll: no event service.
+    const fn polled(name: &'static str, max_publishers: usize) -> Self {
+        Self {
+            name,
+            max_publishers,
+            has_event: false,
+        }
+    }
+}
+
 /// The plant's joint states, woken by an event.
-pub const JOINT_STATE: StreamSpec = StreamSpec {
-    name: "joint_state",
-    max_publishers: 1,
-    has_event: true,
-};
+pub const JOINT_STATE: StreamSpec = StreamSpec::woken("joint_state", 1);
 /// The planner's references. Read when the controller wakes on a joint state; the event lets a
 /// lockstep controller wait for a reference that is not there yet.
-pub const REFERENCE: StreamSpec = StreamSpec {
-    name: "reference",
-    max_publishers: 1,
-    has_event: true,
-};
+pub const REFERENCE: StreamSpec = StreamSpec::woken("reference", 1);
 /// The controller's commands, woken by an event (the plant waits on it in lockstep).
-pub const COMMAND: StreamSpec = StreamSpec {
-    name: "command",
-    max_publishers: 1,
-    has_event: true,
-};
+pub const COMMAND: StreamSpec = StreamSpec::woken("command", 1);
 /// Every process's heartbeat.
-pub const HEALTH: StreamSpec = StreamSpec {
-    name: "health",
-    max_publishers: 8,
-    has_event: false,
-};
-
+pub const HEALTH: StreamSpec = StreamSpec::polled("health", 8);
 /// The hardware bridge's link and drive status.
-pub const LINK: StreamSpec = StreamSpec {
-    name: "link",
-    max_publishers: 1,
-    has_event: false,
-};
-
+pub const LINK: StreamSpec = StreamSpec::polled("link", 1);
 /// Operators' requests (`scara reset`), read by the plant side.
-pub const CONTROL: StreamSpec = StreamSpec {
-    name: "control",
-    max_publishers: 4,
-    has_event: false,
-};
+pub const CONTROL: StreamSpec = StreamSpec::polled("control", 4);
 
 /// The full service name of `spec` in system `system`.
 pub fn service_name(system: &str, spec: &StreamSpec) -> String {
@@ -192,9 +186,9 @@ pub(crate) fn claim_all(node: &Node<ipc::Service>, system: &str) -> Result<SetSe
 /// Checks `T`'s services where they exist: an error if one exists that this set may not run on.
 fn inspect<T: OnStream>(node: &Node<ipc::Service>, system: &str) -> Result<(), BusError> {
     // A service another process removes meanwhile (the inner error) is no reason to refuse.
-    let _ = try_pubsub::<T>(node, &service_name(system, &T::SPEC), false)?;
+    let _ = try_service::<PubSub<T>>(node, &service_name(system, &T::SPEC), &T::SPEC, false)?;
     if T::SPEC.has_event {
-        let _ = try_event(node, &event_name(system, &T::SPEC), &T::SPEC, false)?;
+        let _ = try_service::<Event>(node, &event_name(system, &T::SPEC), &T::SPEC, false)?;
     }
     Ok(())
 }
@@ -206,73 +200,135 @@ type Overtaken = String;
 /// overtaken look, or (outer) a service this set may not run on.
 type Look<F> = Result<Result<Option<F>, Overtaken>, BusError>;
 
-/// One look at pub/sub service `name`: opened and checked if it exists, created if it does not
-/// and `create` says so (`Ok(None)` otherwise).
-fn try_pubsub<T: OnStream>(
-    node: &Node<ipc::Service>,
-    name: &str,
-    create: bool,
-) -> Look<PubSubFactory<ipc::Service, T, ()>> {
-    let spec = T::SPEC;
-    let iox = iox_name(name)?;
-    let Some(details) = existing(node, name, MessagingPattern::PublishSubscribe)? else {
-        if !create {
-            return Ok(Ok(None));
-        }
-        let created = pubsub_builder::<T>(node, &iox, &spec).create();
-        return Ok(created.map(Some).map_err(|e| format!("{e:?}")));
-    };
-    match details.static_details.messaging_pattern() {
-        Pattern::PublishSubscribe(cfg) => {
-            check_pubsub::<T>(name, &spec, cfg, details.static_details.attributes())?
-        }
-        _ => return Err(other_pattern(name)),
-    }
-    let factory = match pubsub_builder::<T>(node, &iox, &spec).open() {
-        Ok(f) => f,
-        Err(e) => return Ok(Err(format!("{e:?}"))),
-    };
-    if spec.max_publishers == 1 {
-        let mut publishers = Vec::new();
-        factory.dynamic_config().list_publishers(|p| {
-            publishers.push(p.node_id);
-            CallbackProgression::Continue
-        });
-        refuse_publishers(name, "publishes", &publishers, &details)?;
-    }
-    Ok(Ok(Some(factory)))
+/// A service looked at: the node looking, its name (as text for errors, and iceoryx2's) and its
+/// stream's settings.
+struct At<'a> {
+    node: &'a Node<ipc::Service>,
+    name: &'a str,
+    iox: &'a ServiceName,
+    spec: &'a StreamSpec,
 }
 
-/// One look at event service `name`, as [`try_pubsub`].
-fn try_event(
+/// iceoryx2's error on creating or opening a service: the look was overtaken.
+fn overtaken(e: impl core::fmt::Debug) -> Overtaken {
+    format!("{e:?}")
+}
+
+type NodeIds = Vec<iceoryx2::identifiers::UniqueNodeId>;
+
+/// What one look at a service needs of its kind: publish/subscribe of `T` ([`PubSub`]), or
+/// event ([`Event`]).
+trait ServiceKind {
+    /// Its factory, once opened or created.
+    type Factory;
+    /// Its messaging pattern, to look it up.
+    const PATTERN: MessagingPattern;
+    /// What its one writer does on it, for an error: "publishes", "notifies".
+    const WRITES: &'static str;
+    /// Creates it with the set's settings.
+    fn create(at: &At) -> Result<Self::Factory, Overtaken>;
+    /// Opens it with the set's settings.
+    fn open(at: &At) -> Result<Self::Factory, Overtaken>;
+    /// An error if the existing service is of another pattern or not of the set's configuration.
+    fn check(at: &At, details: &ServiceDetails<ipc::Service>) -> Result<(), BusError>;
+    /// The nodes that write on it now: its publishers, or its notifiers.
+    fn writers(factory: &Self::Factory) -> NodeIds;
+}
+
+/// The publish/subscribe service of `T`.
+struct PubSub<T>(core::marker::PhantomData<T>);
+/// An event service.
+struct Event;
+
+impl<T: OnStream> ServiceKind for PubSub<T> {
+    type Factory = PubSubFactory<ipc::Service, T, ()>;
+    const PATTERN: MessagingPattern = MessagingPattern::PublishSubscribe;
+    const WRITES: &'static str = "publishes";
+    fn create(at: &At) -> Result<Self::Factory, Overtaken> {
+        pubsub_builder::<T>(at.node, at.iox, at.spec)
+            .create()
+            .map_err(overtaken)
+    }
+    fn open(at: &At) -> Result<Self::Factory, Overtaken> {
+        pubsub_builder::<T>(at.node, at.iox, at.spec)
+            .open()
+            .map_err(overtaken)
+    }
+    fn check(at: &At, details: &ServiceDetails<ipc::Service>) -> Result<(), BusError> {
+        let Pattern::PublishSubscribe(cfg) = details.static_details.messaging_pattern() else {
+            return Err(other_pattern(at.name));
+        };
+        check_pubsub::<T>(at.name, at.spec, cfg, details.static_details.attributes())
+    }
+    fn writers(factory: &Self::Factory) -> NodeIds {
+        let mut ids = Vec::new();
+        factory.dynamic_config().list_publishers(|p| {
+            ids.push(p.node_id);
+            CallbackProgression::Continue
+        });
+        ids
+    }
+}
+
+impl ServiceKind for Event {
+    type Factory = EventFactory<ipc::Service>;
+    const PATTERN: MessagingPattern = MessagingPattern::Event;
+    const WRITES: &'static str = "notifies";
+    fn create(at: &At) -> Result<Self::Factory, Overtaken> {
+        event_builder(at.node, at.iox, at.spec)
+            .create()
+            .map_err(overtaken)
+    }
+    fn open(at: &At) -> Result<Self::Factory, Overtaken> {
+        event_builder(at.node, at.iox, at.spec)
+            .open()
+            .map_err(overtaken)
+    }
+    fn check(at: &At, details: &ServiceDetails<ipc::Service>) -> Result<(), BusError> {
+        let Pattern::Event(cfg) = details.static_details.messaging_pattern() else {
+            return Err(other_pattern(at.name));
+        };
+        check_event(at.name, at.spec, cfg, details.static_details.attributes())
+    }
+    fn writers(factory: &Self::Factory) -> NodeIds {
+        let mut ids = Vec::new();
+        factory.dynamic_config().list_notifiers(|n| {
+            ids.push(n.node_id);
+            CallbackProgression::Continue
+        });
+        ids
+    }
+}
+
+/// One look at service `name` of kind `K`: opened and checked if it exists, created if it does
+/// not and `create` says so (`Ok(None)` otherwise). On a stream whose one publisher is the set's
+/// own process, an existing service that something already writes on is refused.
+fn try_service<K: ServiceKind>(
     node: &Node<ipc::Service>,
     name: &str,
     spec: &StreamSpec,
     create: bool,
-) -> Look<EventFactory<ipc::Service>> {
+) -> Look<K::Factory> {
     let iox = iox_name(name)?;
-    let Some(details) = existing(node, name, MessagingPattern::Event)? else {
+    let at = At {
+        node,
+        name,
+        iox: &iox,
+        spec,
+    };
+    let Some(details) = existing(node, name, K::PATTERN)? else {
         if !create {
             return Ok(Ok(None));
         }
-        let created = event_builder(node, &iox, spec).create();
-        return Ok(created.map(Some).map_err(|e| format!("{e:?}")));
+        return Ok(K::create(&at).map(Some));
     };
-    match details.static_details.messaging_pattern() {
-        Pattern::Event(cfg) => check_event(name, spec, cfg, details.static_details.attributes())?,
-        _ => return Err(other_pattern(name)),
-    }
-    let factory = match event_builder(node, &iox, spec).open() {
+    K::check(&at, &details)?;
+    let factory = match K::open(&at) {
         Ok(f) => f,
-        Err(e) => return Ok(Err(format!("{e:?}"))),
+        Err(e) => return Ok(Err(e)),
     };
     if spec.max_publishers == 1 {
-        let mut notifiers = Vec::new();
-        factory.dynamic_config().list_notifiers(|n| {
-            notifiers.push(n.node_id);
-            CallbackProgression::Continue
-        });
-        refuse_publishers(name, "notifies", &notifiers, &details)?;
+        refuse_publishers(name, K::WRITES, &K::writers(&factory), &details)?;
     }
     Ok(Ok(Some(factory)))
 }
@@ -286,11 +342,11 @@ const CLAIM_RETRY: core::time::Duration = core::time::Duration::from_millis(10);
 fn claim<T: OnStream>(node: &Node<ipc::Service>, system: &str) -> Result<Stream<T>, BusError> {
     let spec = T::SPEC;
     let name = service_name(system, &spec);
-    let pubsub = with_retries(&name, || try_pubsub::<T>(node, &name, true))?;
+    let pubsub = with_retries(&name, || try_service::<PubSub<T>>(node, &name, &spec, true))?;
     check_pubsub::<T>(&name, &spec, pubsub.static_config(), pubsub.attributes())?;
     let event = if spec.has_event {
         let ename = event_name(system, &spec);
-        let event = with_retries(&ename, || try_event(node, &ename, &spec, true))?;
+        let event = with_retries(&ename, || try_service::<Event>(node, &ename, &spec, true))?;
         check_event(&ename, &spec, event.static_config(), event.attributes())?;
         Some(event)
     } else {
@@ -490,21 +546,19 @@ pub trait OnStream: ZeroCopySend + Copy + core::fmt::Debug + 'static {
     const SPEC: StreamSpec;
 }
 
-impl OnStream for JointState {
-    const SPEC: StreamSpec = JOINT_STATE;
+macro_rules! on_stream {
+    ($($message:ty => $spec:expr),* $(,)?) => {$(
+        impl OnStream for $message {
+            const SPEC: StreamSpec = $spec;
+        }
+    )*};
 }
-impl OnStream for Reference {
-    const SPEC: StreamSpec = REFERENCE;
-}
-impl OnStream for Command {
-    const SPEC: StreamSpec = COMMAND;
-}
-impl OnStream for Health {
-    const SPEC: StreamSpec = HEALTH;
-}
-impl OnStream for LinkStatus {
-    const SPEC: StreamSpec = LINK;
-}
-impl OnStream for Control {
-    const SPEC: StreamSpec = CONTROL;
-}
+
+on_stream!(
+    JointState => JOINT_STATE,
+    Reference => REFERENCE,
+    Command => COMMAND,
+    Health => HEALTH,
+    LinkStatus => LINK,
+    Control => CONTROL,
+);
