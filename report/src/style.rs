@@ -102,15 +102,15 @@ pub struct Frame<'a> {
     pub label_px: u32,
 }
 
+/// A chart of the plots: f64 on both axes.
+pub type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
 /// A chart on `area` framed as every plot is: the shared margins and label areas, [`TICKS`]
 /// ticks per axis labelled by [`tick_formatter`], and the mesh drawn.
 pub fn framed_chart<'a, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, Shift>,
     frame: Frame<'_>,
-) -> Result<
-    ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
-    DrawingAreaErrorKind<DB::ErrorType>,
-> {
+) -> Result<Chart<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
     let x_label = tick_formatter(frame.x.start, frame.x.end);
     let y_label = tick_formatter(frame.y.start, frame.y.end);
     let mut chart = ChartBuilder::on(area)
