@@ -5,16 +5,17 @@
 //! `scara simulate --out`.
 
 mod children;
+mod decide;
 mod floor;
 mod link;
 mod recorder;
 mod summary;
+mod supervise;
 
 use std::path::Path;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
-use bus::clock::monotonic_ns;
 use bus::messages::{
     HEALTH_COUNTERS, Health, LifeState, Role, controller_counters as cc, plant_counters as pk,
 };
@@ -81,9 +82,6 @@ impl LaunchOutcome {
     }
 }
 
-/// The order the set is stopped in: the plant goes safe first, the monitor (a reader) last.
-const STOP_ORDER: [Role; 4] = [Role::Plant, Role::Controller, Role::Planner, Role::Monitor];
-
 /// Runs the set described by `loaded` to its end.
 pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<LaunchOutcome> {
     if let Some(path) = &options.record {
@@ -92,42 +90,11 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
     }
     return_large_blocks_to_the_os();
     let cfg = loaded.config.clone();
-    // While a terminal UI owns the screen, every log line goes to a file instead.
-    let (log, log_path) = if options.monitor == MonitorMode::Terminal {
-        let path = std::env::temp_dir().join(format!(
-            "scara-launch-{}-{}.log",
-            cfg.system.name,
-            std::process::id()
-        ));
-        let file =
-            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
-        let for_tracing = file.try_clone()?;
-        let _ = tracing_subscriber::fmt()
-            .with_writer(std::sync::Mutex::new(for_tracing))
-            .with_ansi(false)
-            .with_target(false)
-            .try_init();
-        let sink: children::LogSink = std::sync::Arc::new(std::sync::Mutex::new(Box::new(file)));
-        (sink, Some(path))
-    } else {
-        super::startup::init_logging();
-        (children::stderr_sink(), None)
-    };
+    let (log, log_path) = open_log(&cfg, options.monitor)?;
     let stop = StopFlag::install().context("installing the SIGINT/SIGTERM handler")?;
     let bus = Bus::join(&cfg.system.name, "launcher")?;
-    refuse_if_running(&cfg.system.name)?;
-    let (cleaned, failed) = bus.clean_dead_nodes();
-    if cleaned + failed > 0 {
-        tracing::info!(
-            "launcher: removed what {cleaned} dead nodes of an earlier run left ({failed} could not be removed)"
-        );
-    }
     // Held to the end of the run: the set runs only on services it created itself.
-    let _services = bus.claim_services()?;
-    let (_, warnings) = bus::realtime::apply(&cfg.runtime.request(&cfg.runtime.launcher));
-    for w in warnings {
-        tracing::warn!("launcher: {w}");
-    }
+    let _services = take_the_system(&bus, &cfg)?;
     let kin = ScaraKinematics::new(&cfg.arm).map_err(|e| e.within("arm"))?;
     let length = run_length(&cfg, options);
     let schedule = planner::schedule(&cfg, length)?;
@@ -138,9 +105,104 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
         PlantKind::Sim => None,
     };
     let mut first_running: PerRole<Option<Health>> = PerRole::new(None);
+    let (_dir, config_path) = write_child_config(&loaded)?;
+    let exe = std::env::current_exe().context("locating the scara binary")?;
+    let mut set = start_set(&exe, &config_path, options, length, &log, &mut peers)?;
+    let floor = start_floor(&cfg);
+    let mut failure = supervise::supervise(&mut supervise::Watch {
+        cfg: &cfg,
+        record: options.record.as_deref(),
+        stop: &stop,
+        set: &mut set,
+        peers: &mut peers,
+        recorder: &mut recorder,
+        link: link.as_mut(),
+        first_running: &mut first_running,
+    });
+    let user_stop = stop.is_raised() && failure.is_none();
+    stop_set(&mut set, failure.is_some(), user_stop);
+    if failure.is_none() {
+        failure = recording_failure(&set, options.record.as_deref());
+    }
+    if let Some(path) = &log_path {
+        eprintln!("logs of this run: {}", path.display());
+    }
+    take_in_the_last_messages(&mut recorder, &mut peers, link.as_mut())?;
+    let files = recorder.finish_files();
+    let summary = summarise(&RunEnd {
+        cfg: &cfg,
+        loaded: &loaded,
+        ticks_planned: schedule.ticks(),
+        recorder: &recorder,
+        peers: &peers,
+        first_running: &first_running,
+        set: &set,
+        floor: floor.and_then(floor::Floor::finish),
+        link: link.as_ref().and_then(link::LinkWatch::summary),
+        failure,
+        user_stop,
+    });
+    Ok(LaunchOutcome {
+        summary,
+        recorder,
+        files,
+        loaded,
+        move_end_tick: schedule.move_end_tick(),
+    })
+}
 
-    // The children read the effective configuration from a file of their own, named as the
-    // user's (its stem labels the run in recordings, as in `scara simulate`).
+/// The launcher's log: standard error, or — while a terminal UI owns the screen — a file (its
+/// path returned), where the children's lines go too.
+fn open_log(
+    cfg: &SystemConfig,
+    monitor: MonitorMode,
+) -> anyhow::Result<(children::LogSink, Option<std::path::PathBuf>)> {
+    if monitor != MonitorMode::Terminal {
+        super::startup::init_logging();
+        return Ok((children::stderr_sink(), None));
+    }
+    let path = std::env::temp_dir().join(format!(
+        "scara-launch-{}-{}.log",
+        cfg.system.name,
+        std::process::id()
+    ));
+    let file =
+        std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
+    let for_tracing = file.try_clone()?;
+    let _ = tracing_subscriber::fmt()
+        .with_writer(std::sync::Mutex::new(for_tracing))
+        .with_ansi(false)
+        .with_target(false)
+        .try_init();
+    let sink: children::LogSink = std::sync::Arc::new(std::sync::Mutex::new(Box::new(file)));
+    Ok((sink, Some(path)))
+}
+
+/// Makes the system name ours: refused if a set of that name runs, what dead nodes of an
+/// earlier run left removed, every service of the set claimed (held to the end of the run), and
+/// the launcher placed as configured.
+fn take_the_system(bus: &Bus, cfg: &SystemConfig) -> anyhow::Result<bus::services::SetServices> {
+    refuse_if_running(&cfg.system.name)?;
+    let (cleaned, failed) = bus.clean_dead_nodes();
+    if cleaned + failed > 0 {
+        tracing::info!(
+            "launcher: removed what {cleaned} dead nodes of an earlier run left ({failed} could not be removed)"
+        );
+    }
+    let services = bus.claim_services()?;
+    let (_, warnings) = bus::realtime::apply(&cfg.runtime.request(&cfg.runtime.launcher));
+    for w in warnings {
+        tracing::warn!("launcher: {w}");
+    }
+    Ok(services)
+}
+
+/// The children read the effective configuration from a file of their own, named as the user's
+/// (its stem labels the run in recordings, as in `scara simulate`), in a directory that lives
+/// as long as the returned handle.
+fn write_child_config(
+    loaded: &LoadedConfig,
+) -> anyhow::Result<(tempfile::TempDir, std::path::PathBuf)> {
     let dir = tempfile::Builder::new().prefix("scara-launch-").tempdir()?;
     let config_path = dir.path().join(
         loaded
@@ -149,71 +211,90 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
             .unwrap_or(std::ffi::OsStr::new("config.toml")),
     );
     std::fs::write(&config_path, loaded.effective_toml())?;
-    let exe = std::env::current_exe().context("locating the scara binary")?;
+    Ok((dir, config_path))
+}
+
+/// Starts the monitor (if asked for, and waits for it to subscribe), then the loop's processes.
+fn start_set(
+    exe: &Path,
+    config_path: &Path,
+    options: &LaunchOptions,
+    length: RunLength,
+    log: &children::LogSink,
+    peers: &mut Peers,
+) -> anyhow::Result<Vec<SetMember>> {
+    let mut set = Vec::new();
+    if options.monitor != MonitorMode::Off {
+        let mut monitor = spawn_monitor(exe, config_path, options, log)?;
+        wait_for_the_monitor(&mut monitor, peers, options.record.as_deref())?;
+        set.push(monitor);
+    }
     let io = children::ChildIo {
         log: log.clone(),
         relay_stdout: false,
         terminal: false,
     };
-    let mut set = Vec::new();
-    if options.monitor != MonitorMode::Off {
-        set.push(spawn_monitor(&exe, &config_path, options, &log)?);
-        // The monitor subscribes before the set starts, so it sees every tick.
-        let deadline = Instant::now() + Duration::from_secs(5);
-        while !peers.reached(Role::Monitor, LifeState::Ready) && Instant::now() < deadline {
-            peers.update()?;
-            if set[0].poll().is_some() {
-                break;
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        }
-        if !peers.reached(Role::Monitor, LifeState::Ready) {
-            if let Some(path) = &options.record {
-                let m = &mut set[0];
-                let status = m.poll();
-                let tail = m.tail();
-                m.stop(Duration::from_secs(2));
-                anyhow::bail!(
-                    "the monitor, to record to {}, did not come up ({}){}",
-                    path.display(),
-                    status.map_or_else(|| "not ready within 5 s".to_owned(), |s| describe(&s)),
-                    if tail.is_empty() {
-                        String::new()
-                    } else {
-                        format!("; its last words: {}", tail.join(" | "))
-                    }
-                );
-            }
-            tracing::warn!("launcher: the monitor is not up; the set runs without it");
-        }
-    }
-    set.extend(spawn_set(&exe, &config_path, length, &io)?);
+    set.extend(spawn_set(exe, config_path, length, &io)?);
+    Ok(set)
+}
 
-    let floor = (cfg.runtime.mode == Mode::Realtime && cfg.runtime.measure_floor).then(|| {
+/// The monitor subscribes before the set starts, so it sees every tick: waits up to 5 s for it.
+/// One that does not come up fails the launch if it was to record, else the set runs without.
+fn wait_for_the_monitor(
+    m: &mut SetMember,
+    peers: &mut Peers,
+    record: Option<&Path>,
+) -> anyhow::Result<()> {
+    let deadline = Instant::now() + Duration::from_secs(5);
+    while !peers.reached(Role::Monitor, LifeState::Ready) && Instant::now() < deadline {
+        peers.update()?;
+        if m.poll().is_some() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    if peers.reached(Role::Monitor, LifeState::Ready) {
+        return Ok(());
+    }
+    let Some(path) = record else {
+        tracing::warn!("launcher: the monitor is not up; the set runs without it");
+        return Ok(());
+    };
+    let status = m.poll();
+    let tail = m.tail();
+    m.stop(Duration::from_secs(2));
+    anyhow::bail!(
+        "the monitor, to record to {}, did not come up ({}){}",
+        path.display(),
+        status.map_or_else(|| "not ready within 5 s".to_owned(), |s| describe(&s)),
+        if tail.is_empty() {
+            String::new()
+        } else {
+            format!("; its last words: {}", tail.join(" | "))
+        }
+    )
+}
+
+/// The bare timer loop beside the set (realtime, when asked for): on the plant's core, below the
+/// control pair.
+fn start_floor(cfg: &SystemConfig) -> Option<floor::Floor> {
+    (cfg.runtime.mode == Mode::Realtime && cfg.runtime.measure_floor).then(|| {
         let p = &cfg.runtime.plant;
         floor::Floor::start(
             p.core,
-            (p.priority - 2).max(1),
+            decide::floor_priority(p.priority),
             (cfg.system.tick_period_s * 1e9).round() as u64,
             cfg.runtime.lock_memory,
         )
-    });
+    })
+}
 
-    let mut failure = supervise(
-        &cfg,
-        options.record.as_deref(),
-        &stop,
-        &mut set,
-        &mut peers,
-        &mut recorder,
-        link.as_mut(),
-        &mut first_running,
-    );
-    let user_stop = stop.is_raised() && failure.is_none();
-    for role in STOP_ORDER {
+/// Stops the set in [`decide::STOP_ORDER`], the plant first; at the run's own end the monitor
+/// is given a moment to end by itself, after its last lines.
+fn stop_set(set: &mut [SetMember], failed: bool, user_stop: bool) {
+    for role in decide::STOP_ORDER {
         if let Some(m) = set.iter_mut().find(|m| m.role == role) {
-            if role == Role::Monitor && failure.is_none() && !user_stop {
-                // It ends by itself at the run's final sample, after its last lines.
+            if role == Role::Monitor && decide::monitor_ends_by_itself(failed, user_stop) {
                 let deadline = Instant::now() + Duration::from_secs(3);
                 while m.poll().is_none() && Instant::now() < deadline {
                     std::thread::sleep(Duration::from_millis(10));
@@ -222,47 +303,31 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
             m.stop(Duration::from_secs(2));
         }
     }
-    if let Some(path) = &options.record
-        && failure.is_none()
-        && let Some(m) = set.iter().find(|m| m.role == Role::Monitor)
-        && let Some(status) = m.exit.filter(|s| !s.success())
-    {
-        // It failed while finishing the recording.
-        failure = Some(monitor_failure(m, &status, path));
-    }
-    if let Some(path) = &log_path {
-        eprintln!("logs of this run: {}", path.display());
-    }
-    // What the processes sent while stopping.
+}
+
+/// A monitor that was recording and exited with an error: it failed while finishing the
+/// recording.
+fn recording_failure(set: &[SetMember], record: Option<&Path>) -> Option<String> {
+    let path = record?;
+    let m = set.iter().find(|m| m.role == Role::Monitor)?;
+    let status = m.exit.filter(|s| !s.success())?;
+    Some(monitor_failure(m, &status, path))
+}
+
+/// What the processes sent while stopping: recorded, the recorder closed.
+fn take_in_the_last_messages(
+    recorder: &mut Recorder,
+    peers: &mut Peers,
+    link: Option<&mut link::LinkWatch>,
+) -> anyhow::Result<()> {
     std::thread::sleep(Duration::from_millis(20));
     recorder.drain()?;
     recorder.close();
     peers.update()?;
-    if let Some(l) = link.as_mut() {
+    if let Some(l) = link {
         l.update()?;
     }
-    let files = recorder.finish_files();
-    let floor = floor.and_then(floor::Floor::finish);
-    let summary = summarise(
-        &cfg,
-        &loaded,
-        schedule.ticks(),
-        &recorder,
-        &peers,
-        &first_running,
-        &set,
-        floor,
-        link.as_ref().and_then(link::LinkWatch::summary),
-        failure,
-        user_stop,
-    );
-    Ok(LaunchOutcome {
-        summary,
-        recorder,
-        files,
-        loaded,
-        move_end_tick: schedule.move_end_tick(),
-    })
+    Ok(())
 }
 
 /// The whole-run metrics take the end of the first move as `scara simulate` does.
@@ -383,146 +448,6 @@ fn spawn_set(
     Ok(set)
 }
 
-/// Watches the set until the run ends; returns the failure, if any, naming the process.
-#[allow(clippy::too_many_arguments)]
-fn supervise(
-    cfg: &SystemConfig,
-    record: Option<&Path>,
-    stop: &StopFlag,
-    set: &mut [SetMember],
-    peers: &mut Peers,
-    recorder: &mut Recorder,
-    mut link: Option<&mut link::LinkWatch>,
-    first_running: &mut PerRole<Option<Health>>,
-) -> Option<String> {
-    let startup_deadline = Instant::now() + Duration::from_secs_f64(cfg.runtime.startup_timeout_s);
-    let heartbeat_timeout_ns = (cfg.runtime.heartbeat_timeout_s * 1e9) as u64;
-    let mut started = false;
-    loop {
-        if let Err(e) = recorder.wait_and_drain(Duration::from_millis(5)) {
-            return Some(format!("the launcher lost the bus: {e}"));
-        }
-        if let Err(e) = peers.update() {
-            return Some(format!("the launcher lost the bus: {e}"));
-        }
-        if let Some(l) = link.as_deref_mut()
-            && let Err(e) = l.update()
-        {
-            return Some(format!("the launcher lost the bus: {e}"));
-        }
-        for m in set.iter() {
-            if first_running[m.role].is_none()
-                && let Some(h) = peers.get(m.role)
-                && LifeState::from_code(h.state).is_some_and(|s| s >= LifeState::Running)
-            {
-                first_running[m.role] = Some(*h);
-            }
-        }
-        if stop.is_raised() {
-            tracing::info!("launcher: stop requested; stopping the set, plant first");
-            return None;
-        }
-        let plant_done = peers.reached(Role::Plant, LifeState::Finished);
-        for m in set.iter_mut() {
-            if m.role == Role::Monitor {
-                // A reader: its death never touches the loop. Said once — unless it was
-                // recording: the recording asked for is lost, and the run fails.
-                if m.exit.is_none()
-                    && let Some(status) = m.poll()
-                {
-                    if let Some(path) = record
-                        && !status.success()
-                    {
-                        return Some(monitor_failure(m, &status, path));
-                    }
-                    if !plant_done {
-                        tracing::warn!(
-                            "launcher: the monitor {}; the set runs on",
-                            describe(&status)
-                        );
-                    }
-                }
-                continue;
-            }
-            if let Some(status) = m.poll() {
-                let finished = peers.reached(m.role, LifeState::Finished);
-                if status.success() && (finished || plant_done) {
-                    continue;
-                }
-                let when = if started { "" } else { " during start-up" };
-                let mut msg = format!(
-                    "{} (pid {}) {}{when}",
-                    m.role.name(),
-                    m.pid(),
-                    describe(&status)
-                );
-                if let Some(last) = recorder.last_state() {
-                    msg.push_str(&format!(" at tick {}", last.tick));
-                }
-                let tail = m.tail();
-                if !tail.is_empty() && !status.success() && status.code().is_some() {
-                    msg.push_str(&format!("; its last words: {}", tail.join(" | ")));
-                }
-                return Some(msg);
-            }
-        }
-        if !started {
-            if peers.reached(Role::Plant, LifeState::Running) {
-                started = true;
-                tracing::info!("launcher: every process is up; the plant is running");
-            } else if Instant::now() > startup_deadline {
-                let slow: Vec<&str> = set
-                    .iter()
-                    .filter(|m| !peers.reached(m.role, LifeState::Ready))
-                    .map(|m| m.role.name())
-                    .collect();
-                let hint = match (cfg.plant.kind, cfg.plant.bridge()) {
-                    (PlantKind::Bridge, Ok(b)) => format!(
-                        "; the bridge waits for its device at {}: is the board (or `scara device-emulator`) running?",
-                        b.device_addr
-                    ),
-                    _ => String::new(),
-                };
-                return Some(format!(
-                    "the set did not come up within {} s (not ready: {}){hint}",
-                    cfg.runtime.startup_timeout_s,
-                    if slow.is_empty() {
-                        "none; the plant never started".to_owned()
-                    } else {
-                        slow.join(", ")
-                    }
-                ));
-            }
-            continue;
-        }
-        if plant_done
-            && set
-                .iter_mut()
-                .all(|m| m.poll().is_some() || m.role == Role::Plant)
-        {
-            return None;
-        }
-        if plant_done {
-            // The plant is safe and done; the others follow within a moment or are stopped.
-            continue;
-        }
-        let now = monotonic_ns();
-        for m in set.iter().filter(|m| m.role != Role::Monitor) {
-            if let Some(h) = peers.get(m.role)
-                && LifeState::from_code(h.state).is_some_and(|s| s < LifeState::Finished)
-                && now.saturating_sub(h.t_ns) > heartbeat_timeout_ns
-            {
-                return Some(format!(
-                    "{} (pid {}) hung: no heartbeat for {:.0} ms",
-                    m.role.name(),
-                    m.pid(),
-                    now.saturating_sub(h.t_ns) as f64 / 1e6
-                ));
-            }
-        }
-    }
-}
-
 /// The failure of a monitor that was recording to `path`.
 fn monitor_failure(m: &SetMember, status: &std::process::ExitStatus, path: &Path) -> String {
     let tail = m.tail();
@@ -538,132 +463,124 @@ fn monitor_failure(m: &SetMember, status: &std::process::ExitStatus, path: &Path
     msg
 }
 
-/// The plant side's latched fault, from its joint states (and its heartbeat's count of faulted
-/// ticks, should the states have been lost to the recorder).
-fn fault_summary(recorder: &Recorder, faulted_ticks: u64) -> Option<FaultSummary> {
-    let log = recorder.faults();
-    if log.latched > 0 {
-        return Some(FaultSummary {
-            causes: log.causes().into_iter().map(str::to_owned).collect(),
-            first_tick: log.first_tick,
-            latched: log.latched,
-            cleared: log.cleared,
-            latched_at_end: log.active,
-        });
-    }
-    (faulted_ticks > 0).then(|| FaultSummary {
-        causes: vec!["command timeout".to_owned()],
-        first_tick: None,
-        latched: 1,
-        cleared: 0,
-        latched_at_end: true,
-    })
-}
-
-#[allow(clippy::too_many_arguments)]
-fn summarise(
-    cfg: &SystemConfig,
-    loaded: &LoadedConfig,
+/// Everything the summary is made from, once the set has stopped.
+struct RunEnd<'a> {
+    cfg: &'a SystemConfig,
+    loaded: &'a LoadedConfig,
     ticks_planned: u64,
-    recorder: &Recorder,
-    peers: &Peers,
-    first_running: &PerRole<Option<Health>>,
-    set: &[SetMember],
+    recorder: &'a Recorder,
+    peers: &'a Peers,
+    first_running: &'a PerRole<Option<Health>>,
+    set: &'a [SetMember],
     floor: Option<floor::FloorStats>,
     link: Option<link::LinkSummary>,
     failure: Option<String>,
     user_stop: bool,
-) -> LaunchSummary {
-    let counters = |role: Role| peers.get(role).map_or([0; HEALTH_COUNTERS], |h| h.counters);
+}
+
+/// The launch's summary from its heartbeats, recorder and processes.
+fn summarise(end: &RunEnd<'_>) -> LaunchSummary {
+    let counters = |role: Role| {
+        end.peers
+            .get(role)
+            .map_or([0; HEALTH_COUNTERS], |h| h.counters)
+    };
     let plant = counters(Role::Plant);
     let ctl = counters(Role::Controller);
-    let metrics = recorder.metrics();
-    let processes = set
-        .iter()
-        .map(|m| {
-            let h = peers.get(m.role);
-            let first = first_running[m.role];
-            let cpu_percent = match (first, h) {
-                (Some(a), Some(b)) if b.t_ns > a.t_ns => {
-                    (b.cpu_time_ns.saturating_sub(a.cpu_time_ns)) as f64 / (b.t_ns - a.t_ns) as f64
-                        * 100.0
-                }
-                _ => 0.0,
-            };
-            let rt = h.map(|h| bus::realtime::RealtimeReport {
-                core: h.core,
-                policy: h.policy,
-                priority: h.priority,
-                memory_locked: h.memory_locked != 0,
-                timer_slack_ns: 0,
-            });
-            ProcessSummary {
-                name: m.role.name().to_owned(),
-                pid: m.pid(),
-                core: rt.map_or(-1, |r| r.core),
-                policy: rt.map_or_else(|| "unknown".to_owned(), |r| r.policy_name()),
-                memory_locked: rt.is_some_and(|r| r.memory_locked),
-                loop_allocations: (m.role != Role::Monitor)
-                    .then(|| h.map_or(0, |h| h.loop_allocations)),
-                loop_pooled_blocks: (m.role != Role::Monitor)
-                    .then(|| h.map_or(0, |h| h.loop_pooled_blocks)),
-                cpu_percent,
-                exit: m
-                    .exit
-                    .as_ref()
-                    .map_or_else(|| "running".to_owned(), describe),
-            }
-        })
-        .collect();
-    let fault = fault_summary(recorder, plant[pk::FAULTED]);
+    let recorder = end.recorder;
+    let fault = decide::fault_summary(&recorder.faults(), plant[pk::FAULTED]);
+    let cfg = end.cfg;
     LaunchSummary {
-        metrics,
-        outcome: Outcome::of(failure.is_some(), fault.is_some(), user_stop),
-        failure,
+        metrics: recorder.metrics(),
+        outcome: Outcome::of(end.failure.is_some(), fault.is_some(), end.user_stop),
+        failure: end.failure.clone(),
         system: cfg.system.name.clone(),
         mode: cfg.runtime.mode.name().to_owned(),
         law: cfg.controller.law.name().to_owned(),
-        config: loaded.origin(),
-        ticks_planned,
+        config: end.loaded.origin(),
+        ticks_planned: end.ticks_planned,
         ticks: recorder.ticks(),
         deadline_misses: plant[pk::DEADLINE_MISSES],
-        commands: CommandCounts {
-            on_time: plant[pk::ON_TIME],
-            held: plant[pk::HELD],
-            rejected_not_finite: plant[pk::REJECTED_NOT_FINITE],
-            rejected_out_of_range: plant[pk::REJECTED_OUT_OF_RANGE],
-            rejected_bad_tick: plant[pk::REJECTED_BAD_TICK],
-            rejected_late: plant[pk::REJECTED_LATE],
-            flooded_ticks: plant[pk::FLOODED_TICKS],
-            faulted_ticks: plant[pk::FAULTED],
-            plant_fault: fault.is_some(),
-        },
-        lost: LostCounts {
-            controller_states_missed: ctl[cc::STATES_MISSED],
-            reference_held_ticks: ctl[cc::REFERENCE_HELD],
-            references_rejected_not_finite: ctl[cc::REFERENCES_NOT_FINITE],
-            references_rejected_bad_tick: ctl[cc::REFERENCES_BAD_TICK],
-            unanswered_states: recorder.counts().unanswered_states,
-            out_of_order_commands: recorder.counts().out_of_order_commands,
-            impossible_tick_commands: recorder.counts().impossible_tick_commands,
-            recorder_states_lost: recorder.counts().states_lost,
-            recorder_orphan_commands: recorder.counts().orphan_commands,
-        },
+        commands: command_counts(&plant, fault.is_some()),
+        lost: lost_counts(&ctl, &recorder.counts()),
         latency_us: recorder.latency().percentiles(),
         controller_wake_us: recorder.wake().percentiles(),
         jitter_us: recorder.jitter().percentiles(),
         tick_overruns: plant[pk::TICK_OVERRUNS],
-        floor: floor.map(|f| FloorSummary {
-            ticks: f.ticks,
-            overruns: f.overruns,
-            jitter_us: f.jitter.percentiles(),
-            core: f.realtime.core,
-            policy: f.realtime.policy_name(),
-        }),
+        floor: end.floor.as_ref().map(floor_summary),
         fault,
-        link,
-        processes,
+        link: end.link.clone(),
+        processes: end
+            .set
+            .iter()
+            .map(|m| process_summary(m, end.peers.get(m.role), end.first_running[m.role].as_ref()))
+            .collect(),
         allocation_counting: bus::alloc_counter::is_counting(),
+    }
+}
+
+/// What the plant did with the commands, from its heartbeat's counters.
+fn command_counts(plant: &[u64; HEALTH_COUNTERS], plant_fault: bool) -> CommandCounts {
+    CommandCounts {
+        on_time: plant[pk::ON_TIME],
+        held: plant[pk::HELD],
+        rejected_not_finite: plant[pk::REJECTED_NOT_FINITE],
+        rejected_out_of_range: plant[pk::REJECTED_OUT_OF_RANGE],
+        rejected_bad_tick: plant[pk::REJECTED_BAD_TICK],
+        rejected_late: plant[pk::REJECTED_LATE],
+        flooded_ticks: plant[pk::FLOODED_TICKS],
+        faulted_ticks: plant[pk::FAULTED],
+        plant_fault,
+    }
+}
+
+/// Losses and disorder, from the controller's heartbeat counters and the recorder's counts.
+fn lost_counts(ctl: &[u64; HEALTH_COUNTERS], seen: &super::pairing::StreamCounts) -> LostCounts {
+    LostCounts {
+        controller_states_missed: ctl[cc::STATES_MISSED],
+        reference_held_ticks: ctl[cc::REFERENCE_HELD],
+        references_rejected_not_finite: ctl[cc::REFERENCES_NOT_FINITE],
+        references_rejected_bad_tick: ctl[cc::REFERENCES_BAD_TICK],
+        unanswered_states: seen.unanswered_states,
+        out_of_order_commands: seen.out_of_order_commands,
+        impossible_tick_commands: seen.impossible_tick_commands,
+        recorder_states_lost: seen.states_lost,
+        recorder_orphan_commands: seen.orphan_commands,
+    }
+}
+
+/// The floor loop's figures as the summary gives them.
+fn floor_summary(f: &floor::FloorStats) -> FloorSummary {
+    FloorSummary {
+        ticks: f.ticks,
+        overruns: f.overruns,
+        jitter_us: f.jitter.percentiles(),
+        core: f.realtime.core,
+        policy: f.realtime.policy_name(),
+    }
+}
+
+/// One process as it ran: its last heartbeat `last`, the first of its loop `first_running`.
+fn process_summary(
+    m: &SetMember,
+    last: Option<&Health>,
+    first_running: Option<&Health>,
+) -> ProcessSummary {
+    let rt = last.map(decide::placement);
+    let in_loop = m.role != Role::Monitor;
+    ProcessSummary {
+        name: m.role.name().to_owned(),
+        pid: m.pid(),
+        core: rt.map_or(-1, |r| r.core),
+        policy: rt.map_or_else(|| "unknown".to_owned(), |r| r.policy_name()),
+        memory_locked: rt.is_some_and(|r| r.memory_locked),
+        loop_allocations: in_loop.then(|| last.map_or(0, |h| h.loop_allocations)),
+        loop_pooled_blocks: in_loop.then(|| last.map_or(0, |h| h.loop_pooled_blocks)),
+        cpu_percent: decide::cpu_percent(first_running, last),
+        exit: m
+            .exit
+            .as_ref()
+            .map_or_else(|| "running".to_owned(), describe),
     }
 }
 

@@ -7,29 +7,20 @@
 mod discover;
 mod headless;
 mod processes;
+mod session;
 pub mod ui;
 pub mod view;
 
-use std::io::{IsTerminal, Write};
-use std::path::{Path, PathBuf};
+use std::io::IsTerminal;
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
-use bus::messages::{Health, LifeState, LinkStatus, Reference, Role, plant_status};
-use bus::{Bus, StopFlag};
-use monitor::{LiveMonitor, TickTiming};
-use trajectory_planner::ScaraKinematics;
+use bus::StopFlag;
+use bus::messages::{LinkStatus, plant_status};
 
-use super::health::HealthReporter;
-use super::pairing::{Drained, Paired, TickStreams};
 use crate::config::{self, LoadedConfig, Overrides};
-use crate::recording::{Channel, McapRecorder};
-use crate::run_dir::RunInfo;
-use processes::Processes;
-use view::Screen;
-
-/// Alarm lines kept for the screen.
-const ALARM_LOG_LINES: usize = 8;
+use session::Session;
 
 /// How the monitor shows what it sees.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -95,13 +86,7 @@ fn configuration(o: &MonitorOptions) -> anyhow::Result<LoadedConfig> {
 /// Runs the monitor until the run ends (unless `follow`), `q`, or a stop request.
 pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
     super::launch::return_large_blocks_to_the_os();
-    let display = if o.json {
-        Display::Json
-    } else if o.headless || !std::io::stdout().is_terminal() {
-        Display::Text
-    } else {
-        Display::Terminal
-    };
+    let display = display(o);
     if let Some(path) = &o.record {
         // Before anything: a recording that cannot be written is refused, naming the file.
         crate::recording::check_target(path).map_err(|e| anyhow::anyhow!("--record {e}"))?;
@@ -109,7 +94,25 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
     let log_path = init_logging(display, o.system.as_deref())?;
     let stop = StopFlag::install().context("installing the SIGINT/SIGTERM handler")?;
     // Subscribe first, then look for the configuration: nothing the set sends meanwhile is lost.
-    let system = match (&o.system, &o.config) {
+    let mut session = Session::open(o, display, &system_name(o)?, || configuration(o))?;
+    session.run(&stop)?;
+    session.close(log_path.as_deref())
+}
+
+/// How to show what the monitor sees: asked for, or text when standard output is no terminal.
+fn display(o: &MonitorOptions) -> Display {
+    if o.json {
+        Display::Json
+    } else if o.headless || !std::io::stdout().is_terminal() {
+        Display::Text
+    } else {
+        Display::Terminal
+    }
+}
+
+/// The system to attach to: asked for, else the configuration's, else the embedded default's.
+fn system_name(o: &MonitorOptions) -> anyhow::Result<String> {
+    Ok(match (&o.system, &o.config) {
         (Some(s), _) => s.clone(),
         (None, Some(_)) => configuration(o)?.config.system.name,
         (None, None) => {
@@ -118,286 +121,58 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
                 .system
                 .name
         }
-    };
-    let bus = Bus::join(&system, Role::Monitor.name())?;
-    let health_in = bus.subscriber::<Health>(256)?;
-    let references = bus.subscriber::<Reference>(bus::services::MAX_BUFFER)?;
-    let links = bus.subscriber::<LinkStatus>(64)?;
-    let mut streams = TickStreams::new(&bus, bus::services::MAX_BUFFER)?;
-    let mut health = HealthReporter::new(
-        bus.publisher::<Health>()?,
-        Role::Monitor,
-        &bus::realtime::current(),
-    );
-    let loaded = configuration(o)?;
-    let cfg = loaded.config.clone();
-    let (report, warnings) = bus::realtime::apply(&cfg.runtime.request(&cfg.runtime.monitor));
-    for w in warnings {
-        tracing::warn!("monitor: {w}");
-    }
-    health.set_realtime(&report);
-    let kin = ScaraKinematics::new(&cfg.arm).map_err(|e| e.within("arm"))?;
-    let period_s = cfg.system.tick_period_s;
-    let move_end_tick = (cfg.planner.move_s / period_s).round() as u64;
-    let mut live = LiveMonitor::new(&cfg.monitor, &cfg.metrics, period_s, move_end_tick);
-    let info = RunInfo::for_config(&loaded, "monitor", period_s, move_end_tick);
-    let mut recorder = match &o.record {
-        Some(path) => Some(McapRecorder::create(path, &info, &loaded.effective_toml())?),
-        None => None,
-    };
-    health.set_state(LifeState::Ready)?;
-
-    let mut terminal = (display == Display::Terminal).then(ratatui::init);
-    let started = Instant::now();
-    let refresh = Duration::from_secs_f64(1.0 / cfg.monitor.refresh_hz);
-    let mut next_refresh = Instant::now();
-    let mut next_line = Instant::now() + Duration::from_secs(1);
-    let mut next_heartbeat = Instant::now();
-    let mut processes = Processes::default();
-    let mut alarm_log: Vec<String> = Vec::new();
-    let mut paired: Vec<Paired> = Vec::new();
-    let mut run_ticks = 0u64;
-    let mut finished = false;
-    // `--follow`: the last run's final line is out; nothing to show until the next run's ticks.
-    let mut between_runs = false;
-    let mut status = "waiting for the set".to_owned();
-    let mut quit_reason: Option<&str> = None;
-    let mut link: Option<LinkStatus> = None;
-    let mut plant = PlantView::default();
-    let mut recording_error: Option<String> = None;
-
-    // A recording that fails to write ends the monitor with an error: it was asked to record.
-    while !stop.is_raised() && quit_reason.is_none() && recording_error.is_none() {
-        streams.wait(Duration::from_millis(10))?;
-        // Everything that arrived: recorded as it came, paired into ticks for the live core.
-        streams.drain(
-            |m| {
-                if let Some(r) = recorder.as_mut() {
-                    let written = match m {
-                        Drained::State(s) => r.joint_state(s),
-                        Drained::Command(c) => r.command(c),
-                    };
-                    if let Err(e) = written {
-                        recording_error.get_or_insert(e.to_string());
-                    }
-                }
-            },
-            &mut paired,
-        )?;
-        for p in paired.drain(..) {
-            if let Some(c) = &p.command {
-                let record = super::launch::record(&p.state, c, period_s, &kin);
-                let timing = TickTiming {
-                    t_deadline_ns: p.state.t_deadline_ns,
-                    t_sample_ns: p.state.t_sample_ns,
-                    t_woke_ns: c.t_woke_ns,
-                    t_sent_ns: c.t_sent_ns,
-                    plant_status: p.state.status,
-                    deadline_missed: p.state.status & plant_status::HOLDING != 0,
-                };
-                live.push(record, timing);
-                between_runs = false;
-                if status != "running" {
-                    status = "running".to_owned();
-                    health.set_state(LifeState::Running)?;
-                }
-            }
-            if p.state.status & plant_status::FINAL != 0 {
-                finished = true;
-            }
-        }
-        while let Some(r) = references.receive()? {
-            if r.layout_version != bus::messages::LAYOUT_VERSION {
-                continue;
-            }
-            if let Some(rec) = recorder.as_mut()
-                && let Err(e) = rec.reference(&r)
-            {
-                recording_error.get_or_insert(e.to_string());
-            }
-        }
-        while let Some(h) = health_in.receive()? {
-            if h.layout_version != bus::messages::LAYOUT_VERSION {
-                continue;
-            }
-            processes.update(&h);
-            if let Some(rec) = recorder.as_mut()
-                && let Err(e) = rec.health(&h)
-            {
-                recording_error.get_or_insert(e.to_string());
-            }
-            if h.role == Role::Planner as u32 && h.run_ticks > 0 {
-                run_ticks = h.run_ticks;
-            }
-        }
-        while let Some(l) = links.receive()? {
-            if l.layout_version == bus::messages::LAYOUT_VERSION {
-                if let Some(rec) = recorder.as_mut()
-                    && let Err(e) = rec.link(&l)
-                {
-                    recording_error.get_or_insert(e.to_string());
-                }
-                link = Some(l);
-            }
-        }
-        let fault_status = streams.last_state().map_or(0, |s| {
-            s.status & (plant_status::FAULT | plant_status::NOT_ENABLED | 0xFF00)
-        });
-        if plant.update(cfg.plant.kind, fault_status, link.as_ref()) {
-            if plant.fault {
-                tracing::warn!("monitor: {}", plant.line);
-            } else {
-                tracing::info!("monitor: {}", plant.line);
-            }
-            alarm_log.push(plant.line.clone());
-            if alarm_log.len() > ALARM_LOG_LINES {
-                alarm_log.remove(0);
-            }
-        }
-        let now = Instant::now();
-        if now >= next_heartbeat {
-            health.tick(
-                live.totals().last_tick.unwrap_or(0),
-                [0; bus::messages::HEALTH_COUNTERS],
-            )?;
-            health.send()?;
-            next_heartbeat = now + Duration::from_millis(100);
-        }
-        if now < next_refresh && !finished {
-            continue;
-        }
-        next_refresh = now + refresh;
-        for e in live.refresh() {
-            let line = format!(
-                "{} {}: {:.3} against a threshold of {:.3}",
-                e.kind.label(),
-                if e.raised { "ALARM" } else { "cleared" },
-                e.value,
-                e.threshold
-            );
-            if e.raised {
-                tracing::warn!("monitor: {line}");
-            } else {
-                tracing::info!("monitor: {line}");
-            }
-            alarm_log.push(line);
-            if alarm_log.len() > ALARM_LOG_LINES {
-                alarm_log.remove(0);
-            }
-        }
-        let dropped = streams.counts.states_lost;
-        let rows = processes.rows(cfg.runtime.heartbeat_timeout_s);
-        let t_s = started.elapsed().as_secs_f64();
-        if finished {
-            status = "run finished".to_owned();
-        }
-        match display {
-            Display::Terminal => {
-                if let Some(term) = terminal.as_mut() {
-                    let phase_plane = info.phase_plane.clone();
-                    let screen = Screen {
-                        system: &cfg.system.name,
-                        law: cfg.controller.law.name(),
-                        mode: cfg.runtime.mode.name(),
-                        live: &live,
-                        processes: &rows,
-                        phase_plane: &phase_plane,
-                        run_ticks,
-                        dropped,
-                        recording: o.record.as_deref().and_then(Path::to_str),
-                        alarm_log: &alarm_log,
-                        status: &status,
-                        plant: &plant.line,
-                        plant_fault: plant.fault,
-                    };
-                    term.draw(|f| ui::draw(f, &screen))?;
-                }
-                quit_reason = keys()?;
-            }
-            Display::Text | Display::Json if !between_runs && (now >= next_line || finished) => {
-                next_line = now + Duration::from_secs(1);
-                if live.totals().ticks > 0 {
-                    let line = match display {
-                        Display::Json => headless::json_line(&live, t_s, &rows, dropped, &plant),
-                        _ => format!("{}  | {}", headless::text_line(&live, t_s), plant.line),
-                    };
-                    println!("{line}");
-                    let _ = std::io::stdout().flush();
-                }
-            }
-            _ => {}
-        }
-        if finished && !o.follow {
-            quit_reason = Some("the run ended");
-        } else if finished {
-            // Following: this run's final line now (the terminal UI shows it on screen), then
-            // wait for the next run.
-            if display != Display::Terminal && !o.no_final_table {
-                print_final(display, &live, &processes, &cfg, dropped, &plant);
-                between_runs = true;
-            }
-            finished = false;
-            status = "waiting for the next run".to_owned();
-        }
-        if o.duration_s.is_some_and(|d| t_s >= d) {
-            quit_reason = Some("--duration reached");
-        }
-    }
-    if terminal.is_some() {
-        ratatui::restore();
-    }
-    if !between_runs && !o.no_final_table {
-        print_final(
-            display,
-            &live,
-            &processes,
-            &cfg,
-            streams.counts.states_lost,
-            &plant,
-        );
-    }
-    if let Some(e) = recording_error {
-        health.set_state(LifeState::Finished)?;
-        anyhow::bail!("the recording failed: {e}");
-    }
-    if let Some(mut r) = recorder {
-        // Gaps in the recording: states lost to the monitor's buffer; ticks with no command in
-        // it (never answered, or lost before the monitor drained them).
-        r.note_missed(Channel::JointState, streams.counts.states_lost);
-        r.note_missed(Channel::Command, streams.counts.unanswered_states);
-        let stats = r.finish()?;
-        tracing::info!(
-            "monitor: recorded {} joint states, {} commands, {} references, {} heartbeats",
-            stats.of(Channel::JointState).messages,
-            stats.of(Channel::Command).messages,
-            stats.of(Channel::Reference).messages,
-            stats.of(Channel::Health).messages
-        );
-    }
-    if let Some(path) = log_path {
-        eprintln!("monitor log: {}", path.display());
-    }
-    health.set_state(LifeState::Finished)?;
-    Ok(())
+    })
 }
 
-/// The run's final line (its whole-run metrics, totals, alarms).
-fn print_final(
-    display: Display,
-    live: &LiveMonitor,
-    processes: &Processes,
-    cfg: &crate::config::SystemConfig,
-    dropped: u64,
-    plant: &PlantView,
-) {
-    let rows = processes.rows(cfg.runtime.heartbeat_timeout_s);
-    match display {
-        Display::Json => println!("{}", headless::final_json(live, &rows, dropped, plant)),
-        Display::Text | Display::Terminal => {
-            print!("{}", headless::final_text(live, cfg.controller.law.name()))
+/// The tick at which the run's first move ends (the metrics' "end of the move"): the
+/// planner's own schedule says it, as it does for the launcher's recorder and `simulate`.
+fn move_end_tick(cfg: &crate::config::SystemConfig) -> anyhow::Result<u64> {
+    Ok(super::planner::schedule(cfg, super::planner::RunLength::default())?.move_end_tick())
+}
+
+/// A joint state's status bits as the monitor reads them (the one place it reads them).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct PlantStatus {
+    /// The command for the previous tick came late: the last one is held (a deadline miss).
+    pub holding: bool,
+    /// A fault is latched: the output is zero volts.
+    pub fault: bool,
+    /// The last sample of the run.
+    pub final_sample: bool,
+    /// The bridge's drive is not (yet) enabled.
+    pub not_enabled: bool,
+    /// The latched fault's cause bits, as sent (`plant_status::FAULT_CAUSES` from bit 8).
+    cause_bits: u32,
+}
+
+impl PlantStatus {
+    /// Reads the bits of `JointState::status`.
+    pub fn read(bits: u32) -> Self {
+        let causes = plant_status::FAULT_CAUSES.len() as u32;
+        let cause_mask = ((1u32 << causes) - 1) << plant_status::CAUSE_SHIFT;
+        Self {
+            holding: bits & plant_status::HOLDING != 0,
+            fault: bits & plant_status::FAULT != 0,
+            final_sample: bits & plant_status::FINAL != 0,
+            not_enabled: bits & plant_status::NOT_ENABLED != 0,
+            cause_bits: bits & cause_mask,
         }
     }
-    let _ = std::io::stdout().flush();
+
+    /// The names of the latched fault's causes.
+    pub fn causes(self) -> impl Iterator<Item = &'static str> {
+        plant_status::causes(self.cause_bits)
+    }
+
+    /// What the plant view shows and logs: the fault, its causes and the drive's enable,
+    /// without the per-tick bits (holding, final).
+    fn condition(self) -> Self {
+        Self {
+            holding: false,
+            final_sample: false,
+            ..self
+        }
+    }
 }
 
 /// The plant side as the monitor shows it: a line, and whether a fault is latched.
@@ -411,23 +186,24 @@ pub struct PlantView {
     pub causes: Vec<&'static str>,
     /// The bridge's latest link status, if any.
     pub link: Option<LinkStatus>,
-    status: u32,
+    condition: PlantStatus,
 }
 
 impl PlantView {
-    /// Updates from the latest joint state's status bits and link status; `true` if the fault
+    /// Updates from the latest joint state's status and link status; `true` if the fault
     /// state changed (worth a log line).
     fn update(
         &mut self,
         kind: crate::config::PlantKind,
-        status: u32,
+        status: PlantStatus,
         link: Option<&LinkStatus>,
     ) -> bool {
-        let changed = status != self.status;
-        self.status = status;
+        let condition = status.condition();
+        let changed = condition != self.condition;
+        self.condition = condition;
         self.link = link.copied();
-        self.fault = status & plant_status::FAULT != 0;
-        self.causes = plant_status::causes(status).collect();
+        self.fault = condition.fault;
+        self.causes = condition.causes().collect();
         self.line = if self.fault {
             format!("PLANT FAULT: {}", self.causes.join(", "))
         } else {
@@ -444,7 +220,7 @@ impl PlantView {
                 ),
             }
         };
-        if status & plant_status::NOT_ENABLED != 0 && !self.fault {
+        if condition.not_enabled && !self.fault {
             self.line.push_str(" · not enabled");
         }
         changed
@@ -499,4 +275,53 @@ fn init_logging(display: Display, system: Option<&str>) -> anyhow::Result<Option
         .with_target(false)
         .try_init();
     Ok(Some(path))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::PlantKind;
+
+    #[test]
+    fn the_status_bits_are_read_each_to_its_field() {
+        let bits = plant_status::HOLDING
+            | plant_status::FAULT
+            | plant_status::CAUSE_LINK_LOSS
+            | plant_status::CAUSE_COMMAND_TIMEOUT;
+        let s = PlantStatus::read(bits);
+        assert!(s.holding && s.fault && !s.final_sample && !s.not_enabled);
+        assert_eq!(
+            s.causes().collect::<Vec<_>>(),
+            ["link loss", "command timeout"]
+        );
+        let s = PlantStatus::read(plant_status::FINAL | plant_status::NOT_ENABLED);
+        assert!(s.final_sample && s.not_enabled && !s.holding && !s.fault);
+        assert_eq!(s.causes().count(), 0);
+        // Bits above the causes (none defined) are no cause.
+        assert_eq!(PlantStatus::read(1 << 20).causes().count(), 0);
+    }
+
+    #[test]
+    fn the_plant_view_changes_with_the_fault_not_with_holding_or_the_final_sample() {
+        let mut view = PlantView::default();
+        assert!(!view.update(PlantKind::Sim, PlantStatus::read(0), None));
+        assert_eq!(view.line, "plant: simulated arm");
+        let holding = plant_status::HOLDING | plant_status::FINAL;
+        assert!(!view.update(PlantKind::Sim, PlantStatus::read(holding), None));
+        let fault = plant_status::FAULT | plant_status::CAUSE_POSITION_LIMIT;
+        assert!(view.update(PlantKind::Sim, PlantStatus::read(fault), None));
+        assert!(view.fault);
+        assert_eq!(view.line, "PLANT FAULT: position limit");
+        assert!(!view.update(
+            PlantKind::Sim,
+            PlantStatus::read(fault | plant_status::HOLDING),
+            None
+        ));
+        assert!(view.update(
+            PlantKind::Bridge,
+            PlantStatus::read(plant_status::NOT_ENABLED),
+            None
+        ));
+        assert_eq!(view.line, "plant: bridge · not enabled");
+    }
 }
