@@ -205,3 +205,155 @@ pub(super) fn fault_summary(log: &FaultLog, faulted_ticks: u64) -> Option<FaultS
 pub(super) fn floor_priority(plant_priority: i32) -> i32 {
     (plant_priority - 2).max(1)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bus::messages::plant_status;
+
+    fn heartbeat(state: LifeState, t_ns: u64, cpu_time_ns: u64) -> Health {
+        Health {
+            state: state as u32,
+            t_ns,
+            cpu_time_ns,
+            ..Health::default()
+        }
+    }
+
+    #[test]
+    fn the_plant_is_stopped_first_and_the_monitor_last() {
+        assert_eq!(STOP_ORDER[0], Role::Plant);
+        assert_eq!(STOP_ORDER[STOP_ORDER.len() - 1], Role::Monitor);
+        // Every member of a set, once.
+        for role in [Role::Plant, Role::Controller, Role::Planner, Role::Monitor] {
+            assert_eq!(STOP_ORDER.iter().filter(|r| **r == role).count(), 1);
+        }
+        // The monitor waits for its own end only at a run's own end.
+        assert!(monitor_ends_by_itself(false, false));
+        assert!(!monitor_ends_by_itself(true, false));
+        assert!(!monitor_ends_by_itself(false, true));
+    }
+
+    #[test]
+    fn a_loop_member_may_end_only_cleanly_after_its_or_the_plants_finish() {
+        assert_eq!(member_exit(true, true, false), MemberExit::Expected);
+        assert_eq!(member_exit(true, false, true), MemberExit::Expected);
+        // Clean, but before the run ended: the loop lost a member.
+        assert_eq!(member_exit(true, false, false), MemberExit::FailsTheRun);
+        // A crash fails the run even after the plant's end.
+        assert_eq!(member_exit(false, true, true), MemberExit::FailsTheRun);
+        assert_eq!(member_exit(false, false, false), MemberExit::FailsTheRun);
+    }
+
+    #[test]
+    fn the_monitor_fails_the_run_only_when_it_was_recording() {
+        assert_eq!(monitor_exit(true, false, false), MonitorExit::FailsTheRun);
+        assert_eq!(monitor_exit(true, false, true), MonitorExit::FailsTheRun);
+        assert_eq!(monitor_exit(false, false, false), MonitorExit::Warn);
+        assert_eq!(monitor_exit(true, true, false), MonitorExit::Warn);
+        assert_eq!(monitor_exit(false, false, true), MonitorExit::Quiet);
+        assert_eq!(monitor_exit(true, true, true), MonitorExit::Quiet);
+    }
+
+    #[test]
+    fn an_exit_failure_names_the_process_when_and_its_last_words_only_for_an_error_code() {
+        let tail = ["bad key".to_owned(), "bye".to_owned()];
+        let mut e = ExitReport {
+            role: Role::Controller,
+            pid: 42,
+            how: "exited with code 1".to_owned(),
+            exited_with_error: true,
+            started: false,
+            last_tick: None,
+            tail: &tail,
+        };
+        assert_eq!(
+            exit_failure(&e),
+            "controller (pid 42) exited with code 1 during start-up; its last words: bad key | bye"
+        );
+        e.started = true;
+        e.last_tick = Some(1008);
+        e.exited_with_error = false;
+        e.how = "killed by signal 9 (SIGKILL)".to_owned();
+        assert_eq!(
+            exit_failure(&e),
+            "controller (pid 42) killed by signal 9 (SIGKILL) at tick 1008"
+        );
+    }
+
+    #[test]
+    fn start_up_is_over_when_the_plant_runs_and_failed_past_the_timeout() {
+        assert_eq!(start_up(true, false), StartUp::Up);
+        assert_eq!(start_up(true, true), StartUp::Up);
+        assert_eq!(start_up(false, false), StartUp::Waiting);
+        assert_eq!(start_up(false, true), StartUp::TimedOut);
+        assert_eq!(
+            startup_failure(5.0, &["plant", "controller"], None),
+            "the set did not come up within 5 s (not ready: plant, controller)"
+        );
+        assert_eq!(
+            startup_failure(2.5, &[], Some("127.0.0.1:9100")),
+            "the set did not come up within 2.5 s (not ready: none; the plant never started); \
+             the bridge waits for its device at 127.0.0.1:9100: is the board (or `scara device-emulator`) running?"
+        );
+    }
+
+    #[test]
+    fn a_member_hangs_when_silent_past_the_timeout_before_it_finished() {
+        let timeout_ns = 500_000_000;
+        let h = heartbeat(LifeState::Running, 1_000_000_000, 0);
+        assert_eq!(hung_for_ns(&h, 1_400_000_000, timeout_ns), None);
+        assert_eq!(hung_for_ns(&h, 1_500_000_000, timeout_ns), None);
+        assert_eq!(
+            hung_for_ns(&h, 1_600_000_000, timeout_ns),
+            Some(600_000_000)
+        );
+        // Ready (waiting for the set) counts; finished does not: it has nothing more to say.
+        let ready = heartbeat(LifeState::Ready, 0, 0);
+        assert!(hung_for_ns(&ready, 2 * timeout_ns, timeout_ns).is_some());
+        let finished = heartbeat(LifeState::Finished, 0, 0);
+        assert_eq!(hung_for_ns(&finished, 10 * timeout_ns, timeout_ns), None);
+        // A heartbeat stamped after `now` (another clock's read) is no silence.
+        assert_eq!(hung_for_ns(&h, 0, timeout_ns), None);
+        assert_eq!(
+            hung_failure(Role::Plant, 7, 1_234_000_000),
+            "plant (pid 7) hung: no heartbeat for 1234 ms"
+        );
+    }
+
+    #[test]
+    fn cpu_use_is_taken_over_the_loop_from_its_first_running_heartbeat() {
+        assert!(!is_running(&heartbeat(LifeState::Ready, 0, 0)));
+        assert!(is_running(&heartbeat(LifeState::Running, 0, 0)));
+        assert!(is_running(&heartbeat(LifeState::Finished, 0, 0)));
+        let first = heartbeat(LifeState::Running, 1_000_000_000, 200_000_000);
+        let last = heartbeat(LifeState::Finished, 3_000_000_000, 700_000_000);
+        assert_eq!(cpu_percent(Some(&first), Some(&last)), 25.0);
+        assert_eq!(cpu_percent(None, Some(&last)), 0.0);
+        assert_eq!(cpu_percent(Some(&last), Some(&first)), 0.0);
+    }
+
+    #[test]
+    fn the_fault_comes_from_the_states_else_from_the_faulted_tick_count() {
+        let mut log = FaultLog::default();
+        assert_eq!(fault_summary(&log, 0), None);
+        log.observe(10, 0);
+        log.observe(11, plant_status::FAULT | plant_status::CAUSE_POSITION_LIMIT);
+        log.observe(12, 0);
+        let f = fault_summary(&log, 99).unwrap();
+        assert_eq!(f.causes, ["position limit"]);
+        assert_eq!(f.first_tick, Some(11));
+        assert_eq!((f.latched, f.cleared, f.latched_at_end), (1, 1, false));
+        // The states lost to the recorder: the plant's own count says a fault was latched.
+        let f = fault_summary(&FaultLog::default(), 3).unwrap();
+        assert_eq!(f.causes, ["command timeout"]);
+        assert!(f.latched_at_end);
+    }
+
+    #[test]
+    fn the_floor_runs_two_priorities_below_the_plant_and_never_below_one() {
+        assert_eq!(floor_priority(80), 78);
+        assert_eq!(floor_priority(3), 1);
+        assert_eq!(floor_priority(1), 1);
+    }
+}

@@ -8,9 +8,7 @@ use serde::Serialize;
 /// Watches the `link` service.
 pub struct LinkWatch {
     subscriber: Subscriber<LinkStatus>,
-    latest: Option<LinkStatus>,
-    worst_publish_p99_ns: u64,
-    worst_command_p99_ns: u64,
+    seen: LinkSeen,
 }
 
 impl LinkWatch {
@@ -18,27 +16,44 @@ impl LinkWatch {
     pub fn new(bus: &Bus) -> Result<Self, bus::BusError> {
         Ok(Self {
             subscriber: bus.subscriber::<LinkStatus>(64)?,
-            latest: None,
-            worst_publish_p99_ns: 0,
-            worst_command_p99_ns: 0,
+            seen: LinkSeen::default(),
         })
     }
 
     /// Reads every status that arrived.
     pub fn update(&mut self) -> Result<(), PortError> {
         while let Some(l) = self.subscriber.receive()? {
-            if l.layout_version != LAYOUT_VERSION {
-                continue;
-            }
-            self.worst_publish_p99_ns = self.worst_publish_p99_ns.max(l.state_to_publish_p99_ns);
-            self.worst_command_p99_ns = self.worst_command_p99_ns.max(l.state_to_command_p99_ns);
-            self.latest = Some(l);
+            self.seen.take(&l);
         }
         Ok(())
     }
 
     /// What the summary says of the link (`None` if the bridge never published).
     pub fn summary(&self) -> Option<LinkSummary> {
+        self.seen.summary()
+    }
+}
+
+/// What the link statuses said over the run: the newest, and the worst per-second p99s.
+#[derive(Debug, Clone, Copy, Default)]
+struct LinkSeen {
+    latest: Option<LinkStatus>,
+    worst_publish_p99_ns: u64,
+    worst_command_p99_ns: u64,
+}
+
+impl LinkSeen {
+    /// Takes in one status (one of another layout version is ignored).
+    fn take(&mut self, l: &LinkStatus) {
+        if l.layout_version != LAYOUT_VERSION {
+            return;
+        }
+        self.worst_publish_p99_ns = self.worst_publish_p99_ns.max(l.state_to_publish_p99_ns);
+        self.worst_command_p99_ns = self.worst_command_p99_ns.max(l.state_to_command_p99_ns);
+        self.latest = Some(*l);
+    }
+
+    fn summary(&self) -> Option<LinkSummary> {
         self.latest.map(|l| LinkSummary {
             drive_state: l.drive_state_name().to_owned(),
             received: l.received,
@@ -85,4 +100,42 @@ pub struct LinkSummary {
     pub worst_state_to_publish_p99_us: f64,
     /// The worst one-second window's p99, datagram in → command datagram out (µs).
     pub worst_state_to_command_p99_us: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn status(received: u64, publish_p99_ns: u64, command_p99_ns: u64) -> LinkStatus {
+        LinkStatus {
+            layout_version: LAYOUT_VERSION,
+            received,
+            state_to_publish_p99_ns: publish_p99_ns,
+            state_to_command_p99_ns: command_p99_ns,
+            ..LinkStatus::default()
+        }
+    }
+
+    #[test]
+    fn the_summary_keeps_the_newest_counts_and_the_worst_window_of_the_run() {
+        let mut seen = LinkSeen::default();
+        assert!(seen.summary().is_none(), "no status: no link to report");
+        seen.take(&status(1000, 40_000, 90_000));
+        seen.take(&status(2000, 70_000, 60_000));
+        let mut newest = status(3000, 20_000, 30_000);
+        // Causes are sent from bit 0 (the cause index), not at the joint state's bit 8.
+        newest.fault_causes = (plant_status::CAUSE_LINK_LOSS | plant_status::CAUSE_DEVICE_FAULT)
+            >> plant_status::CAUSE_SHIFT;
+        seen.take(&newest);
+        // Another layout version: not read.
+        seen.take(&LinkStatus {
+            layout_version: LAYOUT_VERSION + 1,
+            ..status(9999, 1_000_000, 1_000_000)
+        });
+        let s = seen.summary().unwrap();
+        assert_eq!(s.received, 3000);
+        assert_eq!(s.worst_state_to_publish_p99_us, 70.0);
+        assert_eq!(s.worst_state_to_command_p99_us, 90.0);
+        assert_eq!(s.fault_causes, ["link loss", "device fault"]);
+    }
 }

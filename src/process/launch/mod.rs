@@ -620,3 +620,92 @@ pub fn write_run(dir: &Path, outcome: &LaunchOutcome) -> anyhow::Result<()> {
     )?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_plant_counter_goes_to_its_own_field() {
+        let mut plant = [0u64; HEALTH_COUNTERS];
+        for (i, n) in plant.iter_mut().enumerate() {
+            *n = 100 + i as u64;
+        }
+        let c = command_counts(&plant, true);
+        assert_eq!(c.on_time, plant[pk::ON_TIME]);
+        assert_eq!(c.held, plant[pk::HELD]);
+        assert_eq!(c.rejected_not_finite, plant[pk::REJECTED_NOT_FINITE]);
+        assert_eq!(c.rejected_out_of_range, plant[pk::REJECTED_OUT_OF_RANGE]);
+        assert_eq!(c.rejected_bad_tick, plant[pk::REJECTED_BAD_TICK]);
+        assert_eq!(c.rejected_late, plant[pk::REJECTED_LATE]);
+        assert_eq!(c.flooded_ticks, plant[pk::FLOODED_TICKS]);
+        assert_eq!(c.faulted_ticks, plant[pk::FAULTED]);
+        assert!(c.plant_fault);
+        // Eight counters, eight distinct values: none read twice.
+        let read = [
+            c.on_time,
+            c.held,
+            c.rejected_not_finite,
+            c.rejected_out_of_range,
+            c.rejected_bad_tick,
+            c.rejected_late,
+            c.flooded_ticks,
+            c.faulted_ticks,
+        ];
+        let mut distinct = read.to_vec();
+        distinct.sort_unstable();
+        distinct.dedup();
+        assert_eq!(distinct.len(), read.len());
+    }
+
+    #[test]
+    fn each_controller_counter_and_recorder_count_goes_to_its_own_field() {
+        let mut ctl = [0u64; HEALTH_COUNTERS];
+        for (i, n) in ctl.iter_mut().enumerate() {
+            *n = 200 + i as u64;
+        }
+        let seen = crate::process::pairing::StreamCounts {
+            unanswered_states: 1,
+            out_of_order_commands: 2,
+            impossible_tick_commands: 3,
+            states_lost: 4,
+            orphan_commands: 5,
+            ..Default::default()
+        };
+        let l = lost_counts(&ctl, &seen);
+        assert_eq!(l.controller_states_missed, ctl[cc::STATES_MISSED]);
+        assert_eq!(l.reference_held_ticks, ctl[cc::REFERENCE_HELD]);
+        assert_eq!(
+            l.references_rejected_not_finite,
+            ctl[cc::REFERENCES_NOT_FINITE]
+        );
+        assert_eq!(l.references_rejected_bad_tick, ctl[cc::REFERENCES_BAD_TICK]);
+        assert_eq!(
+            [
+                l.unanswered_states,
+                l.out_of_order_commands,
+                l.impossible_tick_commands,
+                l.recorder_states_lost,
+                l.recorder_orphan_commands
+            ],
+            [1, 2, 3, 4, 5]
+        );
+    }
+
+    #[test]
+    fn a_duration_runs_its_ticks_and_the_one_at_its_end() {
+        let loaded =
+            crate::config::load_embedded_default(&crate::config::Overrides::default()).unwrap();
+        let cfg = &loaded.config;
+        let options = LaunchOptions {
+            cycles: Some(2),
+            duration_s: Some(1.5),
+            ..LaunchOptions::default()
+        };
+        let length = run_length(cfg, &options);
+        assert_eq!(length.cycles, Some(2));
+        let ticks = (1.5 / cfg.system.tick_period_s).round() as u64 + 1;
+        assert_eq!(length.ticks, Some(ticks));
+        assert_eq!(run_length(cfg, &LaunchOptions::default()).ticks, None);
+    }
+}

@@ -258,6 +258,19 @@ impl LaunchSummary {
     /// The summary as text.
     pub fn render(&self) -> String {
         let mut o = String::new();
+        self.render_outcome(&mut o);
+        self.render_processes(&mut o);
+        self.render_timing(&mut o);
+        self.render_link(&mut o);
+        if let Some(m) = &self.metrics {
+            o.push_str("tracking and chattering:\n");
+            o.push_str(&crate::table::metrics_table(&[(self.law.as_str(), m)]));
+        }
+        o
+    }
+
+    /// The first line (the run and how it ended), then its fault and failure.
+    fn render_outcome(&self, o: &mut String) {
         let _ = writeln!(
             o,
             "scara launch: system {}, {}, law {}, {} of {} ticks, {}",
@@ -274,6 +287,10 @@ impl LaunchSummary {
         if let Some(f) = &self.failure {
             let _ = writeln!(o, "  FAILURE: {f}");
         }
+    }
+
+    /// One line per process: placement, loop allocations, CPU use, exit.
+    fn render_processes(&self, o: &mut String) {
         o.push_str("processes:\n");
         for pr in &self.processes {
             let _ = writeln!(
@@ -296,6 +313,11 @@ impl LaunchSummary {
                 pr.exit
             );
         }
+    }
+
+    /// Deadline misses and what the plant did with the commands, losses, then the latency and
+    /// jitter percentiles beside the floor's.
+    fn render_timing(&self, o: &mut String) {
         o.push_str("timing:\n");
         let c = &self.commands;
         let _ = writeln!(
@@ -315,23 +337,7 @@ impl LaunchSummary {
                 None => "none",
             }
         );
-        let l = &self.lost;
-        let _ = writeln!(
-            o,
-            "  lost: controller missed {} states, {} unanswered, {} out of order, {} for impossible ticks; {} ticks on a held reference; recorder lost {} states, {} orphan commands",
-            l.controller_states_missed,
-            l.unanswered_states,
-            l.out_of_order_commands,
-            l.impossible_tick_commands,
-            l.reference_held_ticks,
-            l.recorder_states_lost,
-            l.recorder_orphan_commands
-        );
-        let _ = writeln!(
-            o,
-            "  references rejected by the controller: {} not finite, {} bad tick or layout version",
-            l.references_rejected_not_finite, l.references_rejected_bad_tick
-        );
+        self.render_lost(o);
         o.push_str(&p("sample → command sent", &self.latency_us));
         o.push_str(&p("sample → controller awake", &self.controller_wake_us));
         o.push_str(&p("plant tick jitter", &self.jitter_us));
@@ -351,35 +357,247 @@ impl LaunchSummary {
                 f.overruns, f.ticks
             );
         }
-        if let Some(l) = &self.link {
-            let _ = writeln!(
-                o,
-                "link (hardware bridge): drive {}; {} state datagrams received, {} lost, {} duplicates, {} reordered, {} corrupt, {} foreign; longest silence {} ticks; clamped {} ticks; fault {}",
-                l.drive_state,
-                l.received,
-                l.lost,
-                l.duplicates,
-                l.reordered,
-                l.corrupt,
-                l.foreign,
-                l.max_consecutive_losses,
-                l.clamped_ticks,
-                if l.fault_causes.is_empty() {
-                    "none".to_owned()
-                } else {
-                    l.fault_causes.join(", ")
-                }
-            );
-            let _ = writeln!(
-                o,
-                "  bridge latency, worst one-second p99: datagram in → joint state {:.0} µs, → command datagram out {:.0} µs",
-                l.worst_state_to_publish_p99_us, l.worst_state_to_command_p99_us
-            );
+    }
+
+    /// Messages lost or out of order, and references the controller rejected.
+    fn render_lost(&self, o: &mut String) {
+        let l = &self.lost;
+        let _ = writeln!(
+            o,
+            "  lost: controller missed {} states, {} unanswered, {} out of order, {} for impossible ticks; {} ticks on a held reference; recorder lost {} states, {} orphan commands",
+            l.controller_states_missed,
+            l.unanswered_states,
+            l.out_of_order_commands,
+            l.impossible_tick_commands,
+            l.reference_held_ticks,
+            l.recorder_states_lost,
+            l.recorder_orphan_commands
+        );
+        let _ = writeln!(
+            o,
+            "  references rejected by the controller: {} not finite, {} bad tick or layout version",
+            l.references_rejected_not_finite, l.references_rejected_bad_tick
+        );
+    }
+
+    /// The hardware bridge's link, if the plant side was one.
+    fn render_link(&self, o: &mut String) {
+        let Some(l) = &self.link else {
+            return;
+        };
+        let _ = writeln!(
+            o,
+            "link (hardware bridge): drive {}; {} state datagrams received, {} lost, {} duplicates, {} reordered, {} corrupt, {} foreign; longest silence {} ticks; clamped {} ticks; fault {}",
+            l.drive_state,
+            l.received,
+            l.lost,
+            l.duplicates,
+            l.reordered,
+            l.corrupt,
+            l.foreign,
+            l.max_consecutive_losses,
+            l.clamped_ticks,
+            if l.fault_causes.is_empty() {
+                "none".to_owned()
+            } else {
+                l.fault_causes.join(", ")
+            }
+        );
+        let _ = writeln!(
+            o,
+            "  bridge latency, worst one-second p99: datagram in → joint state {:.0} µs, → command datagram out {:.0} µs",
+            l.worst_state_to_publish_p99_us, l.worst_state_to_command_p99_us
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn summary() -> LaunchSummary {
+        LaunchSummary {
+            metrics: None,
+            outcome: Outcome::Faulted,
+            failure: None,
+            fault: Some(FaultSummary {
+                causes: vec!["command timeout".to_owned()],
+                first_tick: Some(1008),
+                latched: 1,
+                cleared: 0,
+                latched_at_end: true,
+            }),
+            system: "sys".to_owned(),
+            mode: "lockstep".to_owned(),
+            law: "fsmc".to_owned(),
+            config: "configs/fsmc.toml".to_owned(),
+            ticks_planned: 3001,
+            ticks: 1500,
+            deadline_misses: 7,
+            commands: CommandCounts {
+                held: 5,
+                rejected_not_finite: 1,
+                rejected_out_of_range: 2,
+                rejected_bad_tick: 3,
+                rejected_late: 4,
+                flooded_ticks: 6,
+                ..CommandCounts::default()
+            },
+            lost: LostCounts {
+                controller_states_missed: 11,
+                unanswered_states: 12,
+                out_of_order_commands: 13,
+                impossible_tick_commands: 14,
+                reference_held_ticks: 15,
+                recorder_states_lost: 16,
+                recorder_orphan_commands: 17,
+                references_rejected_not_finite: 18,
+                references_rejected_bad_tick: 19,
+            },
+            latency_us: Percentiles {
+                count: 1500,
+                p50_us: 40.0,
+                p99_us: 90.0,
+                p999_us: 1500.0,
+                max_us: 2000.0,
+            },
+            controller_wake_us: Percentiles::default(),
+            jitter_us: Percentiles::default(),
+            tick_overruns: 2,
+            floor: Some(FloorSummary {
+                ticks: 1500,
+                overruns: 1,
+                jitter_us: Percentiles::default(),
+                core: 1,
+                policy: "SCHED_FIFO 78".to_owned(),
+            }),
+            link: None,
+            processes: vec![ProcessSummary {
+                name: "plant".to_owned(),
+                pid: 42,
+                core: 1,
+                policy: "SCHED_FIFO 80".to_owned(),
+                memory_locked: true,
+                loop_allocations: Some(0),
+                loop_pooled_blocks: None,
+                cpu_percent: 12.5,
+                exit: "exited normally".to_owned(),
+            }],
+            allocation_counting: true,
         }
-        if let Some(m) = &self.metrics {
-            o.push_str("tracking and chattering:\n");
-            o.push_str(&crate::table::metrics_table(&[(self.law.as_str(), m)]));
-        }
-        o
+    }
+
+    fn line_with<'a>(text: &'a str, start: &str) -> &'a str {
+        text.lines()
+            .find(|l| l.trim_start().starts_with(start))
+            .unwrap_or_else(|| panic!("a line starting {start:?} in\n{text}"))
+    }
+
+    #[test]
+    fn each_outcome_has_its_exit_code_and_a_failure_outranks_a_fault_and_a_stop() {
+        assert_eq!(Outcome::of(false, false, false), Outcome::Completed);
+        assert_eq!(Outcome::of(false, false, true), Outcome::Stopped);
+        assert_eq!(Outcome::of(false, true, true), Outcome::Faulted);
+        assert_eq!(Outcome::of(true, true, true), Outcome::Failed);
+        assert_eq!(Outcome::Completed.exit_code(), 0);
+        assert_eq!(Outcome::Stopped.exit_code(), 0);
+        assert_eq!(Outcome::Faulted.exit_code(), EXIT_FAULTED);
+        assert_eq!(Outcome::Failed.exit_code(), EXIT_FAILED);
+        assert_ne!(EXIT_FAULTED, EXIT_FAILED);
+        assert_ne!(EXIT_ERROR, 0);
+    }
+
+    #[test]
+    fn the_table_says_each_counter_where_it_belongs() {
+        let text = summary().render();
+        assert_eq!(
+            text.lines().next().unwrap(),
+            "scara launch: system sys, lockstep, law fsmc, 1500 of 3001 ticks, faulted"
+        );
+        assert_eq!(
+            line_with(&text, "PLANT FAULT"),
+            "  PLANT FAULT: command timeout at tick 1008, latched to the end"
+        );
+        assert!(!text.contains("FAILURE"), "{text}");
+        assert_eq!(
+            line_with(&text, "deadline misses"),
+            "  deadline misses 7 (command not at the plant by its tick); held 5; rejected 10 \
+             (not finite 1, out of range 2, bad tick 3, late 4); flooded ticks 6; plant fault LATCHED"
+        );
+        assert_eq!(
+            line_with(&text, "lost:"),
+            "  lost: controller missed 11 states, 12 unanswered, 13 out of order, 14 for \
+             impossible ticks; 15 ticks on a held reference; recorder lost 16 states, 17 orphan commands"
+        );
+        assert_eq!(
+            line_with(&text, "references rejected"),
+            "  references rejected by the controller: 18 not finite, 19 bad tick or layout version"
+        );
+        let latency = line_with(&text, "sample → command sent");
+        assert!(
+            latency.contains("p50     40 µs")
+                && latency.contains("p99.9   1.50 ms")
+                && latency.ends_with("(1500 samples)"),
+            "{latency}"
+        );
+        assert_eq!(
+            line_with(&text, "plant tick overruns"),
+            "  plant tick overruns (≥ 1 period late): 2"
+        );
+        assert!(line_with(&text, "floor jitter").contains("(core 1, SCHED_FIFO 78)"));
+        assert_eq!(
+            line_with(&text, "floor overruns"),
+            "  floor overruns (bare timer loop, same core, same run): 1 in 1500 ticks"
+        );
+        let plant = line_with(&text, "plant ");
+        assert!(
+            plant.contains("pid 42")
+                && plant.contains("memory locked")
+                && plant.contains("allocations 0   (pooled -     )")
+                && plant.contains("CPU  12.5 %")
+                && plant.ends_with("exited normally"),
+            "{plant}"
+        );
+        assert!(
+            !text.contains("link (hardware bridge)"),
+            "no bridge: no link line"
+        );
+    }
+
+    #[test]
+    fn a_failure_and_the_bridges_link_have_their_lines() {
+        let mut s = summary();
+        s.outcome = Outcome::Failed;
+        s.failure = Some("controller (pid 9) hung: no heartbeat for 600 ms".to_owned());
+        s.fault.as_mut().unwrap().latched_at_end = false;
+        s.link = Some(super::super::link::LinkSummary {
+            drive_state: "enabled".to_owned(),
+            received: 3000,
+            lost: 4,
+            duplicates: 1,
+            reordered: 2,
+            corrupt: 3,
+            foreign: 0,
+            max_consecutive_losses: 2,
+            clamped_ticks: 5,
+            fault_causes: vec![],
+            worst_state_to_publish_p99_us: 31.6,
+            worst_state_to_command_p99_us: 72.4,
+        });
+        let text = s.render();
+        assert_eq!(
+            line_with(&text, "FAILURE"),
+            "  FAILURE: controller (pid 9) hung: no heartbeat for 600 ms"
+        );
+        assert!(line_with(&text, "deadline misses").ends_with("plant fault cleared"));
+        assert_eq!(
+            line_with(&text, "link (hardware bridge)"),
+            "link (hardware bridge): drive enabled; 3000 state datagrams received, 4 lost, \
+             1 duplicates, 2 reordered, 3 corrupt, 0 foreign; longest silence 2 ticks; clamped 5 ticks; fault none"
+        );
+        assert_eq!(
+            line_with(&text, "bridge latency"),
+            "  bridge latency, worst one-second p99: datagram in → joint state 32 µs, → command datagram out 72 µs"
+        );
     }
 }
