@@ -97,6 +97,53 @@ fn peer_addr(value: &str, listen: SocketAddr) -> anyhow::Result<SocketAddr> {
 pub fn run(config_path: &Path, o: &EmulatorOptions) -> anyhow::Result<()> {
     super::startup::init_logging();
     let loaded = config::load(config_path, &Overrides::default())?;
+    let (bridge, sim) = sections(&loaded)?;
+    let listen = addr(
+        "--listen",
+        o.listen.as_deref().unwrap_or(&bridge.device_addr),
+    )?;
+    let peer = peer_addr(o.peer.as_deref().unwrap_or(&bridge.bind_addr), listen)?;
+    let socket =
+        super::udp::open(listen, peer).with_context(|| format!("listening on {listen}"))?;
+    let mut board = Board::new(&loaded.config, bridge, sim, o)?;
+    let stop = StopFlag::install()?;
+    place(&loaded.config, &bridge.emulator, listen, peer);
+
+    let period_ns = hardware_bridge::DEVICE_PERIOD_US * 1000;
+    let mut ticker = DeadlineTicker::new(monotonic_ns() + period_ns, period_ns);
+    let started = Instant::now();
+    while !stop.is_raised()
+        && o.duration_s
+            .is_none_or(|d| started.elapsed().as_secs_f64() < d)
+    {
+        let Some(tick) = ticker.wait() else {
+            continue;
+        };
+        board.send_state(&socket, tick.index, tick.deadline_ns);
+        board.take_answers(&socket, tick.index, tick.deadline_ns);
+        board.advance();
+    }
+    let c = &board.counts;
+    tracing::info!(
+        "device-emulator: {} states sent, {} dropped, {} corrupted; {} commands applied ({} late); refused: {} undecodable, {} with a voltage not finite or beyond the rating, {} for a tick not yet sent; {} tick overruns",
+        c.sent,
+        board.inject.dropped,
+        board.inject.corrupted,
+        c.commands,
+        c.late,
+        c.undecodable,
+        c.bad_value,
+        c.future_tick,
+        ticker.overruns()
+    );
+    Ok(())
+}
+
+/// The configuration's `[plant.bridge]` (the board's addresses, calibration, emulation) and
+/// `[plant.sim]` (the arm it runs): both required, an error naming the file and key if not.
+fn sections(
+    loaded: &config::LoadedConfig,
+) -> anyhow::Result<(&hardware_bridge::BridgeConfig, &plant_sim::SimConfig)> {
     let cfg = &loaded.config;
     let bridge = cfg
         .plant
@@ -114,32 +161,16 @@ pub fn run(config_path: &Path, o: &EmulatorOptions) -> anyhow::Result<()> {
             e.rule
         ),
     })?;
-    let period_s = hardware_bridge::DEVICE_PERIOD_US as f64 * 1e-6;
-    let em = &bridge.emulator;
-    let listen = addr(
-        "--listen",
-        o.listen.as_deref().unwrap_or(&bridge.device_addr),
-    )?;
-    let peer = peer_addr(o.peer.as_deref().unwrap_or(&bridge.bind_addr), listen)?;
-    let socket =
-        super::udp::open(listen, peer).with_context(|| format!("listening on {listen}"))?;
-    let start_q = planner::schedule(cfg, RunLength::default())?.initial_q_rad();
-    let arm = trajectory_planner::ScaraKinematics::new(&cfg.arm).map_err(|e| e.within("arm"))?;
-    let mut plant = ScaraPlant::new(sim, arm.link_lengths_m(), start_q, period_s)
-        .map_err(|e| e.within("plant.sim"))?;
-    let calibration = bridge.calibration();
-    let mut drive = EmulatedDrive::new(em.watchdog_ticks);
-    let stuck = o
-        .stuck_encoder
-        .or((em.stuck_encoder_axis > 0).then_some((em.stuck_encoder_axis, em.stuck_from_tick)));
-    let mut inject = FaultInjector::new(
-        o.seed.unwrap_or(em.seed),
-        o.loss_percent.unwrap_or(em.loss_percent),
-        o.corrupt_percent.unwrap_or(em.corrupt_percent),
-        o.loss_burst,
-    );
-    let delay_ns = o.delay_us.unwrap_or(em.delay_us) * 1000;
-    let stop = StopFlag::install()?;
+    Ok((bridge, sim))
+}
+
+/// Puts the board's thread on its core and scheduling (`[plant.bridge.emulator]`) and says so.
+fn place(
+    cfg: &crate::config::SystemConfig,
+    em: &hardware_bridge::EmulatorConfig,
+    listen: SocketAddr,
+    peer: SocketAddr,
+) {
     let (report, warnings) = realtime::apply(&RealtimeRequest {
         core: Some(em.core),
         policy: if em.priority > 0 {
@@ -159,100 +190,160 @@ pub fn run(config_path: &Path, o: &EmulatorOptions) -> anyhow::Result<()> {
         report.core,
         report.policy_name()
     );
+}
 
-    let period_ns = hardware_bridge::DEVICE_PERIOD_US * 1000;
-    let mut ticker = DeadlineTicker::new(monotonic_ns() + period_ns, period_ns);
-    let started = Instant::now();
-    let (mut status, mut fault) = (0u16, 0u16);
-    let mut frozen: Option<i32> = None;
-    let mut board = EncoderBoard::new();
-    let mut enabled_at: Option<u64> = None;
-    let mut buf = [0u8; 64];
-    let (mut sent, mut commands, mut undecodable, mut late) = (0u64, 0u64, 0u64, 0u64);
-    let (mut bad_value, mut future_tick) = (0u64, 0u64);
-    let limit_v = bridge.voltage_limit_v;
-    while !stop.is_raised()
-        && o.duration_s
-            .is_none_or(|d| started.elapsed().as_secs_f64() < d)
-    {
-        let Some(tick) = ticker.wait() else {
-            continue;
-        };
-        let k = tick.index;
-        let m = plant.measurement();
-        let mut counts = calibration.counts([m.q_rad.x, m.q_rad.y]);
-        if let Some((axis, from)) = stuck
+/// What the board counted, for its last line.
+#[derive(Debug, Clone, Copy, Default)]
+struct BoardCounts {
+    sent: u64,
+    commands: u64,
+    undecodable: u64,
+    late: u64,
+    bad_value: u64,
+    future_tick: u64,
+}
+
+/// The emulated board: the arm, its encoders and drive, and the injected faults.
+struct Board {
+    plant: ScaraPlant,
+    calibration: hardware_bridge::Calibration,
+    drive: EmulatedDrive,
+    encoders: EncoderBoard,
+    /// Axis (1 or 2) and tick from which its encoder is frozen.
+    stuck: Option<(u8, u64)>,
+    frozen: Option<i32>,
+    inject: FaultInjector,
+    delay_ns: u64,
+    limit_v: [f64; 2],
+    /// The drive's status and fault words of the last tick.
+    status: u16,
+    fault: u16,
+    /// The tick the drive was first enabled at (loss bursts count from it).
+    enabled_at: Option<u64>,
+    counts: BoardCounts,
+}
+
+impl Board {
+    /// The board for `cfg`, its arm at the plan's start, with the options over
+    /// `[plant.bridge.emulator]`.
+    fn new(
+        cfg: &crate::config::SystemConfig,
+        bridge: &hardware_bridge::BridgeConfig,
+        sim: &plant_sim::SimConfig,
+        o: &EmulatorOptions,
+    ) -> anyhow::Result<Self> {
+        let period_s = hardware_bridge::DEVICE_PERIOD_US as f64 * 1e-6;
+        let em = &bridge.emulator;
+        let start_q = planner::schedule(cfg, RunLength::default())?.initial_q_rad();
+        let arm =
+            trajectory_planner::ScaraKinematics::new(&cfg.arm).map_err(|e| e.within("arm"))?;
+        let plant = ScaraPlant::new(sim, arm.link_lengths_m(), start_q, period_s)
+            .map_err(|e| e.within("plant.sim"))?;
+        Ok(Self {
+            plant,
+            calibration: bridge.calibration(),
+            drive: EmulatedDrive::new(em.watchdog_ticks),
+            encoders: EncoderBoard::new(),
+            stuck: o
+                .stuck_encoder
+                .or((em.stuck_encoder_axis > 0)
+                    .then_some((em.stuck_encoder_axis, em.stuck_from_tick))),
+            frozen: None,
+            inject: FaultInjector::new(
+                o.seed.unwrap_or(em.seed),
+                o.loss_percent.unwrap_or(em.loss_percent),
+                o.corrupt_percent.unwrap_or(em.corrupt_percent),
+                o.loss_burst,
+            ),
+            delay_ns: o.delay_us.unwrap_or(em.delay_us) * 1000,
+            limit_v: bridge.voltage_limit_v,
+            status: 0,
+            fault: 0,
+            enabled_at: None,
+            counts: BoardCounts::default(),
+        })
+    }
+
+    /// The encoder counts of tick `k`: the arm's measured angles through the calibration, the
+    /// stuck axis frozen from its tick on.
+    fn encoder_counts(&mut self, k: u64) -> [i32; 2] {
+        let m = self.plant.measurement();
+        let mut counts = self.calibration.counts([m.q_rad.x, m.q_rad.y]);
+        if let Some((axis, from)) = self.stuck
             && k >= from
         {
             let i = usize::from(axis.clamp(1, 2) - 1);
-            counts[i] = *frozen.get_or_insert(counts[i]);
+            counts[i] = *self.frozen.get_or_insert(counts[i]);
         }
+        counts
+    }
+
+    /// Tick `k`'s state datagram, sent at its deadline (plus the injected delay) — or dropped or
+    /// corrupted as the injection decides.
+    fn send_state(&mut self, socket: &std::net::UdpSocket, k: u64, deadline_ns: u64) {
+        let counts = self.encoder_counts(k);
         let state = StateDatagram {
             seq: k as u32,
             tick: k,
             device_time_us: k * hardware_bridge::DEVICE_PERIOD_US,
             encoder_counts: counts,
-            velocity_counts_per_s: board.read(counts),
-            status,
-            fault,
+            velocity_counts_per_s: self.encoders.read(counts),
+            status: self.status,
+            fault: self.fault,
         };
         let mut bytes = state.encode_to_array();
-        if enabled_at.is_none() && status & device_link::status::ENABLED != 0 {
-            enabled_at = Some(k);
+        if self.enabled_at.is_none() && self.status & device_link::status::ENABLED != 0 {
+            self.enabled_at = Some(k);
         }
         // Bursts count from the first enable; before it, none.
-        let since_enable = enabled_at.map_or(u64::MAX, |e| k - e);
-        match inject.decide(since_enable, STATE_LEN) {
-            Injection::Drop => {}
-            Injection::Corrupt { index } => {
-                bytes[index] ^= 0xFF;
-                send_late(&socket, &bytes, tick.deadline_ns + delay_ns);
-                sent += 1;
-            }
-            Injection::Send => {
-                send_late(&socket, &bytes, tick.deadline_ns + delay_ns);
-                sent += 1;
-            }
+        let since_enable = self.enabled_at.map_or(u64::MAX, |e| k - e);
+        match self.inject.decide(since_enable, STATE_LEN) {
+            Injection::Drop => return,
+            Injection::Corrupt { index } => bytes[index] ^= 0xFF,
+            Injection::Send => {}
         }
-        // The answer to this state (or a late one): applied from its arrival to the next.
+        send_late(socket, &bytes, deadline_ns + self.delay_ns);
+        self.counts.sent += 1;
+    }
+
+    /// The answer to tick `k`'s state (or a late one), waited for until the answer window
+    /// closes: the drive takes each command judged applicable; an on-time one ends the wait.
+    fn take_answers(&mut self, socket: &std::net::UdpSocket, k: u64, deadline_ns: u64) {
+        let mut buf = [0u8; 64];
         let until =
-            (tick.deadline_ns + delay_ns + ANSWER_WINDOW_NS).max(monotonic_ns() + CATCH_UP_WAIT_NS);
-        while super::udp::wait_readable_until(&socket, until) {
+            (deadline_ns + self.delay_ns + ANSWER_WINDOW_NS).max(monotonic_ns() + CATCH_UP_WAIT_NS);
+        while super::udp::wait_readable_until(socket, until) {
             let Ok(n) = socket.recv(&mut buf) else {
                 continue;
             };
-            match CommandDatagram::decode(&buf[..n]) {
-                Ok(c) => {
-                    let verdict = judge_command(c.tick, c.volts, k, limit_v);
-                    match verdict {
-                        CommandVerdict::BadValue => bad_value += 1,
-                        CommandVerdict::FutureTick => future_tick += 1,
-                        CommandVerdict::Late => late += 1,
-                        CommandVerdict::OnTime => {}
-                    }
-                    if !verdict.is_applied() {
-                        continue;
-                    }
-                    commands += 1;
-                    drive.on_command(c.control, c.volts);
-                    if verdict == CommandVerdict::OnTime {
-                        break;
-                    }
-                }
-                Err(_) => undecodable += 1,
+            let Ok(c) = CommandDatagram::decode(&buf[..n]) else {
+                self.counts.undecodable += 1;
+                continue;
+            };
+            let verdict = judge_command(c.tick, c.volts, k, self.limit_v);
+            match verdict {
+                CommandVerdict::BadValue => self.counts.bad_value += 1,
+                CommandVerdict::FutureTick => self.counts.future_tick += 1,
+                CommandVerdict::Late => self.counts.late += 1,
+                CommandVerdict::OnTime => {}
+            }
+            if !verdict.is_applied() {
+                continue;
+            }
+            self.counts.commands += 1;
+            self.drive.on_command(c.control, c.volts);
+            if verdict == CommandVerdict::OnTime {
+                break;
             }
         }
-        let (s, f, u) = drive.tick();
-        (status, fault) = (s, f);
-        plant.advance(Vector2::new(u[0], u[1]));
     }
-    tracing::info!(
-        "device-emulator: {sent} states sent, {} dropped, {} corrupted; {commands} commands applied ({late} late); refused: {undecodable} undecodable, {bad_value} with a voltage not finite or beyond the rating, {future_tick} for a tick not yet sent; {} tick overruns",
-        inject.dropped,
-        inject.corrupted,
-        ticker.overruns()
-    );
-    Ok(())
+
+    /// The drive's tick, and the arm under its voltage over the tick.
+    fn advance(&mut self) {
+        let (s, f, u) = self.drive.tick();
+        (self.status, self.fault) = (s, f);
+        self.plant.advance(Vector2::new(u[0], u[1]));
+    }
 }
 
 /// Sends `bytes` once CLOCK_MONOTONIC reaches `at_ns` (the injected delay; now if already past).
