@@ -314,49 +314,95 @@ fn draw_series(frame: &mut Frame, area: Rect, screen: &Screen, history: &History
         *last = Constraint::Fill(1);
     }
     let areas = Layout::vertical(constraints).split(area);
-
-    let finite = |t: f64| if t.is_finite() { t } else { 0.0 };
-    let t0 = history.first().map_or(0.0, |(r, _)| finite(r.t_s));
-    let t1 = history.last().map_or(0.0, |(r, _)| finite(r.t_s));
-    let t1 = if t1 > t0 {
-        t1
-    } else {
-        t0 + screen.live.period_s().max(1e-6)
-    };
-    let n = history.len();
+    let span = TimeSpan::of(screen, history);
     let eps_lines: Vec<f64> = screen.phase_plane[axis]
         .dead_zone_d
         .iter()
         .map(|e| e * 1e3)
         .collect();
-
-    let innermost = eps_lines.iter().copied().fold(f64::INFINITY, f64::min);
-    let x_label_texts = [format!("{t0:.2} s"), format!("{t1:.2} s")];
-
     // First every chart's points, bounds and labels; then one label width for all, so that
     // the stacked charts share their time axis column for column.
-    struct Plot {
-        series: Series,
-        rect: Rect,
-        points: Vec<(f64, f64)>,
-        eps: Vec<[(f64, f64); 2]>,
-        bounds: [f64; 2],
-        labels: Vec<String>,
-        x_labels: bool,
+    let plots: Vec<Plot> = series
+        .iter()
+        .zip(areas.iter())
+        .enumerate()
+        .filter(|(_, (_, rect))| rect.width >= MIN_CHART.0 && rect.height >= MIN_CHART.1)
+        .map(|(k, (&kind, &rect))| {
+            let last = x_labels && k + 1 == series.len();
+            Plot::of(kind, rect, history, axis, &span, &eps_lines, last)
+        })
+        .collect();
+    let label_width = plots
+        .iter()
+        .flat_map(|p| p.labels.iter().map(|l| l.chars().count()))
+        .chain(x_labels.then(|| span.labels[0].chars().count().saturating_sub(1)))
+        .max()
+        .unwrap_or(0);
+    for plot in &plots {
+        plot.draw(frame, &span, label_width);
     }
-    let mut plots = Vec::new();
-    for (k, (&kind, &rect)) in series.iter().zip(areas.iter()).enumerate() {
-        if rect.width < MIN_CHART.0 || rect.height < MIN_CHART.1 {
-            continue;
+}
+
+/// The time the history spans (s), and its labels.
+struct TimeSpan {
+    t0: f64,
+    t1: f64,
+    labels: [String; 2],
+}
+
+impl TimeSpan {
+    /// From the first to the last record (one period if no longer; 0 for a time not finite).
+    fn of(screen: &Screen, history: &History<'_>) -> Self {
+        let finite = |t: f64| if t.is_finite() { t } else { 0.0 };
+        let t0 = history.first().map_or(0.0, |(r, _)| finite(r.t_s));
+        let t1 = history.last().map_or(0.0, |(r, _)| finite(r.t_s));
+        let t1 = if t1 > t0 {
+            t1
+        } else {
+            t0 + screen.live.period_s().max(1e-6)
+        };
+        Self {
+            t0,
+            t1,
+            labels: [format!("{t0:.2} s"), format!("{t1:.2} s")],
         }
+    }
+}
+
+/// One chart of the stack, ready to draw.
+struct Plot {
+    series: Series,
+    rect: Rect,
+    points: Vec<(f64, f64)>,
+    /// The dead zones' edges D = ε (the D chart only).
+    eps: Vec<[(f64, f64); 2]>,
+    bounds: [f64; 2],
+    labels: Vec<String>,
+    /// Whether it carries the time labels (the last one, if they fit).
+    x_labels: bool,
+}
+
+impl Plot {
+    /// `kind` of `axis` over the history in `rect`; `eps_lines` the dead zones' ε (mrad).
+    fn of(
+        kind: Series,
+        rect: Rect,
+        history: &History<'_>,
+        axis: usize,
+        span: &TimeSpan,
+        eps_lines: &[f64],
+        x_labels: bool,
+    ) -> Self {
+        let (t0, t1) = (span.t0, span.t1);
         // About two points per column: the extremes of each.
         let points = envelope(
             history.iter().map(|(r, _)| (r.t_s, kind.value(r, axis))),
-            n,
+            history.len(),
             usize::from(rect.width),
         );
         let (eps, bounds) = if kind == Series::D {
             // The dead zones' edges D = ε, the innermost kept in view: is the axis inside?
+            let innermost = eps_lines.iter().copied().fold(f64::INFINITY, f64::min);
             let mut held = points.clone();
             held.push((t0, 0.0));
             if innermost.is_finite() {
@@ -368,24 +414,20 @@ fn draw_series(frame: &mut Frame, area: Rect, screen: &Screen, history: &History
             (Vec::new(), y_bounds(&points))
         };
         let labels = labels(bounds, if rect.height >= 7 { 3 } else { 2 });
-        plots.push(Plot {
+        Self {
             series: kind,
             rect,
             points,
             eps,
             bounds,
             labels,
-            x_labels: x_labels && k + 1 == series.len(),
-        });
+            x_labels,
+        }
     }
-    let label_width = plots
-        .iter()
-        .flat_map(|p| p.labels.iter().map(|l| l.chars().count()))
-        .chain(x_labels.then(|| x_label_texts[0].chars().count().saturating_sub(1)))
-        .max()
-        .unwrap_or(0);
-    for plot in &plots {
-        let mut datasets: Vec<Dataset> = plot
+
+    /// Draws it, its y labels right-aligned to `label_width`.
+    fn draw(&self, frame: &mut Frame, span: &TimeSpan, label_width: usize) {
+        let mut datasets: Vec<Dataset> = self
             .eps
             .iter()
             .enumerate()
@@ -401,24 +443,24 @@ fn draw_series(frame: &mut Frame, area: Rect, screen: &Screen, history: &History
             Dataset::default()
                 .marker(Marker::Braille)
                 .graph_type(GraphType::Line)
-                .style(Style::new().fg(plot.series.colour()))
-                .data(&plot.points),
+                .style(Style::new().fg(self.series.colour()))
+                .data(&self.points),
         );
         let mut x = Axis::default()
-            .bounds([t0, t1])
+            .bounds([span.t0, span.t1])
             .style(Style::new().fg(Color::DarkGray));
-        if plot.x_labels {
-            x = x.labels(x_label_texts.clone());
+        if self.x_labels {
+            x = x.labels(span.labels.clone());
         }
         let y = Axis::default()
-            .bounds(plot.bounds)
-            .labels(plot.labels.iter().map(|l| format!("{l:>label_width$}")))
+            .bounds(self.bounds)
+            .labels(self.labels.iter().map(|l| format!("{l:>label_width$}")))
             .style(Style::new().fg(Color::DarkGray))
             .title(Span::styled(
-                plot.series.title(),
-                Style::new().fg(plot.series.colour()).bold(),
+                self.series.title(),
+                Style::new().fg(self.series.colour()).bold(),
             ));
-        frame.render_widget(Chart::new(datasets).x_axis(x).y_axis(y), plot.rect);
+        frame.render_widget(Chart::new(datasets).x_axis(x).y_axis(y), self.rect);
     }
 }
 
@@ -492,7 +534,29 @@ fn draw_phase_plane(
         .map(|eps| dead_zone_lines(c, *eps, e_span))
         .collect();
     let now: Vec<(f64, f64)> = points.last().copied().into_iter().collect();
+    let datasets = phase_datasets(&zones, &switching, &points, &now);
+    let count = if inner.height >= 7 { 3 } else { 2 };
+    let x = Axis::default()
+        .bounds([-e_span, e_span])
+        .labels(labels([-e_span, e_span], count))
+        .style(Style::new().fg(Color::DarkGray))
+        .title(Span::styled("e mrad", Style::new().fg(Color::Gray)));
+    let y = Axis::default()
+        .bounds([-ed_span, ed_span])
+        .labels(labels([-ed_span, ed_span], count))
+        .style(Style::new().fg(Color::DarkGray))
+        .title(Span::styled("ė mrad/s", Style::new().fg(Color::Gray)));
+    frame.render_widget(Chart::new(datasets).x_axis(x).y_axis(y), inner);
+}
 
+/// The phase plane's layers, back to front: the dead zones' lines, the switching line, the
+/// trajectory, the latest state.
+fn phase_datasets<'a>(
+    zones: &'a [[[(f64, f64); 2]; 2]],
+    switching: &'a [(f64, f64)],
+    points: &'a [(f64, f64)],
+    now: &'a [(f64, f64)],
+) -> Vec<Dataset<'a>> {
     let mut datasets = Vec::new();
     for (k, pair) in zones.iter().enumerate() {
         for segment in pair {
@@ -510,32 +574,21 @@ fn draw_phase_plane(
             .marker(Marker::Braille)
             .graph_type(GraphType::Line)
             .style(Style::new().fg(Color::White))
-            .data(&switching),
+            .data(switching),
     );
     datasets.push(
         Dataset::default()
             .marker(Marker::Braille)
             .graph_type(GraphType::Scatter)
             .style(Style::new().fg(Color::LightCyan))
-            .data(&points),
+            .data(points),
     );
     datasets.push(
         Dataset::default()
             .marker(Marker::Block)
             .graph_type(GraphType::Scatter)
             .style(Style::new().fg(Color::LightRed))
-            .data(&now),
+            .data(now),
     );
-    let count = if inner.height >= 7 { 3 } else { 2 };
-    let x = Axis::default()
-        .bounds([-e_span, e_span])
-        .labels(labels([-e_span, e_span], count))
-        .style(Style::new().fg(Color::DarkGray))
-        .title(Span::styled("e mrad", Style::new().fg(Color::Gray)));
-    let y = Axis::default()
-        .bounds([-ed_span, ed_span])
-        .labels(labels([-ed_span, ed_span], count))
-        .style(Style::new().fg(Color::DarkGray))
-        .title(Span::styled("ė mrad/s", Style::new().fg(Color::Gray)));
-    frame.render_widget(Chart::new(datasets).x_axis(x).y_axis(y), inner);
+    datasets
 }

@@ -112,8 +112,19 @@ pub fn draw(frame: &mut Frame, screen: &Screen) {
 
 /// System, law, mode and status; tick and progress, recording, monitor drops.
 fn draw_header(frame: &mut Frame, area: Rect, screen: &Screen) {
+    let first = run_line(screen);
+    let lines = if area.height >= 2 {
+        vec![first, progress_line(screen, area.width)]
+    } else {
+        vec![first]
+    };
+    frame.render_widget(Paragraph::new(lines), area);
+}
+
+/// The header's first line: system, law, mode, status and the plant side (red on a fault).
+fn run_line(screen: &Screen) -> Line<'static> {
     let dim = Style::new().fg(Color::Gray);
-    let first = Line::from(vec![
+    Line::from(vec![
         Span::styled(
             " SCARA monitor ",
             Style::new().fg(Color::Black).bg(Color::Cyan).bold(),
@@ -141,7 +152,13 @@ fn draw_header(frame: &mut Frame, area: Rect, screen: &Screen) {
                 Style::new()
             },
         ),
-    ]);
+    ])
+}
+
+/// The header's second line: the tick (with a progress bar as wide as `width` allows when the
+/// run's length is known), the recording, the monitor's drops.
+fn progress_line(screen: &Screen, width: u16) -> Line<'static> {
+    let dim = Style::new().fg(Color::Gray);
     let totals = screen.live.totals();
     let mut second = vec![Span::styled(" tick ", dim)];
     let last = totals
@@ -156,7 +173,7 @@ fn draw_header(frame: &mut Frame, area: Rect, screen: &Screen) {
             .last_tick
             .map_or(0.0, |t| (t + 1) as f64 / screen.run_ticks as f64)
             .clamp(0.0, 1.0);
-        let cells: usize = if area.width >= FULL.0 { 24 } else { 10 };
+        let cells: usize = if width >= FULL.0 { 24 } else { 10 };
         let filled = ((done * cells as f64).round() as usize).min(cells);
         second.push(Span::raw(" "));
         second.push(Span::styled(
@@ -189,12 +206,7 @@ fn draw_header(frame: &mut Frame, area: Rect, screen: &Screen) {
         Style::new()
     };
     second.push(Span::styled(screen.dropped.to_string(), drops_style));
-    let lines = if area.height >= 2 {
-        vec![first, Line::from(second)]
-    } else {
-        vec![first]
-    };
-    frame.render_widget(Paragraph::new(lines), area);
+    Line::from(second)
 }
 
 /// The keys (handled by the caller) and the monitor's own settings.
@@ -411,38 +423,46 @@ mod tests {
         let buffer = terminal.backend().buffer();
         let all = text(buffer);
         let (axis1, axis2) = (axis_panel(buffer, 0), axis_panel(buffer, 1));
-        let window = live.window();
+        header_is_drawn(&all);
+        axes_are_drawn(&live, &axis1, &axis2, &all);
+        timing_is_drawn(&live, &all);
+        processes_and_alarms_are_drawn(&live, &all);
+    }
 
-        // Header: what runs, where it is, what is lost.
-        let header = line_with(&all, "SCARA monitor");
+    /// Header: what runs, where it is, what is lost.
+    fn header_is_drawn(all: &str) {
+        let header = line_with(all, "SCARA monitor");
         for s in ["bench-12435", "fsmc", "realtime", "running", "link lost 3"] {
             assert!(header.contains(s), "{header}");
         }
-        let progress = line_with(&all, "tick 2999 / 6000");
+        let progress = line_with(all, "tick 2999 / 6000");
         assert!(
             progress.contains("50 %") && progress.contains("out/run.mcap"),
             "{progress}"
         );
         assert!(progress.contains("monitor drops 7"), "{progress}");
+    }
 
-        // Per axis: the region now, the time in each, the chattering of the window.
-        assert!(line_with(&axis1, "axis 1").contains("fuzzy"), "{axis1}");
+    /// Per axis: the region now, the time in each, the chattering of the window.
+    fn axes_are_drawn(live: &LiveMonitor, axis1: &str, axis2: &str, all: &str) {
+        let window = live.window();
+        assert!(line_with(axis1, "axis 1").contains("fuzzy"), "{axis1}");
         assert!(
-            line_with(&axis2, "axis 2").contains("dead-zone-2"),
+            line_with(axis2, "axis 2").contains("dead-zone-2"),
             "{axis2}"
         );
-        let regions1 = line_with(&axis1, "outside");
+        let regions1 = line_with(axis1, "outside");
         assert!(
             regions1.contains("outside 0.500 s 17 %") && regions1.contains("fuzzy 2.50 s 83 %"),
             "{regions1}"
         );
-        let regions2 = line_with(&axis2, "proportional");
+        let regions2 = line_with(axis2, "proportional");
         assert!(
             regions2.contains("proportional 2.00 s 67 %")
                 && regions2.contains("dead-zone-2 1.00 s 33 %"),
             "{regions2}"
         );
-        for (panel, axis) in [(&axis1, 0), (&axis2, 1)] {
+        for (panel, axis) in [(axis1, 0), (axis2, 1)] {
             let m = window.axes[axis].metrics.unwrap();
             let hp = format!("HP RMS u {} mV", sig(m.hp_rms_u_mv, 3));
             assert!(panel.contains(&hp), "{hp} not in\n{panel}");
@@ -475,17 +495,20 @@ mod tests {
         assert!(window.axes[0].metrics.unwrap().hp_rms_u_mv > 1.0);
         assert!(window.axes[1].metrics.unwrap().hp_rms_u_mv < 0.1);
         assert!(
-            line_with(&axis1, "phase ").contains("ε 0.006 ─0.002"),
+            line_with(axis1, "phase ").contains("ε 0.006 ─0.002"),
             "{axis1}"
         );
-        assert!(line_with(&axis2, "phase ").contains("ε 0.00606"), "{axis2}");
+        assert!(line_with(axis2, "phase ").contains("ε 0.00606"), "{axis2}");
         assert!(
             !all.contains("ALARM") && !all.contains("RISING"),
             "2 mV is below the 5 mV alarm"
         );
+    }
 
-        // Timing: window and since-start percentiles, misses, lost ticks.
-        let latency = line_with(&all, "sample→cmd 1 s");
+    /// Timing: window and since-start percentiles, misses, lost ticks.
+    fn timing_is_drawn(live: &LiveMonitor, all: &str) {
+        let window = live.window();
+        let latency = line_with(all, "sample→cmd 1 s");
         for p in [
             window.latency_us.p50_us,
             window.latency_us.p99_us,
@@ -502,13 +525,13 @@ mod tests {
             "{:?}",
             window.latency_us
         );
-        let run = line_with(&all, "sample→cmd run");
+        let run = line_with(all, "sample→cmd run");
         assert!(
             run.contains(&duration_us(live.latency_total().percentiles().p50_us)),
             "{run}"
         );
         assert!(
-            line_with(&all, "tick jitter 1 s").contains("15.0 µs"),
+            line_with(all, "tick jitter 1 s").contains("15.0 µs"),
             "{all}"
         );
         assert!(all.contains("deadline misses 6 (2/s over 1 s)"), "{all}");
@@ -518,14 +541,17 @@ mod tests {
             all.contains("latency since start · 2 µs bins · log · n=2999"),
             "{all}"
         );
+    }
 
+    /// Processes and alarms.
+    fn processes_and_alarms_are_drawn(live: &LiveMonitor, all: &str) {
         // Processes.
-        let controller = line_with(&all, "controller ");
+        let controller = line_with(all, "controller ");
         // At 120 columns the policy loses its "SCHED_" (wider terminals show it whole).
         for s in ["● up", "12436", "running", " 1 ", "FIFO 81", "3.4", "12 ms"] {
             assert!(controller.contains(s), "{s} not in {controller}");
         }
-        let plant = line_with(&all, "plant ");
+        let plant = line_with(all, "plant ");
         assert!(
             plant.contains("✗ down") && plant.contains("12440") && plant.contains("faulted"),
             "{plant}"
@@ -535,10 +561,10 @@ mod tests {
         // Alarms: the deadline alarm is active (2/s > 1/s), counted, and the log shows.
         assert!(live.alarms().is_active(AlarmKind::DeadlineMisses));
         assert!(
-            line_with(&all, "chattering axis 1 ×0").contains("chattering axis 2 ×0"),
+            line_with(all, "chattering axis 1 ×0").contains("chattering axis 2 ×0"),
             "{all}"
         );
-        let alarms = line_with(&all, "latency ×0");
+        let alarms = line_with(all, "latency ×0");
         assert!(alarms.contains("● deadline misses ×1"), "{alarms}");
         assert!(all.contains("alarms · 1 active"), "{all}");
         assert!(

@@ -16,18 +16,32 @@ const FIGURE: u16 = 8;
 
 /// Draws the timing panel into `area`.
 pub(super) fn draw(frame: &mut Frame, area: Rect, screen: &Screen) {
-    let live = screen.live;
-    let window = live.window();
-    let totals = live.totals();
     let block = Block::bordered()
         .border_style(Style::new().fg(Color::DarkGray))
         .title(Span::styled(" timing ", Style::new().bold()));
     let inner = block.inner(area);
     frame.render_widget(block, area);
+    let win = format!("{} s", short(screen.live.config().window_s));
+    let (long, columns) = columns_that_fit(inner.width);
+    let (misses, lost) = loss_lines(screen, &win);
+    let [table_area, misses_area, lost_area, histogram_area] = Layout::vertical([
+        Constraint::Length(5),
+        Constraint::Length(1),
+        Constraint::Length(1),
+        Constraint::Fill(1),
+    ])
+    .areas(inner);
+    frame.render_widget(percentile_table(screen, long, columns, &win), table_area);
+    frame.render_widget(Paragraph::new(misses), misses_area);
+    frame.render_widget(Paragraph::new(lost), lost_area);
+    draw_histogram(frame, histogram_area, screen);
+}
 
-    // Long labels and all four figures if they fit; p99.9 goes first, then the long labels.
-    let fits = |label: u16, figures: u16| inner.width >= label + figures * (FIGURE + 1);
-    let (long, columns): (bool, &[usize]) = if fits(15, 4) {
+/// Long labels and all four figures if they fit in `width`; p99.9 goes first, then the long
+/// labels. The columns are indices into p50, p99, p99.9, max.
+fn columns_that_fit(width: u16) -> (bool, &'static [usize]) {
+    let fits = |label: u16, figures: u16| width >= label + figures * (FIGURE + 1);
+    if fits(15, 4) {
         (true, &[0, 1, 2, 3])
     } else if fits(15, 3) {
         (true, &[0, 1, 3])
@@ -35,8 +49,14 @@ pub(super) fn draw(frame: &mut Frame, area: Rect, screen: &Screen) {
         (false, &[0, 1, 2, 3])
     } else {
         (false, &[0, 1, 3])
-    };
-    let win = format!("{} s", short(live.config().window_s));
+    }
+}
+
+/// Latency and jitter over the window (`win`) and the run, in the `columns` that fit; the
+/// window's latency p99 red above its alarm.
+fn percentile_table(screen: &Screen, long: bool, columns: &[usize], win: &str) -> Table<'static> {
+    let live = screen.live;
+    let window = live.window();
     let (lat, jit) = if long {
         ("sample→cmd", "tick jitter")
     } else {
@@ -91,10 +111,16 @@ pub(super) fn draw(frame: &mut Frame, area: Rect, screen: &Screen) {
     let widths: Vec<Constraint> = std::iter::once(Constraint::Fill(1))
         .chain(columns.iter().map(|_| Constraint::Length(FIGURE)))
         .collect();
-    let table = Table::new(table_rows, widths)
+    Table::new(table_rows, widths)
         .header(header)
-        .column_spacing(1);
+        .column_spacing(1)
+}
 
+/// The deadline misses (total and per second over `win`), and the missing ticks and monitor
+/// drops: green at 0, red otherwise.
+fn loss_lines(screen: &Screen, win: &str) -> (Line<'static>, Line<'static>) {
+    let window = screen.live.window();
+    let totals = screen.live.totals();
     let misses_style = if window.deadline_misses_per_s > 0.0 || totals.deadline_misses > 0 {
         Style::new().fg(Color::LightRed).bold()
     } else {
@@ -124,18 +150,7 @@ pub(super) fn draw(frame: &mut Frame, area: Rect, screen: &Screen) {
         Span::raw(" · monitor drops "),
         Span::styled(screen.dropped.to_string(), lost_style(screen.dropped)),
     ]);
-
-    let [table_area, misses_area, lost_area, histogram_area] = Layout::vertical([
-        Constraint::Length(5),
-        Constraint::Length(1),
-        Constraint::Length(1),
-        Constraint::Fill(1),
-    ])
-    .areas(inner);
-    frame.render_widget(table, table_area);
-    frame.render_widget(Paragraph::new(misses), misses_area);
-    frame.render_widget(Paragraph::new(lost), lost_area);
-    draw_histogram(frame, histogram_area, screen);
+    (misses, lost)
 }
 
 /// p50, p99, p99.9 and max as durations; dashes when there are no samples.
