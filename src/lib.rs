@@ -5,6 +5,9 @@
 //! `trajectory-planner`, `plant-sim`, `monitor`); this package only composes them and moves data
 //! between them, files and the terminal.
 
+// Small functions (CONTRIBUTING): none over `too-many-lines-threshold` (clippy.toml, 80).
+#![warn(clippy::too_many_lines)]
+
 pub mod config;
 pub mod offline;
 pub mod open_loop;

@@ -43,6 +43,8 @@ fn drive_code(d: DriveState) -> u32 {
 
 /// Runs the bridge process: up to the drive being enabled and the set complete, the run's ticks
 /// (or until a stop request), then STOP.
+// issue 11: being rewritten by the runner work
+#[allow(clippy::too_many_lines)]
 pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
     let mut p = startup::join(Role::Plant, config)?;
     let cfg = p.loaded.config.clone();

@@ -55,6 +55,8 @@ fn arr(v: Vector2<f64>) -> [f64; 2] {
 }
 
 /// Runs the controller process until the plant's final sample or a stop request.
+// issue 11: being rewritten by the runner work
+#[allow(clippy::too_many_lines)]
 pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
     let mut p = startup::join(Role::Controller, config)?;
     let cfg = p.loaded.config.clone();

@@ -42,6 +42,8 @@ pub fn schedule(
 }
 
 /// Runs the planner process until the plant's final sample or a stop request.
+// issue 11: being rewritten by the runner work
+#[allow(clippy::too_many_lines)]
 pub fn run(config: Option<&Path>, length: RunLength) -> anyhow::Result<()> {
     let mut p = startup::join(Role::Planner, config)?;
     let cfg = p.loaded.config.clone();

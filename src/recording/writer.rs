@@ -30,6 +30,70 @@ pub struct McapRecorder {
     buffer: Vec<u8>,
 }
 
+/// zstd level 1, in the calling thread. On a minute of the four 1 kHz channels, level 1 is 7 %
+/// smaller and 20 % faster than zstd's default (3); levels 6 to 15 take 2 to 20 times as long
+/// and are not smaller.
+fn write_options() -> mcap::WriteOptions {
+    mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .compression_threads(0)
+        .compression_level(1)
+        .library(format!(
+            "scara {} (mcap-rust {})",
+            env!("CARGO_PKG_VERSION"),
+            mcap::VERSION
+        ))
+}
+
+/// The error of an MCAP write to `path` while `doing`.
+fn mcap_error(path: &Path, doing: &str) -> impl FnOnce(mcap::McapError) -> RecordingError {
+    let path = path.to_owned();
+    let doing = doing.to_owned();
+    move |source| RecordingError::Mcap {
+        path,
+        doing,
+        source,
+    }
+}
+
+/// Adds each channel with its schema (the message type described) and metadata (the bus type
+/// and layout version); their ids, by [`Channel::index`].
+fn add_channels(
+    writer: &mut mcap::Writer<BufWriter<File>>,
+    path: &Path,
+) -> Result<[u16; 5], RecordingError> {
+    let mut channel_ids = [0; 5];
+    for channel in Channel::ALL {
+        let (name, struct_name, schema) = match channel {
+            Channel::JointState => described::<JointState>(),
+            Channel::Reference => described::<Reference>(),
+            Channel::Command => described::<Command>(),
+            Channel::Health => described::<Health>(),
+            Channel::Link => described::<LinkStatus>(),
+        };
+        let doing = format!("adding channel {}", channel.topic());
+        let schema_id = writer
+            .add_schema(name, SCHEMA_ENCODING, schema.as_bytes())
+            .map_err(mcap_error(path, &doing))?;
+        let channel_metadata = BTreeMap::from([
+            ("bus_type".to_owned(), format!("scara::{struct_name}")),
+            (
+                "layout_version".to_owned(),
+                bus::messages::LAYOUT_VERSION.to_string(),
+            ),
+        ]);
+        channel_ids[channel.index()] = writer
+            .add_channel(
+                schema_id,
+                channel.topic(),
+                MESSAGE_ENCODING,
+                &channel_metadata,
+            )
+            .map_err(mcap_error(path, &doing))?;
+    }
+    Ok(channel_ids)
+}
+
 impl McapRecorder {
     /// Creates `path`; writes the schemas, the five channels and two metadata records:
     /// [`RUN_METADATA`] (the RunInfo, one entry per field, each value the field's JSON) and
@@ -47,73 +111,25 @@ impl McapRecorder {
             path: path.to_owned(),
             source,
         })?;
-        let options = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
-            .compression_threads(0)
-            // Level 1: on a minute of the four 1 kHz channels, 7 % smaller and 20 % faster than zstd's
-            // default (3); levels 6 to 15 take 2 to 20 times as long and are not smaller.
-            .compression_level(1)
-            .library(format!(
-                "scara {} (mcap-rust {})",
-                env!("CARGO_PKG_VERSION"),
-                mcap::VERSION
-            ));
-        let mcap_error = |doing: &str| {
-            let path = path.to_owned();
-            let doing = doing.to_owned();
-            move |source| RecordingError::Mcap {
-                path,
-                doing,
-                source,
-            }
-        };
-        let mut writer = options
+        let mut writer = write_options()
             .create(BufWriter::new(file))
-            .map_err(mcap_error("writing the header"))?;
+            .map_err(mcap_error(path, "writing the header"))?;
         writer
             .write_metadata(&Metadata {
                 name: RUN_METADATA.to_owned(),
                 metadata: run,
             })
-            .map_err(mcap_error("writing the run metadata"))?;
+            .map_err(mcap_error(path, "writing the run metadata"))?;
         writer
             .write_metadata(&Metadata {
                 name: CONFIG_METADATA.to_owned(),
                 metadata: BTreeMap::from([(CONFIG_KEY.to_owned(), config_toml.to_owned())]),
             })
-            .map_err(mcap_error("writing the configuration metadata"))?;
-        let mut channel_ids = [0; 5];
-        for channel in Channel::ALL {
-            let (name, struct_name, schema) = match channel {
-                Channel::JointState => described::<JointState>(),
-                Channel::Reference => described::<Reference>(),
-                Channel::Command => described::<Command>(),
-                Channel::Health => described::<Health>(),
-                Channel::Link => described::<LinkStatus>(),
-            };
-            let doing = format!("adding channel {}", channel.topic());
-            let schema_id = writer
-                .add_schema(name, SCHEMA_ENCODING, schema.as_bytes())
-                .map_err(mcap_error(&doing))?;
-            let channel_metadata = BTreeMap::from([
-                ("bus_type".to_owned(), format!("scara::{struct_name}")),
-                (
-                    "layout_version".to_owned(),
-                    bus::messages::LAYOUT_VERSION.to_string(),
-                ),
-            ]);
-            channel_ids[channel.index()] = writer
-                .add_channel(
-                    schema_id,
-                    channel.topic(),
-                    MESSAGE_ENCODING,
-                    &channel_metadata,
-                )
-                .map_err(mcap_error(&doing))?;
-        }
+            .map_err(mcap_error(path, "writing the configuration metadata"))?;
+        let channel_ids = add_channels(&mut writer, path)?;
         writer
             .flush()
-            .map_err(mcap_error("writing the header to the file"))?;
+            .map_err(mcap_error(path, "writing the header to the file"))?;
         Ok(Self {
             path: path.to_owned(),
             writer: Some(writer),
@@ -207,22 +223,15 @@ impl McapRecorder {
             return Ok(self.stats);
         };
         let path = self.path.clone();
-        let mcap_error = |doing: &str| {
-            let path = path.clone();
-            let doing = doing.to_owned();
-            move |source| RecordingError::Mcap {
-                path,
-                doing,
-                source,
-            }
-        };
         writer
             .write_metadata(&Metadata {
                 name: RECORDING_METADATA.to_owned(),
                 metadata: stats_metadata(&self.stats),
             })
-            .map_err(mcap_error("writing the recording metadata"))?;
-        writer.finish().map_err(mcap_error("writing the summary"))?;
+            .map_err(mcap_error(&path, "writing the recording metadata"))?;
+        writer
+            .finish()
+            .map_err(mcap_error(&path, "writing the summary"))?;
         let mut out = writer.into_inner();
         out.flush().map_err(|source| RecordingError::Io {
             path: self.path.clone(),

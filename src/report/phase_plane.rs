@@ -10,7 +10,14 @@ use super::style::{
     FONT, LEGEND_WIDTH_PX, MARGIN_RIGHT_PX, TICKS, draw_legend, run_colour, tick_formatter,
 };
 use super::{ReportError, draw_error};
-use crate::run_dir::RunOnDisk;
+use crate::run_dir::{PhasePlaneLines, RunOnDisk};
+
+/// A chart of one panel: e (mrad) along x, ė (mrad/s) along y.
+type PhaseChart<'a, 'b> = ChartContext<
+    'a,
+    BitMapBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
 
 /// Draws a panel per (run, axis): rows are runs, columns are axes.
 pub fn draw(path: &Path, runs: &[RunOnDisk]) -> Result<(), ReportError> {
@@ -20,103 +27,131 @@ pub fn draw(path: &Path, runs: &[RunOnDisk]) -> Result<(), ReportError> {
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
     let panels = root.split_evenly((runs.len(), 2));
     for (n, panel) in panels.iter().enumerate() {
-        let (run, axis) = (&runs[n / 2], n % 2);
-        let lines = &run.info.phase_plane[axis];
-        // mrad and mrad/s: the switching line keeps its slope under a common scale.
-        let points: Vec<(f64, f64)> = run
-            .trace
-            .records
-            .iter()
-            .map(|r| {
-                let ed = r.s[axis] - lines.c_per_s * r.e_rad[axis];
-                (r.e_rad[axis] * 1e3, ed * 1e3)
-            })
-            .collect();
-        // Spans over the finite points only: one infinite or NaN sample (a recording may hold
-        // them) must not make the axis range infinite.
-        let abs_max = |f: fn(&(f64, f64)) -> f64| {
-            points
-                .iter()
-                .map(f)
-                .filter(|v| v.is_finite())
-                .fold(0.0, |m: f64, v| m.max(v.abs()))
-        };
-        let (e_abs, ed_abs) = (abs_max(|p| p.0), abs_max(|p| p.1));
-        let widest = lines.dead_zone_d.iter().cloned().fold(0.0, f64::max) * 1e3;
-        let ed_span = ed_abs.max(1.3 * widest * (1.0 + lines.c_per_s)).max(1e-6);
-        let e_span = e_abs.max(1e-6) * 1.1;
-        let ed_span = ed_span * 1.1;
-        let (plot_area, legend_area) = panel.split_horizontally(600);
-        let mut chart = ChartBuilder::on(&plot_area)
-            .caption(
-                format!("{} — axis {}: phase plane", run.info.label, axis + 1),
-                (FONT, 20),
-            )
-            .margin(12)
-            .margin_right(MARGIN_RIGHT_PX)
-            .x_label_area_size(40)
-            .y_label_area_size(80)
-            .build_cartesian_2d(-e_span..e_span, -ed_span..ed_span)
-            .map_err(|e| err(e.to_string()))?;
-        let x_label = tick_formatter(-e_span, e_span);
-        let y_label = tick_formatter(-ed_span, ed_span);
-        chart
-            .configure_mesh()
-            .x_labels(TICKS)
-            .y_labels(TICKS)
-            .x_label_formatter(&x_label)
-            .y_label_formatter(&y_label)
-            .x_desc("e (mrad)")
-            .y_desc("de/dt (mrad/s)")
-            .label_style((FONT, 14))
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
-        let c = lines.c_per_s;
-        let line = |offset: f64| {
-            [
-                (-e_span, -c * -e_span + offset),
-                (e_span, -c * e_span + offset),
-            ]
-        };
-        chart
-            .draw_series(std::iter::once(PathElement::new(
-                line(0.0),
-                BLACK.stroke_width(2),
-            )))
-            .map_err(|e| err(e.to_string()))?;
-        let mut legend = vec![("switching line s = 0".to_owned(), BLACK)];
-        for (k, eps) in lines.dead_zone_d.iter().enumerate() {
-            // D = |s|/sqrt(c²+1) = ε  ⇔  ė = −c e ± ε sqrt(c²+1)   (Eq. 10)
-            let offset = eps * 1e3 * (c * c + 1.0).sqrt();
-            let style = if k == 0 {
-                RGBColor(0x99, 0x99, 0x99)
-            } else {
-                RGBColor(0xcc, 0x99, 0x33)
-            };
-            for sign in [1.0, -1.0] {
-                chart
-                    .draw_series(std::iter::once(PathElement::new(
-                        line(sign * offset),
-                        style.stroke_width(1),
-                    )))
-                    .map_err(|e| err(e.to_string()))?;
-            }
-            // D in the axes' milli-units: the lines' distance from s = 0 on this plane.
-            legend.push((format!("dead zone D = {:.2} mrad", eps * 1e3), style));
-        }
-        let colour = run_colour(n / 2);
-        chart
-            .draw_series(LineSeries::new(
-                points
-                    .iter()
-                    .copied()
-                    .filter(|(e, ed)| e.is_finite() && ed.is_finite()),
-                colour.stroke_width(1),
-            ))
-            .map_err(|e| err(e.to_string()))?;
-        legend.push(("error state (e, de/dt)".to_owned(), colour));
-        draw_legend(&legend_area, &legend, 14).map_err(|e| err(e.to_string()))?;
+        draw_panel(panel, &runs[n / 2], n % 2, run_colour(n / 2)).map_err(&err)?;
     }
     root.present().map_err(|e| err(e.to_string()))?;
     Ok(())
+}
+
+/// The error state (e, ė) of `axis` in mrad and mrad/s: the switching line keeps its slope
+/// under a common scale.
+fn phase_points(run: &RunOnDisk, axis: usize) -> Vec<(f64, f64)> {
+    let c = run.info.phase_plane[axis].c_per_s;
+    run.trace
+        .records
+        .iter()
+        .map(|r| {
+            let ed = r.s[axis] - c * r.e_rad[axis];
+            (r.e_rad[axis] * 1e3, ed * 1e3)
+        })
+        .collect()
+}
+
+/// Half the ranges of e and ė shown: the points with a margin, the widest dead zone in view.
+/// Over the finite points only: one infinite or NaN sample (a recording may hold them) must not
+/// make the axis range infinite.
+fn spans(points: &[(f64, f64)], lines: &PhasePlaneLines) -> (f64, f64) {
+    let abs_max = |f: fn(&(f64, f64)) -> f64| {
+        points
+            .iter()
+            .map(f)
+            .filter(|v| v.is_finite())
+            .fold(0.0, |m: f64, v| m.max(v.abs()))
+    };
+    let (e_abs, ed_abs) = (abs_max(|p| p.0), abs_max(|p| p.1));
+    let widest = lines.dead_zone_d.iter().cloned().fold(0.0, f64::max) * 1e3;
+    let ed_span = ed_abs.max(1.3 * widest * (1.0 + lines.c_per_s)).max(1e-6);
+    (e_abs.max(1e-6) * 1.1, ed_span * 1.1)
+}
+
+/// One (run, axis) panel: the plane, its lines, the trajectory in `colour`, the legend.
+fn draw_panel(
+    panel: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    run: &RunOnDisk,
+    axis: usize,
+    colour: RGBColor,
+) -> Result<(), String> {
+    let lines = &run.info.phase_plane[axis];
+    let points = phase_points(run, axis);
+    let (e_span, ed_span) = spans(&points, lines);
+    let (plot_area, legend_area) = panel.split_horizontally(600);
+    let mut chart = ChartBuilder::on(&plot_area)
+        .caption(
+            format!("{} — axis {}: phase plane", run.info.label, axis + 1),
+            (FONT, 20),
+        )
+        .margin(12)
+        .margin_right(MARGIN_RIGHT_PX)
+        .x_label_area_size(40)
+        .y_label_area_size(80)
+        .build_cartesian_2d(-e_span..e_span, -ed_span..ed_span)
+        .map_err(|e| e.to_string())?;
+    let x_label = tick_formatter(-e_span, e_span);
+    let y_label = tick_formatter(-ed_span, ed_span);
+    chart
+        .configure_mesh()
+        .x_labels(TICKS)
+        .y_labels(TICKS)
+        .x_label_formatter(&x_label)
+        .y_label_formatter(&y_label)
+        .x_desc("e (mrad)")
+        .y_desc("de/dt (mrad/s)")
+        .label_style((FONT, 14))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let mut legend = draw_lines(&mut chart, lines, e_span)?;
+    chart
+        .draw_series(LineSeries::new(
+            points
+                .iter()
+                .copied()
+                .filter(|(e, ed)| e.is_finite() && ed.is_finite()),
+            colour.stroke_width(1),
+        ))
+        .map_err(|e| e.to_string())?;
+    legend.push(("error state (e, de/dt)".to_owned(), colour));
+    draw_legend(&legend_area, &legend, 14).map_err(|e| e.to_string())
+}
+
+/// The switching line s = 0 and each dead zone's two lines D = ε across ±`e_span`; their
+/// legend entries.
+fn draw_lines(
+    chart: &mut PhaseChart<'_, '_>,
+    lines: &PhasePlaneLines,
+    e_span: f64,
+) -> Result<Vec<(String, RGBColor)>, String> {
+    let c = lines.c_per_s;
+    let line = |offset: f64| {
+        [
+            (-e_span, -c * -e_span + offset),
+            (e_span, -c * e_span + offset),
+        ]
+    };
+    chart
+        .draw_series(std::iter::once(PathElement::new(
+            line(0.0),
+            BLACK.stroke_width(2),
+        )))
+        .map_err(|e| e.to_string())?;
+    let mut legend = vec![("switching line s = 0".to_owned(), BLACK)];
+    for (k, eps) in lines.dead_zone_d.iter().enumerate() {
+        // D = |s|/sqrt(c²+1) = ε  ⇔  ė = −c e ± ε sqrt(c²+1)   (Eq. 10)
+        let offset = eps * 1e3 * (c * c + 1.0).sqrt();
+        let style = if k == 0 {
+            RGBColor(0x99, 0x99, 0x99)
+        } else {
+            RGBColor(0xcc, 0x99, 0x33)
+        };
+        for sign in [1.0, -1.0] {
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    line(sign * offset),
+                    style.stroke_width(1),
+                )))
+                .map_err(|e| e.to_string())?;
+        }
+        // D in the axes' milli-units: the lines' distance from s = 0 on this plane.
+        legend.push((format!("dead zone D = {:.2} mrad", eps * 1e3), style));
+    }
+    Ok(legend)
 }

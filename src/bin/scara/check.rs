@@ -5,7 +5,7 @@ use std::process::ExitCode;
 
 use clap::Args;
 
-use controller::existence::{self, Relation};
+use controller::existence::{self, Condition, Relation};
 use scara::config;
 
 /// Arguments of `scara check`.
@@ -21,18 +21,29 @@ pub fn check(a: &CheckArgs) -> anyhow::Result<ExitCode> {
     // other command enforces them).
     let loaded = config::load_for_check(&a.file)?;
     let cfg = &loaded.config;
-    let law = cfg.controller.law;
     println!(
         "{}: valid ({} files read; law {})",
         a.file.display(),
         loaded.layers.files.len(),
-        law.name()
+        cfg.controller.law.name()
     );
     for w in &loaded.warnings {
         eprintln!("warning: {w}");
     }
     print_estimator(cfg)?;
     let conditions = existence::evaluate(&cfg.controller);
+    print_conditions(&conditions);
+    let failed: Vec<_> = conditions.iter().filter(|c| !c.holds).collect();
+    if failed.is_empty() {
+        println!("every condition holds");
+        return Ok(ExitCode::SUCCESS);
+    }
+    report_violations(&loaded, &failed);
+    Ok(verdict(&loaded))
+}
+
+/// The table of the existence conditions: equation, axis, gain, value, limit, whether it holds.
+fn print_conditions(conditions: &[Condition]) {
     println!(
         "sliding-mode existence conditions (Eq. 5 split into Eqs. 6-9) on [controller.identified]:"
     );
@@ -40,7 +51,7 @@ pub fn check(a: &CheckArgs) -> anyhow::Result<ExitCode> {
         "  {:<4} {:<4} {:<48} {:>10}   {:>10}  holds",
         "eq.", "axis", "gain", "value", "limit"
     );
-    for c in &conditions {
+    for c in conditions {
         let rel = match c.relation {
             Relation::Less => "<",
             Relation::Greater => ">",
@@ -56,14 +67,14 @@ pub fn check(a: &CheckArgs) -> anyhow::Result<ExitCode> {
             if c.holds { "yes" } else { "NO" }
         );
     }
-    let failed: Vec<_> = conditions.iter().filter(|c| !c.holds).collect();
-    if failed.is_empty() {
-        println!("every condition holds");
-        return Ok(ExitCode::SUCCESS);
-    }
-    let uses_sliding = law.is_sliding();
-    let enforced = cfg.controller.enforce_existence_conditions;
-    for c in &failed {
+}
+
+/// One line per violated condition, naming the file that set the gain: an error, a warning
+/// (enforcement turned off) or a note (the law does not use the sliding gains).
+fn report_violations(loaded: &config::LoadedConfig, failed: &[&Condition]) {
+    let uses_sliding = loaded.config.controller.law.is_sliding();
+    let enforced = loaded.config.controller.enforce_existence_conditions;
+    for c in failed {
         let rel = match c.relation {
             Relation::Less => "below",
             Relation::Greater => "above",
@@ -86,21 +97,27 @@ pub fn check(a: &CheckArgs) -> anyhow::Result<ExitCode> {
             c.description
         );
     }
-    if uses_sliding && enforced {
-        Ok(ExitCode::FAILURE)
-    } else if uses_sliding {
+}
+
+/// With a condition violated: a failure if the law slides and the conditions are enforced, else
+/// success, saying why.
+fn verdict(loaded: &config::LoadedConfig) -> ExitCode {
+    let law = loaded.config.controller.law;
+    if law.is_sliding() && loaded.config.controller.enforce_existence_conditions {
+        ExitCode::FAILURE
+    } else if law.is_sliding() {
         println!(
             "`{}` = false in {}: simulate and launch run these gains anyway, as an experiment",
             config::OPT_OUT_KEY,
             loaded.layers.origin_of(config::OPT_OUT_KEY).display()
         );
-        Ok(ExitCode::SUCCESS)
+        ExitCode::SUCCESS
     } else {
         println!(
             "law {} does not use the sliding gains: not an error",
             law.name()
         );
-        Ok(ExitCode::SUCCESS)
+        ExitCode::SUCCESS
     }
 }
 

@@ -1,6 +1,9 @@
 //! The `scara` command: parses arguments and hands each subcommand to the library. No control
 //! logic lives here.
 
+// Small functions (CONTRIBUTING): none over `too-many-lines-threshold` (clippy.toml, 80).
+#![warn(clippy::too_many_lines)]
+
 mod args;
 mod bench;
 mod check;
