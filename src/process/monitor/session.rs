@@ -166,6 +166,7 @@ impl<'o> Session<'o> {
             None => None,
         };
         health.set_state(LifeState::Ready)?;
+        let terminal = (display == Display::Terminal).then(ratatui::init);
         let now = Instant::now();
         let pacing = Pacing {
             started: now,
@@ -197,7 +198,7 @@ impl<'o> Session<'o> {
             link: None,
             plant: PlantView::default(),
             pacing,
-            terminal: (display == Display::Terminal).then(ratatui::init),
+            terminal,
             quit_reason: None,
             cfg,
         })
