@@ -289,7 +289,7 @@ impl<'o> Session<'o> {
             }
             self.processes.update(&h);
             self.recording.write(|rec| rec.health(&h));
-            if h.role == Role::Planner as u32 && h.run_ticks > 0 {
+            if Role::from_code(h.role) == Some(Role::Planner) && h.run_ticks > 0 {
                 self.run_ticks = h.run_ticks;
             }
         }
