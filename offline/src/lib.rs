@@ -9,6 +9,8 @@
 //! system configuration, `nalgebra` and `thiserror` — never the bus, a clock, threads, the runtime,
 //! recordings or reports: the same composition runs in tests, plots and tuning.
 
+#![warn(clippy::too_many_lines)]
+
 pub mod open_loop;
 
 use nalgebra::Vector2;

@@ -39,6 +39,8 @@
 //! the bus's ports — no `iceoryx2` port, runtime, report or terminal UI among its direct
 //! dependencies; it is data in, files out.
 
+#![warn(clippy::too_many_lines)]
+
 pub mod run_dir;
 mod tick;
 pub use tick::record;

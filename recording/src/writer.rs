@@ -47,18 +47,7 @@ impl McapRecorder {
             path: path.to_owned(),
             source,
         })?;
-        let options = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
-            .compression_threads(0)
-            // Level 1: on a minute of the four 1 kHz channels, 7 % smaller and 20 % faster than zstd's
-            // default (3); levels 6 to 15 take 2 to 20 times as long and are not smaller.
-            .compression_level(1)
-            .library(format!(
-                "scara {} (mcap-rust {})",
-                env!("CARGO_PKG_VERSION"),
-                mcap::VERSION
-            ));
-        let mut writer = options
+        let mut writer = write_options()
             .create(BufWriter::new(file))
             .map_err(mcap_error(path, "writing the header"))?;
         writer
@@ -73,35 +62,7 @@ impl McapRecorder {
                 metadata: BTreeMap::from([(CONFIG_KEY.to_owned(), config_toml.to_owned())]),
             })
             .map_err(mcap_error(path, "writing the configuration metadata"))?;
-        let mut channel_ids = [0; 5];
-        for channel in Channel::ALL {
-            let (name, struct_name, schema) = match channel {
-                Channel::JointState => described::<JointState>(),
-                Channel::Reference => described::<Reference>(),
-                Channel::Command => described::<Command>(),
-                Channel::Health => described::<Health>(),
-                Channel::Link => described::<LinkStatus>(),
-            };
-            let doing = format!("adding channel {}", channel.topic());
-            let schema_id = writer
-                .add_schema(name, SCHEMA_ENCODING, schema.as_bytes())
-                .map_err(mcap_error(path, &doing))?;
-            let channel_metadata = BTreeMap::from([
-                ("bus_type".to_owned(), format!("scara::{struct_name}")),
-                (
-                    "layout_version".to_owned(),
-                    bus::messages::LAYOUT_VERSION.to_string(),
-                ),
-            ]);
-            channel_ids[channel.index()] = writer
-                .add_channel(
-                    schema_id,
-                    channel.topic(),
-                    MESSAGE_ENCODING,
-                    &channel_metadata,
-                )
-                .map_err(mcap_error(path, &doing))?;
-        }
+        let channel_ids = add_channels(&mut writer, path)?;
         writer
             .flush()
             .map_err(mcap_error(path, "writing the header to the file"))?;
@@ -213,6 +174,59 @@ impl McapRecorder {
         })?;
         Ok(self.stats)
     }
+}
+
+/// The writer's options: zstd chunks at level 1, the library named.
+fn write_options() -> mcap::WriteOptions {
+    mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .compression_threads(0)
+        // Level 1: on a minute of the four 1 kHz channels, 7 % smaller and 20 % faster than zstd's
+        // default (3); levels 6 to 15 take 2 to 20 times as long and are not smaller.
+        .compression_level(1)
+        .library(format!(
+            "scara {} (mcap-rust {})",
+            env!("CARGO_PKG_VERSION"),
+            mcap::VERSION
+        ))
+}
+
+/// One schema and one channel per [`Channel`], in [`Channel::ALL`]'s order; their ids by
+/// [`Channel::index`].
+fn add_channels(
+    writer: &mut mcap::Writer<BufWriter<File>>,
+    path: &Path,
+) -> Result<[u16; 5], RecordingError> {
+    let mut channel_ids = [0; 5];
+    for channel in Channel::ALL {
+        let (name, struct_name, schema) = match channel {
+            Channel::JointState => described::<JointState>(),
+            Channel::Reference => described::<Reference>(),
+            Channel::Command => described::<Command>(),
+            Channel::Health => described::<Health>(),
+            Channel::Link => described::<LinkStatus>(),
+        };
+        let doing = format!("adding channel {}", channel.topic());
+        let schema_id = writer
+            .add_schema(name, SCHEMA_ENCODING, schema.as_bytes())
+            .map_err(mcap_error(path, &doing))?;
+        let channel_metadata = BTreeMap::from([
+            ("bus_type".to_owned(), format!("scara::{struct_name}")),
+            (
+                "layout_version".to_owned(),
+                bus::messages::LAYOUT_VERSION.to_string(),
+            ),
+        ]);
+        channel_ids[channel.index()] = writer
+            .add_channel(
+                schema_id,
+                channel.topic(),
+                MESSAGE_ENCODING,
+                &channel_metadata,
+            )
+            .map_err(mcap_error(path, &doing))?;
+    }
+    Ok(channel_ids)
 }
 
 /// The error of the MCAP library's `source` while doing `doing` on `path`.

@@ -9,6 +9,8 @@
 //! Dependency rule (enforced by `scripts/check-deps.sh`): files in, pictures and text out — never
 //! the bus, the runtime, a clock or threads among its direct dependencies.
 
+#![warn(clippy::too_many_lines)]
+
 mod input;
 mod phase_plane;
 mod style;

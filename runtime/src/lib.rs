@@ -9,6 +9,8 @@
 //! Dependency rule (enforced by `scripts/check-deps.sh`): it never depends on the `scara`
 //! command's package or its command-line parser (`clap`): the binary parses, the runtime runs.
 
+#![warn(clippy::too_many_lines)]
+
 pub mod bridge;
 pub mod controller;
 pub mod due_command;

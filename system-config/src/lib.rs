@@ -6,6 +6,8 @@
 //! never the runtime, recordings, reports, a terminal UI or `iceoryx2` ports among its direct
 //! dependencies (it takes `bus` only for the `[runtime]` section's types).
 
+#![warn(clippy::too_many_lines)]
+
 mod cross_checks;
 mod embedded;
 mod error;
