@@ -6,7 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-stack=(config-rules trajectory-planner plant-sim controller monitor bus device-link hardware-bridge)
+stack=(config-rules trajectory-planner plant-sim command-gate controller monitor bus device-link hardware-bridge)
 failed=0
 
 tree() { cargo tree -p "$1" -e normal --prefix none --offline 2>/dev/null || cargo tree -p "$1" -e normal --prefix none; }
@@ -48,6 +48,7 @@ never plant-sim "it sees only voltages in and measurements out: no controller, p
     controller trajectory-planner hardware-bridge device-link monitor "${ipc[@]}"
 never controller "it sees only references and joint states: no hardware, IPC or other core" \
     plant-sim trajectory-planner hardware-bridge device-link monitor "${ipc[@]}"
+only command-gate "a pure core: its only dependency is nalgebra (no IPC, clocks, threads or other core)" nalgebra
 only monitor "its only non-std dependencies are config-rules, serde, sci-rs and hdrhistogram" \
     config-rules serde sci-rs hdrhistogram
 never monitor "a pure core: no IPC" "${ipc[@]}"

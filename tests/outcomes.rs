@@ -389,7 +389,7 @@ fn a_flood_of_commands_is_cut_off_at_the_per_tick_bound_and_counted() {
     let commands = me.publisher::<Command>().unwrap();
     // A buffer larger than the plant's, so that more is queued than one tick takes.
     let queue = me.subscriber::<Command>(64).unwrap();
-    let mut gate = plant_sim::CommandGate::new(plant_sim::CommandGateConfig {
+    let mut gate = command_gate::CommandGate::new(command_gate::CommandGateConfig {
         hold_ticks: 5,
         limit_v: 10.0,
     });

@@ -21,15 +21,14 @@
 //!
 //! The plant does not model the loop's inherent one-tick transport delay: the composition feeds
 //! [`ScaraPlant::advance`] the command computed from the previous sample. What the plant does when
-//! that command is late or bad — hold, then zero volts and a latched fault — is [`command_gate`],
-//! shared with the hardware bridge.
+//! that command is late or bad — hold, then zero volts and a latched fault — is the `command-gate`
+//! crate, shared with the hardware bridge.
 //!
 //! This crate must never depend on the controller, the planner, hardware, IPC, the bus, clocks
 //! (`std::time`), threads, files or printing: it sees only voltages in and joint measurements out,
 //! so it can stand in for the real drive bit for bit in offline, lockstep and real-time runs.
 
 pub mod actuator_lag;
-pub mod command_gate;
 pub mod config;
 pub mod delay_line;
 pub mod dynamics;
@@ -40,9 +39,6 @@ pub mod noise;
 pub mod parameters;
 pub mod plant;
 
-pub use command_gate::{
-    Applied, ArrivedCommand, CommandGate, CommandGateConfig, GateCounters, GateFault,
-};
 pub use config::{
     MAX_EXTRA_DELAY_TICKS, MAX_INITIAL_OFFSET_RAD, MAX_PAYLOAD_STEP_AT_S, MAX_SUBSTEPS,
     NonIdealConfig, PayloadStep, SimConfig,

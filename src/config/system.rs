@@ -94,8 +94,8 @@ impl PlantSection {
     }
 
     /// The late- and bad-command policy of the plant side.
-    pub fn command_gate(&self) -> plant_sim::CommandGateConfig {
-        plant_sim::CommandGateConfig {
+    pub fn command_gate(&self) -> command_gate::CommandGateConfig {
+        command_gate::CommandGateConfig {
             hold_ticks: self.late_command_hold_ticks,
             limit_v: self.command_limit_v,
         }

@@ -19,7 +19,7 @@ use bus::{PortError, Publisher, Subscriber};
 use device_link::{DecodeError, STATE_LEN, StateDatagram, control};
 use hardware_bridge::{Arrival, BridgeCore, BridgeFault, DriveState};
 use monitor::Durations;
-use plant_sim::{Applied, CommandGate};
+use command_gate::{Applied, CommandGate};
 
 use super::health::HealthReporter;
 use super::loop_log::{self, LoopEvent, LoopLog};

@@ -3,7 +3,7 @@
 
 use bus::messages::{Command, LAYOUT_VERSION};
 use bus::{PortError, Subscriber};
-use plant_sim::{ArrivedCommand, CommandGate};
+use command_gate::{ArrivedCommand, CommandGate};
 
 /// The plant side's command buffer (samples): the controller sends one command per tick, so this
 /// holds 16 ticks of them; a publisher faster than that overwrites the oldest, unseen.

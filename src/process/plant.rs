@@ -19,7 +19,8 @@ use bus::messages::{
 };
 use bus::ticker::DeadlineTicker;
 use bus::{Mode, PortError, Publisher, StopFlag, Subscriber};
-use plant_sim::{Applied, ArrivedCommand, CommandGate, GateCounters, ScaraPlant};
+use command_gate::{Applied, ArrivedCommand, CommandGate, GateCounters};
+use plant_sim::ScaraPlant;
 
 use super::health::HealthReporter;
 use super::loop_log::{self, LoopEvent, LoopLog};

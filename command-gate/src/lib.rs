@@ -14,6 +14,10 @@
 //! nothing is kept for a later tick.
 //!
 //! Pure: the caller says which tick it is and what arrived; no clock, no I/O.
+//!
+//! This crate must never depend on IPC (the bus, iceoryx2), clocks (`std::time`), threads, the
+//! simulator, the hardware bridge or any other core of the stack: its only dependency is
+//! `nalgebra`, so the simulated plant and the bridge judge commands with the same code.
 
 use nalgebra::Vector2;
 
