@@ -15,6 +15,7 @@ pub mod realtime;
 pub mod services;
 pub mod stop;
 pub mod ticker;
+pub mod wait;
 
 pub use config::{Mode, Placement, RuntimeConfig};
 pub use ports::{Bus, PortError, Publisher, Subscriber};

@@ -201,6 +201,11 @@ impl<T: OnStream> Subscriber<T> {
         }
     }
 
+    /// The stream's event, if it has one (for [`crate::wait::wait_loop`]).
+    pub(crate) fn listener(&self) -> Option<&Listener<ipc::Service>> {
+        self.listener.as_ref()
+    }
+
     /// Drains pending notifications without blocking.
     pub fn drain_notifications(&self) -> Result<(), PortError> {
         if let Some(l) = &self.listener {

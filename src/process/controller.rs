@@ -8,8 +8,8 @@ use std::time::Duration;
 
 use bus::clock::monotonic_ns;
 use bus::messages::{
-    Command, HEALTH_COUNTERS, JointState, LAYOUT_VERSION, LifeState, Reference, Role,
-    command_flags, controller_counters as cc, plant_status,
+    Command, HEALTH_COUNTERS, JointState, LAYOUT_VERSION, Reference, Role, command_flags,
+    controller_counters as cc, plant_status,
 };
 use bus::{Mode, PortError};
 use controller::{
@@ -17,10 +17,7 @@ use controller::{
 };
 use nalgebra::Vector2;
 
-use super::startup;
-
-/// How long one wait for a joint state lasts before the loop looks at its stop flag.
-const WAIT: Duration = Duration::from_millis(50);
+use super::runner::{Ctx, Process, Runner, Step};
 
 /// The reference as it travels, with its tip position.
 #[derive(Debug, Clone, Copy, Default)]
@@ -56,83 +53,32 @@ fn arr(v: Vector2<f64>) -> [f64; 2] {
 
 /// Runs the controller process until the plant's final sample or a stop request.
 pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
-    let mut p = startup::join(Role::Controller, config)?;
-    let cfg = p.loaded.config.clone();
-    let mode = cfg.runtime.mode;
-    let mut law = Controller::new(&cfg.controller, cfg.system.tick_period_s)
+    let mut runner = Runner::join(Role::Controller, config)?;
+    let cfg = runner.joined.loaded.config.clone();
+    let law = Controller::new(&cfg.controller, cfg.system.tick_period_s)
         .map_err(|e| e.within("controller"))?;
-    let states = p.bus.subscriber::<JointState>(16)?;
+    let bus = &runner.joined.bus;
+    let states = bus.subscriber::<JointState>(16)?;
     // Room for every reference the planner keeps ahead, twice over.
     let lead = cfg.runtime.reference_lead_ticks as usize;
-    let references = p.bus.subscriber::<Reference>(2 * lead + 16)?;
-    let commands = p.bus.publisher::<Command>()?;
-    let mut feed = ReferenceFeed::new(
-        4 * lead + 64,
-        cfg.controller.hold_deceleration_rad_s2,
-        cfg.system.tick_period_s,
-    );
-    let lockstep_timeout = Duration::from_secs_f64(cfg.runtime.lockstep_timeout_s);
-
-    p.go_realtime(Role::Controller, &cfg.runtime.controller);
-    p.health.set_state(LifeState::Ready)?;
-
-    let mut counters = [0u64; HEALTH_COUNTERS];
-    let mut last_tick: Option<u64> = None;
-    let mut running = false;
-    let mut handled: u64 = 0;
-    while !p.stop.is_raised() {
-        let woke = states.wait(WAIT)?;
-        if !woke {
-            // Alive while no state comes: before the plant starts, and while its link is silent
-            // (a silence is the link's to report, not a hung controller).
-            p.health.send()?;
-            continue;
-        }
-        // Every state that arrived: the newest is answered, the others are counted as missed.
-        let Some(state) = newest_state(&states, &mut counters)? else {
-            continue;
-        };
-        let t_woke_ns = monotonic_ns();
-        if !running {
-            running = true;
-            p.health.set_state(LifeState::Running)?;
-        }
-        if let Some(prev) = last_tick {
-            if state.tick > prev + 1 {
-                counters[cc::STATES_MISSED] += state.tick - prev - 1;
-            } else if state.tick <= prev {
-                counters[cc::STATES_MISSED] += 1;
-            }
-        }
-        last_tick = Some(state.tick);
-        drain_references(&references, &mut feed, state.tick, &mut counters)?;
-        if mode == Mode::Lockstep {
-            // Deterministic: the reference for this tick always comes; wait for it.
-            let deadline = std::time::Instant::now() + lockstep_timeout;
-            while !feed.has(state.tick)
-                && std::time::Instant::now() < deadline
-                && !p.stop.is_raised()
-            {
-                // Alive while the planner catches up: waiting is not hanging.
-                p.health.send()?;
-                references.wait(Duration::from_millis(10))?;
-                drain_references(&references, &mut feed, state.tick, &mut counters)?;
-            }
-        }
-        let command = answer(&mut law, &mut feed, &state, t_woke_ns, &mut counters);
-        commands.send(command)?;
-        counters[cc::COMMANDS] += 1;
-        handled += 1;
-        if handled == 100 {
-            p.health.steady();
-        }
-        p.health.tick(state.tick, counters)?;
-        if state.status & plant_status::FINAL != 0 {
-            break;
-        }
-    }
-    p.health.loop_ended();
-    p.health.set_state(LifeState::Finished)?;
+    let mut process = ControllerProcess {
+        law,
+        references: bus.subscriber::<Reference>(2 * lead + 16)?,
+        commands: bus.publisher::<Command>()?,
+        feed: ReferenceFeed::new(
+            4 * lead + 64,
+            cfg.controller.hold_deceleration_rad_s2,
+            cfg.system.tick_period_s,
+        ),
+        lockstep: (cfg.runtime.mode == Mode::Lockstep)
+            .then(|| Duration::from_secs_f64(cfg.runtime.lockstep_timeout_s)),
+        counters: [0; HEALTH_COUNTERS],
+        last_tick: None,
+    };
+    runner.ready(&cfg.runtime.controller)?;
+    runner.run(&states, &mut process)?;
+    runner.finish()?;
+    let counters = process.counters;
     tracing::info!(
         "controller: {} states, {} missed, {} ticks on a held reference; {} references taken, rejected {} not finite, {} bad tick or layout version",
         counters[cc::STATES],
@@ -143,6 +89,84 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
         counters[cc::REFERENCES_BAD_TICK]
     );
     Ok(())
+}
+
+/// The controller's step: the newest joint state in, its command out.
+struct ControllerProcess {
+    law: Controller,
+    references: bus::Subscriber<Reference>,
+    commands: bus::Publisher<Command>,
+    feed: ReferenceFeed<Planned>,
+    /// In lockstep, how long to wait for the reference of the tick (realtime holds instead).
+    lockstep: Option<Duration>,
+    counters: [u64; HEALTH_COUNTERS],
+    last_tick: Option<u64>,
+}
+
+impl Process for ControllerProcess {
+    type Clock = JointState;
+
+    fn process(
+        &mut self,
+        states: &bus::Subscriber<JointState>,
+        ctx: &mut Ctx<'_>,
+    ) -> Result<Step, PortError> {
+        // Every state that arrived: the newest is answered, the others are counted as missed.
+        let Some(state) = newest_state(states, &mut self.counters)? else {
+            return Ok(Step::Idle);
+        };
+        let t_woke_ns = monotonic_ns();
+        let counters = &mut self.counters;
+        if let Some(prev) = self.last_tick {
+            if state.tick > prev + 1 {
+                counters[cc::STATES_MISSED] += state.tick - prev - 1;
+            } else if state.tick <= prev {
+                counters[cc::STATES_MISSED] += 1;
+            }
+        }
+        self.last_tick = Some(state.tick);
+        drain_references(&self.references, &mut self.feed, state.tick, counters)?;
+        if let Some(timeout) = self.lockstep {
+            self.wait_for_reference(state.tick, timeout, ctx)?;
+        }
+        let command = answer(
+            &mut self.law,
+            &mut self.feed,
+            &state,
+            t_woke_ns,
+            &mut self.counters,
+        );
+        self.commands.send(command)?;
+        self.counters[cc::COMMANDS] += 1;
+        Ok(if state.status & plant_status::FINAL != 0 {
+            Step::Last { tick: state.tick }
+        } else {
+            Step::Handled { tick: state.tick }
+        })
+    }
+
+    fn counters(&self) -> [u64; HEALTH_COUNTERS] {
+        self.counters
+    }
+}
+
+impl ControllerProcess {
+    /// Lockstep is deterministic: the reference for tick `k` always comes; wait for it (up to
+    /// `timeout`), alive meanwhile: waiting is not hanging.
+    fn wait_for_reference(
+        &mut self,
+        k: u64,
+        timeout: Duration,
+        ctx: &mut Ctx<'_>,
+    ) -> Result<(), PortError> {
+        let deadline = std::time::Instant::now() + timeout;
+        while !self.feed.has(k) && std::time::Instant::now() < deadline && !ctx.stop_requested() {
+            ctx.keep_alive()?;
+            self.references.wait(Duration::from_millis(10))?;
+            drain_references(&self.references, &mut self.feed, k, &mut self.counters)?;
+        }
+        Ok(())
+    }
 }
 
 fn newest_state(

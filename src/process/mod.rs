@@ -16,5 +16,6 @@ pub mod monitor;
 pub mod pairing;
 pub mod planner;
 pub mod plant;
+pub mod runner;
 pub mod startup;
 pub mod udp;

@@ -3,7 +3,6 @@
 //! ticks so that it is never the clock.
 
 use std::path::Path;
-use std::time::Duration;
 
 use bus::clock::monotonic_ns;
 use bus::messages::{
@@ -12,7 +11,7 @@ use bus::messages::{
 };
 use trajectory_planner::{ContinuousPathPlan, RunSchedule, ScaraKinematics};
 
-use super::startup;
+use super::runner::{Ctx, Process, Runner, Step};
 
 /// What the launcher (or the user) asks the planner to run.
 #[derive(Debug, Clone, Copy, Default)]
@@ -43,89 +42,104 @@ pub fn schedule(
 
 /// Runs the planner process until the plant's final sample or a stop request.
 pub fn run(config: Option<&Path>, length: RunLength) -> anyhow::Result<()> {
-    let mut p = startup::join(Role::Planner, config)?;
-    let cfg = p.loaded.config.clone();
-    let schedule = schedule(&cfg, length)?;
-    let lead = u64::from(cfg.runtime.reference_lead_ticks);
-    let states = p.bus.subscriber::<JointState>(64)?;
-    let references = p.bus.publisher::<Reference>()?;
-    p.go_realtime(Role::Planner, &cfg.runtime.planner);
-    p.health.set_run_ticks(schedule.ticks());
-    p.health.set_state(LifeState::Ready)?;
-
+    let mut runner = Runner::join(Role::Planner, config)?;
+    let cfg = runner.joined.loaded.config.clone();
+    let states = runner.joined.bus.subscriber::<JointState>(64)?;
+    let mut process = PlannerProcess {
+        schedule: schedule(&cfg, length)?,
+        lead: u64::from(cfg.runtime.reference_lead_ticks),
+        references: runner.joined.bus.publisher::<Reference>()?,
+        counters: [0; HEALTH_COUNTERS],
+        next: 0,
+        plant_tick: 0,
+    };
+    runner.joined.health.set_run_ticks(process.schedule.ticks());
+    runner.ready(&cfg.runtime.planner)?;
     // The controller's reference subscriber must exist before the first reference is sent.
-    while !p.stop.is_raised() {
-        p.peers.update()?;
-        if p.peers.reached(Role::Controller, LifeState::Ready) {
-            break;
-        }
-        p.health.send()?;
-        std::thread::sleep(Duration::from_millis(20));
+    if runner.wait_for_peer(Role::Controller, LifeState::Ready)? {
+        process.publish_up_to(process.lead.saturating_sub(1))?;
+        runner.joined.health.set_state(LifeState::Primed)?;
+        runner.run(&states, &mut process)?;
     }
-    let mut counters = [0u64; HEALTH_COUNTERS];
-    let mut next: u64 = 0;
-    let publish_up_to = |next: &mut u64,
-                         last: u64,
-                         counters: &mut [u64; HEALTH_COUNTERS]|
-     -> Result<(), bus::PortError> {
-        let last = last.min(schedule.ticks().saturating_sub(1));
+    runner.finish()?;
+    tracing::info!(
+        "planner: {} references sent",
+        process.counters[pc::REFERENCES]
+    );
+    Ok(())
+}
+
+/// The planner's step: the plant's ticks in, the references up to `lead` ahead of them out.
+struct PlannerProcess {
+    schedule: RunSchedule,
+    lead: u64,
+    references: bus::Publisher<Reference>,
+    counters: [u64; HEALTH_COUNTERS],
+    /// The next tick to send a reference for.
+    next: u64,
+    /// The newest tick the plant sampled.
+    plant_tick: u64,
+}
+
+impl PlannerProcess {
+    /// Sends the references up to tick `last` (at most the schedule's last), one notify for all.
+    fn publish_up_to(&mut self, last: u64) -> Result<(), bus::PortError> {
+        let last = last.min(self.schedule.ticks().saturating_sub(1));
         let mut sent = false;
-        while *next <= last {
-            let r = schedule.sample(*next);
-            references.send_quietly(Reference {
+        while self.next <= last {
+            let r = self.schedule.sample(self.next);
+            self.references.send_quietly(Reference {
                 layout_version: LAYOUT_VERSION,
                 flags: 0,
-                tick: *next,
+                tick: self.next,
                 t_sent_ns: monotonic_ns(),
                 q_rad: [r.q_rad.x, r.q_rad.y],
                 qd_rad_s: [r.qd_rad_s.x, r.qd_rad_s.y],
                 qdd_rad_s2: [r.qdd_rad_s2.x, r.qdd_rad_s2.y],
                 xy_m: [r.xy_m.x, r.xy_m.y],
             })?;
-            counters[pc::REFERENCES] += 1;
-            *next += 1;
+            self.counters[pc::REFERENCES] += 1;
+            self.next += 1;
             sent = true;
         }
         if sent {
-            references.notify()?;
+            self.references.notify()?;
         }
         Ok(())
-    };
-    publish_up_to(&mut next, lead.saturating_sub(1), &mut counters)?;
-    p.health.set_state(LifeState::Primed)?;
+    }
+}
 
-    let mut plant_tick = 0;
-    let mut running = false;
-    let mut handled = 0u64;
-    'run: while !p.stop.is_raised() {
-        if !states.wait(Duration::from_millis(50))? {
-            // Alive while no state comes (before the start, or while the plant's link is silent).
-            p.health.send()?;
-            continue;
-        }
+impl Process for PlannerProcess {
+    type Clock = JointState;
+
+    fn process(
+        &mut self,
+        states: &bus::Subscriber<JointState>,
+        _: &mut Ctx<'_>,
+    ) -> Result<Step, bus::PortError> {
+        let mut final_sample = false;
+        let mut any = false;
         while let Some(s) = states.receive()? {
-            plant_tick = plant_tick.max(s.tick);
+            any = true;
+            self.plant_tick = self.plant_tick.max(s.tick);
             if s.status & plant_status::FINAL != 0 {
                 // A planner that lagged more than the lead (descheduled, in lockstep) sees the
                 // final sample in the same batch as the ones it missed: the controller still
                 // waits for the references up to it, so they go out before the planner ends.
-                publish_up_to(&mut next, plant_tick + lead, &mut counters)?;
-                break 'run;
+                final_sample = true;
+                break;
             }
         }
-        if !running {
-            running = true;
-            p.health.set_state(LifeState::Running)?;
-        }
-        publish_up_to(&mut next, plant_tick + lead, &mut counters)?;
-        handled += 1;
-        if handled == 100 {
-            p.health.steady();
-        }
-        p.health.tick(plant_tick, counters)?;
+        self.publish_up_to(self.plant_tick + self.lead)?;
+        let tick = self.plant_tick;
+        Ok(match (final_sample, any) {
+            (true, _) => Step::Last { tick },
+            (false, true) => Step::Handled { tick },
+            (false, false) => Step::Idle,
+        })
     }
-    p.health.loop_ended();
-    p.health.set_state(LifeState::Finished)?;
-    tracing::info!("planner: {} references sent", counters[pc::REFERENCES]);
-    Ok(())
+
+    fn counters(&self) -> [u64; HEALTH_COUNTERS] {
+        self.counters
+    }
 }

@@ -1,0 +1,101 @@
+//! One wait for an event-driven loop: an iceoryx2 [`WaitSet`] on the stream's event and an
+//! interval, instead of a timed wait on the listener and a poll of the stop flag. The loop says
+//! what it waits for — the next message of one stream, or the interval elapsing (a heartbeat is
+//! due when nothing came) — and a signal (SIGINT, SIGTERM) ends the wait at once, as
+//! [`Wake::Signal`], so the caller looks at its stop flag only when there is something to see.
+//!
+//! The wait set is built once, before the loop; each wake-up then costs one `epoll_wait` and, inside
+//! iceoryx2 0.10, two small vectors of the triggered descriptors (served by the loop thread's
+//! pool, see [`crate::alloc_counter`], never the heap).
+
+use core::ops::ControlFlow;
+use core::time::Duration;
+
+use iceoryx2::prelude::*;
+use iceoryx2::waitset::WaitSetRunResult;
+
+use crate::PortError;
+use crate::ports::Subscriber;
+use crate::services::OnStream;
+
+/// Why the loop woke.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Wake {
+    /// The stream's event fired: messages are waiting (its notifications are drained already).
+    Event,
+    /// The interval elapsed.
+    Interval,
+    /// A signal interrupted the wait: the caller looks at its stop flag.
+    Signal,
+}
+
+/// Calls `on_wake` at each wake-up — the event of `stream`, every `interval`, a signal — until it
+/// breaks, and returns what it broke with. A stream without an event (none is declared for it)
+/// wakes only on the interval, and each interval then counts as an [`Wake::Event`] too, so the
+/// loop polls it.
+pub fn wait_loop<T: OnStream, B>(
+    stream: &Subscriber<T>,
+    interval: Duration,
+    mut on_wake: impl FnMut(Wake) -> ControlFlow<B>,
+) -> Result<B, PortError> {
+    let waitset = WaitSetBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(|_| PortError::Wait)?;
+    let listener = stream.listener();
+    let event_guard = match listener {
+        Some(l) => Some(
+            waitset
+                .attach_notification(l)
+                .map_err(|_| PortError::Wait)?,
+        ),
+        None => None,
+    };
+    let interval_guard = waitset
+        .attach_interval(interval)
+        .map_err(|_| PortError::Wait)?;
+    let mut broke: Option<B> = None;
+    let mut failed = false;
+    loop {
+        let mut dispatch = |id: WaitSetAttachmentId<ipc::Service>| {
+            let wake = if event_guard.as_ref().is_some_and(|g| id.has_event_from(g)) {
+                if stream.drain_notifications().is_err() {
+                    failed = true;
+                    return CallbackProgression::Stop;
+                }
+                Wake::Event
+            } else if id.has_event_from(&interval_guard) {
+                Wake::Interval
+            } else {
+                return CallbackProgression::Continue;
+            };
+            let polled = wake == Wake::Interval && event_guard.is_none();
+            for w in [Some(wake), polled.then_some(Wake::Event)]
+                .into_iter()
+                .flatten()
+            {
+                if let ControlFlow::Break(b) = on_wake(w) {
+                    broke = Some(b);
+                    return CallbackProgression::Stop;
+                }
+            }
+            CallbackProgression::Continue
+        };
+        let result = waitset
+            .wait_and_process_once(&mut dispatch)
+            .map_err(|_| PortError::Wait)?;
+        if failed {
+            return Err(PortError::Wait);
+        }
+        if let Some(b) = broke.take() {
+            return Ok(b);
+        }
+        if matches!(
+            result,
+            WaitSetRunResult::Interrupt | WaitSetRunResult::TerminationRequest
+        ) && let ControlFlow::Break(b) = on_wake(Wake::Signal)
+        {
+            return Ok(b);
+        }
+    }
+}
