@@ -12,21 +12,20 @@ use std::path::Path;
 use anyhow::Context;
 use bus::clock::monotonic_ns;
 use bus::messages::{
-    Command, Control, JointState, LAYOUT_VERSION, LifeState, LinkStatus, Role, control_request,
-    plant_status,
+    Command, Control, JointState, LAYOUT_VERSION, LifeState, LinkStatus, Role, plant_status,
 };
 use bus::{PortError, Publisher, Subscriber};
+use command_gate::{Applied, CommandGate};
 use device_link::{DecodeError, STATE_LEN, StateDatagram, control};
 use hardware_bridge::{Arrival, BridgeCore, BridgeFault, DriveState};
 use monitor::Durations;
-use command_gate::{Applied, CommandGate};
 
 use super::health::HealthReporter;
 use super::loop_log::{self, LoopEvent, LoopLog};
+use super::plant_side;
+use super::runner::{LoopBook, STEADY_AFTER};
 use super::startup;
 
-/// Ticks after which the loop counts as steady (allocations are counted from there).
-const STEADY_AFTER: u64 = 100;
 /// Ticks between two link-status messages.
 const LINK_STATUS_TICKS: u64 = 100;
 /// State datagrams answered with STOP after the run, so the board is surely off.
@@ -296,7 +295,7 @@ impl Bridge {
         first_device_tick: u64,
         run_ticks: u64,
     ) -> anyhow::Result<Ended> {
-        let mut handled = 0u64;
+        let mut book = LoopBook::new(STEADY_AFTER);
         let mut k = 0u64;
         while !stop.is_raised() {
             let (d, t_recv) = match self.next_datagram() {
@@ -323,9 +322,7 @@ impl Bridge {
             self.last_device_tick = d.tick;
             self.silent_ticks = 0;
             let bus_tick = d.tick - first_device_tick;
-            let arrived =
-                super::due_command::due_command(&self.commands, &mut self.gate, bus_tick)?;
-            let (u, applied) = self.gate.apply(bus_tick, arrived);
+            let (u, applied) = plant_side::command_for(&self.commands, &mut self.gate, bus_tick)?;
             if self.gate.fault().is_some() && self.core.fault().is_none() {
                 self.core.latch(BridgeFault::CommandTimeout);
             }
@@ -349,8 +346,7 @@ impl Bridge {
             let t_pub = monotonic_ns();
             self.record_latency(t_pub - t_recv, t_sent - t_recv);
             self.clamped_ticks += u64::from(tick.clamped.iter().any(|c| *c));
-            handled += 1;
-            if handled == STEADY_AFTER {
+            if book.handled().steady {
                 health.steady();
             }
             self.after_tick(health, bus_tick, tick.fault, tick.drive)?;
@@ -452,13 +448,13 @@ impl Bridge {
         fault: Option<BridgeFault>,
         drive: DriveState,
     ) -> Result<(), PortError> {
-        while let Some(c) = self.controls.receive()? {
-            if c.layout_version == LAYOUT_VERSION && c.request == control_request::RESET_FAULT {
-                self.log.push(LoopEvent::BridgeReset { tick: k });
-                self.core.request_reset();
-                self.gate.reset();
-            }
-        }
+        plant_side::take_controls(
+            &self.controls,
+            &mut self.core,
+            &mut self.gate,
+            &mut self.log,
+            k,
+        )?;
         if fault.is_some() && self.faulted_reported != fault {
             self.report_fault(health, k, fault, drive)?;
         } else if fault.is_none() && self.faulted_reported.is_some() {
@@ -475,7 +471,7 @@ impl Bridge {
             self.publish_link(k, fault, drive)?;
         }
         // The device is the clock: the bridge has no tick overruns of its own.
-        health.tick(k, super::plant::counters(&self.gate.counters(), 0))
+        health.tick(k, plant_side::counters(&self.gate.counters(), 0))
     }
 
     fn publish_link(

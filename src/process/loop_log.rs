@@ -35,6 +35,11 @@ pub enum LoopEvent {
         /// Tick.
         tick: u64,
     },
+    /// The operator asked for a reset while no fault was latched: nothing was changed.
+    NothingToReset {
+        /// Tick.
+        tick: u64,
+    },
     /// The bridge's drive is enabled again after a reset.
     DriveEnabledAgain {
         /// Tick.
@@ -57,6 +62,9 @@ impl LoopEvent {
             Self::BridgeReset { tick } => {
                 tracing::warn!("bridge: fault reset by the operator at tick {tick}");
             }
+            Self::NothingToReset { tick } => tracing::info!(
+                "reset requested at tick {tick} with no fault latched: nothing to reset"
+            ),
             Self::DriveEnabledAgain { tick } => {
                 tracing::info!("bridge: drive enabled again at tick {tick}");
             }

@@ -16,6 +16,7 @@ pub mod monitor;
 pub mod pairing;
 pub mod planner;
 pub mod plant;
+pub mod plant_side;
 pub mod runner;
 pub mod startup;
 pub mod udp;

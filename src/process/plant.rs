@@ -14,21 +14,20 @@ use anyhow::Context;
 
 use bus::clock::monotonic_ns;
 use bus::messages::{
-    Command, Control, HEALTH_COUNTERS, JointState, LAYOUT_VERSION, LifeState, Role,
-    control_request, plant_counters as pk, plant_status,
+    Command, Control, JointState, LAYOUT_VERSION, LifeState, Role, plant_counters as pk,
+    plant_status,
 };
 use bus::ticker::DeadlineTicker;
 use bus::{Mode, PortError, Publisher, StopFlag, Subscriber};
-use command_gate::{Applied, ArrivedCommand, CommandGate, GateCounters};
+use command_gate::{Applied, ArrivedCommand, CommandGate};
 use plant_sim::ScaraPlant;
 
 use super::health::HealthReporter;
 use super::loop_log::{self, LoopEvent, LoopLog};
 use super::planner::{self, RunLength};
+use super::plant_side;
+use super::runner::{LoopBook, STEADY_AFTER};
 use super::startup;
-
-/// Ticks after which the loop counts as steady (allocations are counted from there).
-const STEADY_AFTER: u64 = 100;
 
 /// Runs the plant process: waits until the controller is ready and the planner primed, runs the
 /// planner's number of ticks (or until a stop request), then goes safe.
@@ -70,6 +69,7 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
         overruns: 0,
         fault_reported: false,
         log,
+        book: LoopBook::new(STEADY_AFTER),
     };
     let outcome = match cfg.runtime.mode {
         Mode::Realtime => lp.realtime(cfg.system.tick_period_s),
@@ -109,6 +109,7 @@ struct PlantLoop {
     overruns: u64,
     fault_reported: bool,
     log: LoopLog,
+    book: LoopBook,
 }
 
 impl PlantLoop {
@@ -127,8 +128,7 @@ impl PlantLoop {
                 return Ok(Outcome::Stopped { next_tick: k });
             }
             k = tick.index;
-            let arrived = super::due_command::due_command(&self.commands, &mut self.gate, k)?;
-            let (u, applied) = self.gate.apply(k, arrived);
+            let (u, applied) = plant_side::command_for(&self.commands, &mut self.gate, k)?;
             self.overruns = ticker.overruns();
             let m = self.plant.measurement();
             self.publish(k, tick.woke_ns, tick.deadline_ns, m, u, applied)?;
@@ -207,30 +207,35 @@ impl PlantLoop {
     }
 
     fn after_tick(&mut self, k: u64) -> Result<(), PortError> {
-        if k == STEADY_AFTER {
+        // The plant is Running from before its first tick: only the steady state is the books'.
+        if self.book.handled().steady {
             self.health.steady();
         }
         // An operator's explicit reset clears a latched fault (never cleared by itself).
-        while let Some(c) = self.controls.receive()? {
-            if c.layout_version == LAYOUT_VERSION
-                && c.request == control_request::RESET_FAULT
-                && self.gate.fault().is_some()
-            {
-                self.gate.reset();
-                self.fault_reported = false;
-                self.health.set_state(LifeState::Running)?;
-                self.log.push(LoopEvent::PlantReset { tick: k });
-            }
+        let cleared = plant_side::take_controls(
+            &self.controls,
+            &mut self.plant,
+            &mut self.gate,
+            &mut self.log,
+            k,
+        )?;
+        if cleared {
+            self.fault_reported = false;
+            self.health.set_state(LifeState::Running)?;
         }
         if self.gate.fault().is_some() && !self.fault_reported {
             self.fault_reported = true;
-            self.health
-                .tick(k, counters(&self.gate.counters(), self.overruns))?;
+            self.health.tick(
+                k,
+                plant_side::counters(&self.gate.counters(), self.overruns),
+            )?;
             self.health.set_state(LifeState::Faulted)?;
             self.log.push(LoopEvent::PlantFault { tick: k });
         }
-        self.health
-            .tick(k, counters(&self.gate.counters(), self.overruns))
+        self.health.tick(
+            k,
+            plant_side::counters(&self.gate.counters(), self.overruns),
+        )
     }
 
     /// Lockstep: the command answering sample `k` (due at tick `k + 1`), if it has arrived;
@@ -243,7 +248,7 @@ impl PlantLoop {
     /// last heartbeat.
     fn finish(mut self, outcome: Outcome) -> anyhow::Result<LoopLog> {
         self.health.loop_ended();
-        let counters = counters(&self.gate.counters(), self.overruns);
+        let counters = plant_side::counters(&self.gate.counters(), self.overruns);
         if let Outcome::Stopped { next_tick } = outcome {
             let m = self.plant.measurement();
             let now = monotonic_ns();
@@ -282,21 +287,4 @@ impl PlantLoop {
         );
         Ok(self.log)
     }
-}
-
-/// The plant side's heartbeat counters from the command gate's (the simulated plant and the
-/// bridge report the same ones).
-pub(super) fn counters(g: &GateCounters, overruns: u64) -> [u64; HEALTH_COUNTERS] {
-    let mut c = [0; HEALTH_COUNTERS];
-    c[pk::DEADLINE_MISSES] = g.deadline_misses;
-    c[pk::ON_TIME] = g.on_time;
-    c[pk::REJECTED_NOT_FINITE] = g.rejected_not_finite;
-    c[pk::REJECTED_OUT_OF_RANGE] = g.rejected_out_of_range;
-    c[pk::REJECTED_BAD_TICK] = g.rejected_bad_tick;
-    c[pk::HELD] = g.held;
-    c[pk::FAULTED] = g.faulted;
-    c[pk::TICK_OVERRUNS] = overruns;
-    c[pk::REJECTED_LATE] = g.rejected_late;
-    c[pk::FLOODED_TICKS] = g.flooded_ticks;
-    c
 }
