@@ -93,6 +93,82 @@ pub mod plant_status {
     pub const CAUSE_COMMAND_TIMEOUT: u32 = cause(6);
 }
 
+bitflags::bitflags! {
+    /// The typed view of [`JointState::status`] (the wire keeps the `u32`: bit for bit the
+    /// constants of [`plant_status`], which it is built from): read it with
+    /// [`JointState::status_flags`], never with a raw mask.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+    pub struct PlantStatus: u32 {
+        /// [`plant_status::HOLDING`].
+        const HOLDING = plant_status::HOLDING;
+        /// [`plant_status::FAULT`].
+        const FAULT = plant_status::FAULT;
+        /// [`plant_status::FINAL`].
+        const FINAL = plant_status::FINAL;
+        /// [`plant_status::NOT_ENABLED`].
+        const NOT_ENABLED = plant_status::NOT_ENABLED;
+        /// [`plant_status::STOPPED`].
+        const STOPPED = plant_status::STOPPED;
+        /// Every cause bit ([`FaultCauses`] shifted up by [`plant_status::CAUSE_SHIFT`]).
+        const CAUSES = 0xFF << plant_status::CAUSE_SHIFT;
+    }
+}
+
+bitflags::bitflags! {
+    /// Why a fault is latched, one bit per cause, in the order of
+    /// [`plant_status::FAULT_CAUSES`] (and of `hardware-bridge`'s fault bits: `tests/fault_causes.rs`).
+    /// In [`JointState::status`] they sit from bit [`plant_status::CAUSE_SHIFT`] on; in
+    /// [`LinkStatus::fault_causes`] unshifted.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+    pub struct FaultCauses: u32 {
+        /// A joint outside its position limits.
+        const POSITION_LIMIT = 1 << 0;
+        /// A joint faster than its velocity limit.
+        const VELOCITY_LIMIT = 1 << 1;
+        /// An encoder that does not follow its velocity or does not move under voltage.
+        const ENCODER_MISMATCH = 1 << 2;
+        /// Too many state datagrams missing in a row.
+        const LINK_LOSS = 1 << 3;
+        /// The drive reported a fault.
+        const DEVICE_FAULT = 1 << 4;
+        /// The drive did not report enabled in time.
+        const ENABLE_TIMEOUT = 1 << 5;
+        /// No usable command for more than the hold (the command gate).
+        const COMMAND_TIMEOUT = 1 << 6;
+    }
+}
+
+impl PlantStatus {
+    /// `FAULT` with `causes`.
+    pub const fn fault(causes: FaultCauses) -> Self {
+        Self::from_bits_retain(plant_status::FAULT | (causes.bits() << plant_status::CAUSE_SHIFT))
+    }
+
+    /// The cause bits, unshifted.
+    pub const fn causes(self) -> FaultCauses {
+        FaultCauses::from_bits_retain(
+            (self.bits() & Self::CAUSES.bits()) >> plant_status::CAUSE_SHIFT,
+        )
+    }
+
+    /// The names of the causes set.
+    pub fn cause_names(self) -> impl Iterator<Item = &'static str> {
+        plant_status::causes(self.bits())
+    }
+
+    /// The fault bits only (`FAULT` and its causes): what a stopped run's last sample keeps.
+    pub const fn fault_part(self) -> Self {
+        Self::from_bits_retain(self.bits() & (Self::FAULT.bits() | Self::CAUSES.bits()))
+    }
+}
+
+impl JointState {
+    /// [`JointState::status`], typed.
+    pub const fn status_flags(&self) -> PlantStatus {
+        PlantStatus::from_bits_retain(self.status)
+    }
+}
+
 /// One tick of the planner's reference, published ahead of time.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[type_name("scara::Reference")]
@@ -161,6 +237,24 @@ pub mod command_flags {
     pub const REFERENCE_HELD: u32 = 1 << 0;
     /// The joint state was not finite: the command is zero volts.
     pub const STATE_INVALID: u32 = 1 << 1;
+}
+
+bitflags::bitflags! {
+    /// The typed view of [`Command::flags`] (bit for bit [`command_flags`]).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+    pub struct CommandFlags: u32 {
+        /// [`command_flags::REFERENCE_HELD`].
+        const REFERENCE_HELD = command_flags::REFERENCE_HELD;
+        /// [`command_flags::STATE_INVALID`].
+        const STATE_INVALID = command_flags::STATE_INVALID;
+    }
+}
+
+impl Command {
+    /// [`Command::flags`], typed.
+    pub const fn command_flags(&self) -> CommandFlags {
+        CommandFlags::from_bits_retain(self.flags)
+    }
 }
 
 /// The hardware bridge's view of its link to the device and of the drive, about 10 Hz and on
@@ -482,6 +576,32 @@ mod tests {
         ] {
             assert_eq!(causes(bit).collect::<Vec<_>>(), [name]);
         }
+    }
+
+    #[test]
+    fn the_typed_status_is_the_wire_bits_and_its_causes_their_names() {
+        use plant_status::*;
+        assert_eq!(PlantStatus::HOLDING.bits(), HOLDING);
+        assert_eq!(PlantStatus::STOPPED.bits(), STOPPED);
+        assert_eq!(
+            CommandFlags::STATE_INVALID.bits(),
+            command_flags::STATE_INVALID
+        );
+        for (i, name) in FAULT_CAUSES.iter().enumerate().take(7) {
+            let c = FaultCauses::from_bits_retain(1 << i);
+            let s = PlantStatus::fault(c);
+            assert_eq!(s.bits(), FAULT | cause(i as u32), "{name}");
+            assert_eq!(s.causes(), c);
+            assert_eq!(causes(s.bits()).collect::<Vec<_>>(), [*name]);
+        }
+        assert_eq!(FaultCauses::all().bits().count_ones(), 7);
+        assert_eq!(PlantStatus::CAUSES.bits(), 0xFF00);
+        let stopped =
+            PlantStatus::FINAL | PlantStatus::HOLDING | PlantStatus::fault(FaultCauses::LINK_LOSS);
+        assert_eq!(
+            stopped.fault_part(),
+            PlantStatus::fault(FaultCauses::LINK_LOSS)
+        );
     }
 
     #[test]

@@ -12,7 +12,8 @@ use std::path::Path;
 use anyhow::Context;
 use bus::clock::monotonic_ns;
 use bus::messages::{
-    Command, Control, JointState, LAYOUT_VERSION, LifeState, LinkStatus, Role, plant_status,
+    Command, Control, FaultCauses, JointState, LAYOUT_VERSION, LifeState, LinkStatus, PlantStatus,
+    Role,
 };
 use bus::{PortError, Publisher, Subscriber};
 use command_gate::{Applied, CommandGate};
@@ -331,16 +332,17 @@ impl Bridge {
             let t_sent = monotonic_ns();
             k = bus_tick;
             let mut status = match applied {
-                Applied::Holding => plant_status::HOLDING,
-                _ => 0,
+                Applied::Holding => PlantStatus::HOLDING,
+                _ => PlantStatus::empty(),
             };
             if let Some(f) = tick.fault {
-                status |= plant_status::FAULT | (f.bit() << plant_status::CAUSE_SHIFT);
+                // The bridge's fault bits are the bus's cause bits (tests/fault_causes.rs).
+                status |= PlantStatus::fault(FaultCauses::from_bits_retain(f.bit()));
             } else if tick.drive != DriveState::Enabled {
-                status |= plant_status::NOT_ENABLED;
+                status |= PlantStatus::NOT_ENABLED;
             }
             if bus_tick + 1 >= run_ticks {
-                status |= plant_status::FINAL;
+                status |= PlantStatus::FINAL;
             }
             self.publish_state(bus_tick, status, t_recv, expected_ns, &tick)?;
             let t_pub = monotonic_ns();
@@ -350,7 +352,7 @@ impl Bridge {
                 health.steady();
             }
             self.after_tick(health, bus_tick, tick.fault, tick.drive)?;
-            if status & plant_status::FINAL != 0 {
+            if status.contains(PlantStatus::FINAL) {
                 return Ok(Ended::Completed {
                     last_tick: bus_tick,
                 });
@@ -364,14 +366,14 @@ impl Bridge {
     fn publish_state(
         &mut self,
         bus_tick: u64,
-        status: u32,
+        status: PlantStatus,
         t_recv: u64,
         expected_ns: u64,
         tick: &hardware_bridge::BridgeTick,
     ) -> Result<(), PortError> {
         let state = JointState {
             layout_version: LAYOUT_VERSION,
-            status,
+            status: status.bits(),
             tick: bus_tick,
             t_sample_ns: t_recv,
             t_deadline_ns: expected_ns.min(t_recv),
@@ -517,9 +519,8 @@ impl Bridge {
         let now = monotonic_ns();
         self.states.send(JointState {
             // A stop is not a fault: the fault bits only if one is latched.
-            status: plant_status::FINAL
-                | plant_status::STOPPED
-                | (last.status & (plant_status::FAULT | 0xFF00)),
+            status: (PlantStatus::FINAL | PlantStatus::STOPPED | last.status_flags().fault_part())
+                .bits(),
             tick: next_tick.max(last.tick + 1),
             t_sample_ns: now,
             t_deadline_ns: now,

@@ -8,8 +8,8 @@ use std::time::Duration;
 
 use bus::clock::monotonic_ns;
 use bus::messages::{
-    Command, HEALTH_COUNTERS, JointState, LAYOUT_VERSION, Reference, Role, command_flags,
-    controller_counters as cc, plant_status,
+    Command, CommandFlags, HEALTH_COUNTERS, JointState, LAYOUT_VERSION, PlantStatus, Reference,
+    Role, controller_counters as cc,
 };
 use bus::{Mode, PortError};
 use controller::{
@@ -138,7 +138,7 @@ impl Process for ControllerProcess {
         );
         self.commands.send(command)?;
         self.counters[cc::COMMANDS] += 1;
-        Ok(if state.status & plant_status::FINAL != 0 {
+        Ok(if state.status_flags().contains(PlantStatus::FINAL) {
             Step::Last { tick: state.tick }
         } else {
             Step::Handled { tick: state.tick }
@@ -269,7 +269,7 @@ fn answer(
         ReferenceSource::Holding,
     ));
     if source == ReferenceSource::Holding {
-        command.flags |= command_flags::REFERENCE_HELD;
+        command.flags |= CommandFlags::REFERENCE_HELD.bits();
         counters[cc::REFERENCE_HELD] += 1;
     }
     command.q_ref_rad = reference.q_rad;
@@ -277,7 +277,7 @@ fn answer(
     command.qdd_ref_rad_s2 = reference.qdd_rad_s2;
     command.xy_ref_m = reference.xy_m;
     if !finite {
-        command.flags |= command_flags::STATE_INVALID;
+        command.flags |= CommandFlags::STATE_INVALID.bits();
         counters[cc::INVALID_STATES] += 1;
         command.t_sent_ns = monotonic_ns();
         return command;

@@ -6,7 +6,7 @@
 use std::collections::VecDeque;
 use std::time::Duration;
 
-use bus::messages::{Command, JointState, LAYOUT_VERSION, plant_status};
+use bus::messages::{Command, JointState, LAYOUT_VERSION, PlantStatus};
 use bus::{Bus, PortError, Subscriber};
 use serde::Serialize;
 
@@ -87,7 +87,8 @@ pub struct FaultLog {
 impl FaultLog {
     /// Takes in a joint state's status bits.
     pub fn observe(&mut self, tick: u64, status: u32) {
-        let fault = status & plant_status::FAULT != 0;
+        let typed = PlantStatus::from_bits_retain(status);
+        let fault = typed.contains(PlantStatus::FAULT);
         if fault && !self.active {
             self.latched += 1;
             self.first_tick.get_or_insert(tick);
@@ -96,14 +97,16 @@ impl FaultLog {
             self.cleared += 1;
         }
         if fault {
-            self.cause_bits |= status & !((1 << plant_status::CAUSE_SHIFT) - 1);
+            self.cause_bits |= (typed & PlantStatus::CAUSES).bits();
         }
         self.active = fault;
     }
 
     /// The names of every cause seen.
     pub fn causes(&self) -> Vec<&'static str> {
-        plant_status::causes(self.cause_bits).collect()
+        PlantStatus::from_bits_retain(self.cause_bits)
+            .cause_names()
+            .collect()
     }
 }
 

@@ -6,8 +6,8 @@ use std::path::Path;
 
 use bus::clock::monotonic_ns;
 use bus::messages::{
-    HEALTH_COUNTERS, JointState, LAYOUT_VERSION, LifeState, Reference, Role,
-    planner_counters as pc, plant_status,
+    HEALTH_COUNTERS, JointState, LAYOUT_VERSION, LifeState, PlantStatus, Reference, Role,
+    planner_counters as pc,
 };
 use trajectory_planner::{ContinuousPathPlan, RunSchedule, ScaraKinematics};
 
@@ -122,7 +122,7 @@ impl Process for PlannerProcess {
         while let Some(s) = states.receive()? {
             any = true;
             self.plant_tick = self.plant_tick.max(s.tick);
-            if s.status & plant_status::FINAL != 0 {
+            if s.status_flags().contains(PlantStatus::FINAL) {
                 // A planner that lagged more than the lead (descheduled, in lockstep) sees the
                 // final sample in the same batch as the ones it missed: the controller still
                 // waits for the references up to it, so they go out before the planner ends.

@@ -14,8 +14,8 @@ use anyhow::Context;
 
 use bus::clock::monotonic_ns;
 use bus::messages::{
-    Command, Control, JointState, LAYOUT_VERSION, LifeState, Role, plant_counters as pk,
-    plant_status,
+    Command, Control, FaultCauses, JointState, LAYOUT_VERSION, LifeState, PlantStatus, Role,
+    plant_counters as pk,
 };
 use bus::ticker::DeadlineTicker;
 use bus::{Mode, PortError, Publisher, StopFlag, Subscriber};
@@ -186,17 +186,17 @@ impl PlantLoop {
         applied: Applied,
     ) -> Result<(), PortError> {
         let mut status = match applied {
-            Applied::Holding => plant_status::HOLDING,
+            Applied::Holding => PlantStatus::HOLDING,
             // The gate latches only one fault: commands that stopped coming.
-            Applied::Faulted => plant_status::FAULT | plant_status::CAUSE_COMMAND_TIMEOUT,
-            Applied::Idle | Applied::OnTime => 0,
+            Applied::Faulted => PlantStatus::fault(FaultCauses::COMMAND_TIMEOUT),
+            Applied::Idle | Applied::OnTime => PlantStatus::empty(),
         };
         if k + 1 == self.run_ticks {
-            status |= plant_status::FINAL;
+            status |= PlantStatus::FINAL;
         }
         self.states.send(JointState {
             layout_version: LAYOUT_VERSION,
-            status,
+            status: status.bits(),
             tick: k,
             t_sample_ns,
             t_deadline_ns,
@@ -254,12 +254,12 @@ impl PlantLoop {
             let now = monotonic_ns();
             // A stop is not a fault: `STOPPED` at zero volts, and `FAULT` only if one is latched.
             let fault = match self.gate.fault() {
-                Some(_) => plant_status::FAULT | plant_status::CAUSE_COMMAND_TIMEOUT,
-                None => 0,
+                Some(_) => PlantStatus::fault(FaultCauses::COMMAND_TIMEOUT),
+                None => PlantStatus::empty(),
             };
             self.states.send(JointState {
                 layout_version: LAYOUT_VERSION,
-                status: plant_status::FINAL | plant_status::STOPPED | fault,
+                status: (PlantStatus::FINAL | PlantStatus::STOPPED | fault).bits(),
                 tick: next_tick,
                 t_sample_ns: now,
                 t_deadline_ns: now,

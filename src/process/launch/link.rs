@@ -1,7 +1,7 @@
 //! The launcher's view of the hardware bridge's link: the newest [`LinkStatus`] and the worst
 //! per-second latency window, for the summary. Absent (and never subscribed) on a simulated plant.
 
-use bus::messages::{LAYOUT_VERSION, LinkStatus, plant_status};
+use bus::messages::{FaultCauses, LAYOUT_VERSION, LinkStatus, PlantStatus};
 use bus::{Bus, PortError, Subscriber};
 use serde::Serialize;
 
@@ -49,7 +49,8 @@ impl LinkWatch {
             foreign: l.foreign,
             max_consecutive_losses: l.max_consecutive_losses,
             clamped_ticks: l.clamped_ticks,
-            fault_causes: plant_status::causes(l.fault_causes << plant_status::CAUSE_SHIFT)
+            fault_causes: PlantStatus::fault(FaultCauses::from_bits_retain(l.fault_causes))
+                .cause_names()
                 .map(str::to_owned)
                 .collect(),
             worst_state_to_publish_p99_us: self.worst_publish_p99_ns as f64 / 1e3,

@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
-use bus::messages::{Health, LifeState, LinkStatus, Reference, Role, plant_status};
+use bus::messages::{Health, LifeState, LinkStatus, PlantStatus, Reference, Role};
 use bus::{Bus, StopFlag};
 use monitor::{LiveMonitor, TickTiming};
 use trajectory_planner::ScaraKinematics;
@@ -193,7 +193,7 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
                     t_woke_ns: c.t_woke_ns,
                     t_sent_ns: c.t_sent_ns,
                     plant_status: p.state.status,
-                    deadline_missed: p.state.status & plant_status::HOLDING != 0,
+                    deadline_missed: p.state.status_flags().contains(PlantStatus::HOLDING),
                 };
                 live.push(record, timing);
                 between_runs = false;
@@ -202,7 +202,7 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
                     health.set_state(LifeState::Running)?;
                 }
             }
-            if p.state.status & plant_status::FINAL != 0 {
+            if p.state.status_flags().contains(PlantStatus::FINAL) {
                 finished = true;
             }
         }
@@ -241,7 +241,9 @@ pub fn run(o: &MonitorOptions) -> anyhow::Result<()> {
             }
         }
         let fault_status = streams.last_state().map_or(0, |s| {
-            s.status & (plant_status::FAULT | plant_status::NOT_ENABLED | 0xFF00)
+            (s.status_flags()
+                & (PlantStatus::FAULT | PlantStatus::NOT_ENABLED | PlantStatus::CAUSES))
+                .bits()
         });
         if plant.update(cfg.plant.kind, fault_status, link.as_ref()) {
             if plant.fault {
@@ -426,8 +428,9 @@ impl PlantView {
         let changed = status != self.status;
         self.status = status;
         self.link = link.copied();
-        self.fault = status & plant_status::FAULT != 0;
-        self.causes = plant_status::causes(status).collect();
+        let typed = PlantStatus::from_bits_retain(status);
+        self.fault = typed.contains(PlantStatus::FAULT);
+        self.causes = typed.cause_names().collect();
         self.line = if self.fault {
             format!("PLANT FAULT: {}", self.causes.join(", "))
         } else {
@@ -444,7 +447,7 @@ impl PlantView {
                 ),
             }
         };
-        if status & plant_status::NOT_ENABLED != 0 && !self.fault {
+        if typed.contains(PlantStatus::NOT_ENABLED) && !self.fault {
             self.line.push_str(" · not enabled");
         }
         changed
