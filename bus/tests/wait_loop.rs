@@ -1,7 +1,6 @@
 //! The event loop's one wait (`bus::wait::wait_loop`): it wakes on the stream's event, on the
 //! interval when nothing comes, and its wake-ups reach the heap never (the loop thread's pool
 //! serves what iceoryx2 allocates inside the wait).
-#![allow(unsafe_code)]
 
 use std::ops::ControlFlow;
 use std::time::Duration;
