@@ -10,8 +10,6 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use anyhow::Context;
-
 use bus::clock::monotonic_ns;
 use bus::messages::{
     Command, Control, FaultCauses, JointState, LAYOUT_VERSION, LifeState, PlantStatus, Role,
@@ -23,48 +21,43 @@ use command_gate::{Applied, ArrivedCommand, CommandGate};
 use plant_sim::ScaraPlant;
 
 use super::health::HealthReporter;
-use super::loop_log::{self, LoopEvent, LoopLog};
+use super::loop_log::{LoopEvent, LoopLog};
 use super::planner::{self, RunLength};
 use super::plant_side;
-use super::runner::{LoopBook, STEADY_AFTER};
-use super::startup;
+use super::runner::{LoopBook, Runner, STEADY_AFTER};
 
 /// Runs the plant process: waits until the controller is ready and the planner primed, runs the
 /// planner's number of ticks (or until a stop request), then goes safe.
 pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
-    let mut p = startup::join(Role::Plant, config)?;
-    let cfg = p.loaded.config.clone();
+    let mut runner = Runner::join(Role::Plant, config)?;
+    let cfg = runner.joined.loaded.config.clone();
     let sim = cfg.plant.sim().map_err(|e| e.within("plant"))?;
     let start_q = planner::schedule(&cfg, RunLength::default())?.initial_q_rad();
     let arm = trajectory_planner::ScaraKinematics::new(&cfg.arm).map_err(|e| e.within("arm"))?;
     let plant = ScaraPlant::new(sim, arm.link_lengths_m(), start_q, cfg.system.tick_period_s)
         .map_err(|e| e.within("plant.sim"))?;
-    let commands = p
-        .bus
-        .subscriber::<Command>(super::due_command::COMMAND_BUFFER)?;
-    let states = p.bus.publisher::<JointState>()?;
-    let controls = p.bus.subscriber::<Control>(8)?;
-    // Before going real-time: the logging thread stays SCHED_OTHER.
-    let (log, log_thread) = loop_log::start().context("starting the loop's logging thread")?;
-    p.go_realtime(Role::Plant, &cfg.runtime.plant);
-    p.health.set_state(LifeState::Ready)?;
+    let bus = &runner.joined.bus;
+    let commands = bus.subscriber::<Command>(super::due_command::COMMAND_BUFFER)?;
+    let states = bus.publisher::<JointState>()?;
+    let controls = bus.subscriber::<Control>(8)?;
+    runner.ready(&cfg.runtime.plant)?;
 
-    let run_ticks = p.wait_for_the_loop()?;
-    let Some(run_ticks) = run_ticks else {
-        p.health.set_state(LifeState::Finished)?;
+    let Some(run_ticks) = runner.joined.wait_for_the_loop()? else {
+        runner.finish()?;
         return Ok(());
     };
-    p.health.set_run_ticks(run_ticks);
-    p.health.set_state(LifeState::Running)?;
+    runner.joined.health.set_run_ticks(run_ticks);
+    runner.joined.health.set_state(LifeState::Running)?;
 
+    let (health, stop, log) = runner.parts();
     let mut lp = PlantLoop {
         plant,
         gate: CommandGate::new(cfg.plant.command_gate()),
         commands,
         states,
         controls,
-        health: p.health,
-        stop: p.stop.clone(),
+        health,
+        stop: stop.clone(),
         run_ticks,
         overruns: 0,
         fault_reported: false,
@@ -75,17 +68,17 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
         Mode::Realtime => lp.realtime(cfg.system.tick_period_s),
         Mode::Lockstep => lp.lockstep(Duration::from_secs_f64(cfg.runtime.lockstep_timeout_s)),
     };
-    let outcome = match outcome {
-        Ok(o) => o,
-        Err(e) => {
-            lp.health.loop_ended();
-            log_thread.finish(lp.log, "plant");
-            return Err(e.into());
-        }
+    let ended = match outcome {
+        Ok(o) => lp.finish(o),
+        Err(e) => Err(e.into()),
     };
-    let log = lp.finish(outcome)?;
-    log_thread.finish(log, "plant");
-    Ok(())
+    match ended {
+        Ok(()) => Ok(runner.finish()?),
+        Err(e) => {
+            runner.abort();
+            Err(e)
+        }
+    }
 }
 
 /// How the loop ended.
@@ -97,22 +90,22 @@ enum Outcome {
     Stopped { next_tick: u64 },
 }
 
-struct PlantLoop {
+struct PlantLoop<'r> {
     plant: ScaraPlant,
     gate: CommandGate,
     commands: Subscriber<Command>,
     states: Publisher<JointState>,
     controls: Subscriber<Control>,
-    health: HealthReporter,
+    health: &'r mut HealthReporter,
     stop: StopFlag,
     run_ticks: u64,
     overruns: u64,
     fault_reported: bool,
-    log: LoopLog,
+    log: &'r mut LoopLog,
     book: LoopBook,
 }
 
-impl PlantLoop {
+impl PlantLoop<'_> {
     fn realtime(&mut self, period_s: f64) -> Result<Outcome, PortError> {
         let period_ns = (period_s * 1e9).round() as u64;
         let mut ticker = DeadlineTicker::new(monotonic_ns() + 2 * period_ns, period_ns);
@@ -216,7 +209,7 @@ impl PlantLoop {
             &self.controls,
             &mut self.plant,
             &mut self.gate,
-            &mut self.log,
+            self.log,
             k,
         )?;
         if cleared {
@@ -245,8 +238,8 @@ impl PlantLoop {
     }
 
     /// Goes safe: zero volts, a last sample marked `FINAL` if the run did not end with one, and a
-    /// last heartbeat.
-    fn finish(mut self, outcome: Outcome) -> anyhow::Result<LoopLog> {
+    /// last heartbeat (the runner then says `Finished`).
+    fn finish(self, outcome: Outcome) -> anyhow::Result<()> {
         self.health.loop_ended();
         let counters = plant_side::counters(&self.gate.counters(), self.overruns);
         if let Outcome::Stopped { next_tick } = outcome {
@@ -273,7 +266,6 @@ impl PlantLoop {
             Outcome::Stopped { next_tick } => next_tick,
         };
         self.health.tick(last_tick, counters)?;
-        self.health.set_state(LifeState::Finished)?;
         tracing::info!(
             "plant: {outcome:?}; {} on time, {} deadline misses, {} held, {} rejected, fault {:?}",
             counters[pk::ON_TIME],
@@ -285,6 +277,6 @@ impl PlantLoop {
                 + counters[pk::REJECTED_LATE],
             self.gate.fault()
         );
-        Ok(self.log)
+        Ok(())
     }
 }

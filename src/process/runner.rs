@@ -215,6 +215,13 @@ impl Runner {
         said
     }
 
+    /// The end of a loop that failed: allocation counting stops and the logging thread writes
+    /// what is left; no `Finished` (the process exits with the error).
+    pub fn abort(mut self) {
+        self.joined.health.loop_ended();
+        self.log_thread.finish(self.log, self.role.name());
+    }
+
     /// The loop log and the health reporter, for a loop the runner does not wait for (the plant
     /// side).
     pub fn parts(&mut self) -> (&mut HealthReporter, &StopFlag, &mut LoopLog) {
