@@ -12,21 +12,21 @@ use std::path::Path;
 use anyhow::Context;
 use bus::clock::monotonic_ns;
 use bus::messages::{
-    Command, Control, JointState, LAYOUT_VERSION, LifeState, LinkStatus, Role, control_request,
-    plant_status,
+    Command, Control, FaultCauses, JointState, LAYOUT_VERSION, LifeState, LinkStatus, PlantStatus,
+    Role,
 };
 use bus::{PortError, Publisher, Subscriber};
+use command_gate::{Applied, CommandGate};
 use device_link::{DecodeError, STATE_LEN, StateDatagram, control};
 use hardware_bridge::{Arrival, BridgeCore, BridgeFault, DriveState};
 use monitor::Durations;
-use plant_sim::{Applied, CommandGate};
 
 use super::health::HealthReporter;
 use super::loop_log::{self, LoopEvent, LoopLog};
+use super::plant_side;
+use super::runner::{LoopBook, STEADY_AFTER};
 use super::startup;
 
-/// Ticks after which the loop counts as steady (allocations are counted from there).
-const STEADY_AFTER: u64 = 100;
 /// Ticks between two link-status messages.
 const LINK_STATUS_TICKS: u64 = 100;
 /// State datagrams answered with STOP after the run, so the board is surely off.
@@ -43,8 +43,7 @@ fn drive_code(d: DriveState) -> u32 {
 
 /// Runs the bridge process: up to the drive being enabled and the set complete, the run's ticks
 /// (or until a stop request), then STOP.
-// issue 11: being rewritten by the runner work
-#[allow(clippy::too_many_lines)]
+#[allow(clippy::too_many_lines)] // issue 11: split next
 pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
     let mut p = startup::join(Role::Plant, config)?;
     let cfg = p.loaded.config.clone();
@@ -298,7 +297,7 @@ impl Bridge {
         first_device_tick: u64,
         run_ticks: u64,
     ) -> anyhow::Result<Ended> {
-        let mut handled = 0u64;
+        let mut book = LoopBook::new(STEADY_AFTER);
         let mut k = 0u64;
         while !stop.is_raised() {
             let (d, t_recv) = match self.next_datagram() {
@@ -325,9 +324,7 @@ impl Bridge {
             self.last_device_tick = d.tick;
             self.silent_ticks = 0;
             let bus_tick = d.tick - first_device_tick;
-            let arrived =
-                super::due_command::due_command(&self.commands, &mut self.gate, bus_tick)?;
-            let (u, applied) = self.gate.apply(bus_tick, arrived);
+            let (u, applied) = plant_side::command_for(&self.commands, &mut self.gate, bus_tick)?;
             if self.gate.fault().is_some() && self.core.fault().is_none() {
                 self.core.latch(BridgeFault::CommandTimeout);
             }
@@ -336,27 +333,27 @@ impl Bridge {
             let t_sent = monotonic_ns();
             k = bus_tick;
             let mut status = match applied {
-                Applied::Holding => plant_status::HOLDING,
-                _ => 0,
+                Applied::Holding => PlantStatus::HOLDING,
+                _ => PlantStatus::empty(),
             };
             if let Some(f) = tick.fault {
-                status |= plant_status::FAULT | (f.bit() << plant_status::CAUSE_SHIFT);
+                // The bridge's fault bits are the bus's cause bits (tests/fault_causes.rs).
+                status |= PlantStatus::fault(FaultCauses::from_bits_retain(f.bit()));
             } else if tick.drive != DriveState::Enabled {
-                status |= plant_status::NOT_ENABLED;
+                status |= PlantStatus::NOT_ENABLED;
             }
             if bus_tick + 1 >= run_ticks {
-                status |= plant_status::FINAL;
+                status |= PlantStatus::FINAL;
             }
             self.publish_state(bus_tick, status, t_recv, expected_ns, &tick)?;
             let t_pub = monotonic_ns();
             self.record_latency(t_pub - t_recv, t_sent - t_recv);
             self.clamped_ticks += u64::from(tick.clamped.iter().any(|c| *c));
-            handled += 1;
-            if handled == STEADY_AFTER {
+            if book.handled().steady {
                 health.steady();
             }
             self.after_tick(health, bus_tick, tick.fault, tick.drive)?;
-            if status & plant_status::FINAL != 0 {
+            if status.contains(PlantStatus::FINAL) {
                 return Ok(Ended::Completed {
                     last_tick: bus_tick,
                 });
@@ -370,14 +367,14 @@ impl Bridge {
     fn publish_state(
         &mut self,
         bus_tick: u64,
-        status: u32,
+        status: PlantStatus,
         t_recv: u64,
         expected_ns: u64,
         tick: &hardware_bridge::BridgeTick,
     ) -> Result<(), PortError> {
         let state = JointState {
             layout_version: LAYOUT_VERSION,
-            status,
+            status: status.bits(),
             tick: bus_tick,
             t_sample_ns: t_recv,
             t_deadline_ns: expected_ns.min(t_recv),
@@ -454,13 +451,13 @@ impl Bridge {
         fault: Option<BridgeFault>,
         drive: DriveState,
     ) -> Result<(), PortError> {
-        while let Some(c) = self.controls.receive()? {
-            if c.layout_version == LAYOUT_VERSION && c.request == control_request::RESET_FAULT {
-                self.log.push(LoopEvent::BridgeReset { tick: k });
-                self.core.request_reset();
-                self.gate.reset();
-            }
-        }
+        plant_side::take_controls(
+            &self.controls,
+            &mut self.core,
+            &mut self.gate,
+            &mut self.log,
+            k,
+        )?;
         if fault.is_some() && self.faulted_reported != fault {
             self.report_fault(health, k, fault, drive)?;
         } else if fault.is_none() && self.faulted_reported.is_some() {
@@ -477,7 +474,7 @@ impl Bridge {
             self.publish_link(k, fault, drive)?;
         }
         // The device is the clock: the bridge has no tick overruns of its own.
-        health.tick(k, super::plant::counters(&self.gate.counters(), 0))
+        health.tick(k, plant_side::counters(&self.gate.counters(), 0))
     }
 
     fn publish_link(
@@ -523,9 +520,8 @@ impl Bridge {
         let now = monotonic_ns();
         self.states.send(JointState {
             // A stop is not a fault: the fault bits only if one is latched.
-            status: plant_status::FINAL
-                | plant_status::STOPPED
-                | (last.status & (plant_status::FAULT | 0xFF00)),
+            status: (PlantStatus::FINAL | PlantStatus::STOPPED | last.status_flags().fault_part())
+                .bits(),
             tick: next_tick.max(last.tick + 1),
             t_sample_ns: now,
             t_deadline_ns: now,

@@ -10,81 +10,75 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use anyhow::Context;
-
 use bus::clock::monotonic_ns;
 use bus::messages::{
-    Command, Control, HEALTH_COUNTERS, JointState, LAYOUT_VERSION, LifeState, Role,
-    control_request, plant_counters as pk, plant_status,
+    Command, Control, FaultCauses, JointState, LAYOUT_VERSION, LifeState, PlantStatus, Role,
+    plant_counters as pk,
 };
 use bus::ticker::DeadlineTicker;
 use bus::{Mode, PortError, Publisher, StopFlag, Subscriber};
-use plant_sim::{Applied, ArrivedCommand, CommandGate, GateCounters, ScaraPlant};
+use command_gate::{Applied, ArrivedCommand, CommandGate};
+use plant_sim::ScaraPlant;
 
 use super::health::HealthReporter;
-use super::loop_log::{self, LoopEvent, LoopLog};
+use super::loop_log::{LoopEvent, LoopLog};
 use super::planner::{self, RunLength};
-use super::startup;
-
-/// Ticks after which the loop counts as steady (allocations are counted from there).
-const STEADY_AFTER: u64 = 100;
+use super::plant_side;
+use super::runner::{LoopBook, Runner, STEADY_AFTER};
 
 /// Runs the plant process: waits until the controller is ready and the planner primed, runs the
 /// planner's number of ticks (or until a stop request), then goes safe.
 pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
-    let mut p = startup::join(Role::Plant, config)?;
-    let cfg = p.loaded.config.clone();
+    let mut runner = Runner::join(Role::Plant, config)?;
+    let cfg = runner.joined.loaded.config.clone();
     let sim = cfg.plant.sim().map_err(|e| e.within("plant"))?;
     let start_q = planner::schedule(&cfg, RunLength::default())?.initial_q_rad();
     let arm = trajectory_planner::ScaraKinematics::new(&cfg.arm).map_err(|e| e.within("arm"))?;
     let plant = ScaraPlant::new(sim, arm.link_lengths_m(), start_q, cfg.system.tick_period_s)
         .map_err(|e| e.within("plant.sim"))?;
-    let commands = p
-        .bus
-        .subscriber::<Command>(super::due_command::COMMAND_BUFFER)?;
-    let states = p.bus.publisher::<JointState>()?;
-    let controls = p.bus.subscriber::<Control>(8)?;
-    // Before going real-time: the logging thread stays SCHED_OTHER.
-    let (log, log_thread) = loop_log::start().context("starting the loop's logging thread")?;
-    p.go_realtime(Role::Plant, &cfg.runtime.plant);
-    p.health.set_state(LifeState::Ready)?;
+    let bus = &runner.joined.bus;
+    let commands = bus.subscriber::<Command>(super::due_command::COMMAND_BUFFER)?;
+    let states = bus.publisher::<JointState>()?;
+    let controls = bus.subscriber::<Control>(8)?;
+    runner.ready(&cfg.runtime.plant)?;
 
-    let run_ticks = p.wait_for_the_loop()?;
-    let Some(run_ticks) = run_ticks else {
-        p.health.set_state(LifeState::Finished)?;
+    let Some(run_ticks) = runner.joined.wait_for_the_loop()? else {
+        runner.finish()?;
         return Ok(());
     };
-    p.health.set_run_ticks(run_ticks);
-    p.health.set_state(LifeState::Running)?;
+    runner.joined.health.set_run_ticks(run_ticks);
+    runner.joined.health.set_state(LifeState::Running)?;
 
+    let (health, stop, log) = runner.parts();
     let mut lp = PlantLoop {
         plant,
         gate: CommandGate::new(cfg.plant.command_gate()),
         commands,
         states,
         controls,
-        health: p.health,
-        stop: p.stop.clone(),
+        health,
+        stop: stop.clone(),
         run_ticks,
         overruns: 0,
         fault_reported: false,
         log,
+        book: LoopBook::new(STEADY_AFTER),
     };
     let outcome = match cfg.runtime.mode {
         Mode::Realtime => lp.realtime(cfg.system.tick_period_s),
         Mode::Lockstep => lp.lockstep(Duration::from_secs_f64(cfg.runtime.lockstep_timeout_s)),
     };
-    let outcome = match outcome {
-        Ok(o) => o,
-        Err(e) => {
-            lp.health.loop_ended();
-            log_thread.finish(lp.log, "plant");
-            return Err(e.into());
-        }
+    let ended = match outcome {
+        Ok(o) => lp.finish(o),
+        Err(e) => Err(e.into()),
     };
-    let log = lp.finish(outcome)?;
-    log_thread.finish(log, "plant");
-    Ok(())
+    match ended {
+        Ok(()) => Ok(runner.finish()?),
+        Err(e) => {
+            runner.abort();
+            Err(e)
+        }
+    }
 }
 
 /// How the loop ended.
@@ -96,21 +90,22 @@ enum Outcome {
     Stopped { next_tick: u64 },
 }
 
-struct PlantLoop {
+struct PlantLoop<'r> {
     plant: ScaraPlant,
     gate: CommandGate,
     commands: Subscriber<Command>,
     states: Publisher<JointState>,
     controls: Subscriber<Control>,
-    health: HealthReporter,
+    health: &'r mut HealthReporter,
     stop: StopFlag,
     run_ticks: u64,
     overruns: u64,
     fault_reported: bool,
-    log: LoopLog,
+    log: &'r mut LoopLog,
+    book: LoopBook,
 }
 
-impl PlantLoop {
+impl PlantLoop<'_> {
     fn realtime(&mut self, period_s: f64) -> Result<Outcome, PortError> {
         let period_ns = (period_s * 1e9).round() as u64;
         let mut ticker = DeadlineTicker::new(monotonic_ns() + 2 * period_ns, period_ns);
@@ -126,8 +121,7 @@ impl PlantLoop {
                 return Ok(Outcome::Stopped { next_tick: k });
             }
             k = tick.index;
-            let arrived = super::due_command::due_command(&self.commands, &mut self.gate, k)?;
-            let (u, applied) = self.gate.apply(k, arrived);
+            let (u, applied) = plant_side::command_for(&self.commands, &mut self.gate, k)?;
             self.overruns = ticker.overruns();
             let m = self.plant.measurement();
             self.publish(k, tick.woke_ns, tick.deadline_ns, m, u, applied)?;
@@ -185,17 +179,17 @@ impl PlantLoop {
         applied: Applied,
     ) -> Result<(), PortError> {
         let mut status = match applied {
-            Applied::Holding => plant_status::HOLDING,
+            Applied::Holding => PlantStatus::HOLDING,
             // The gate latches only one fault: commands that stopped coming.
-            Applied::Faulted => plant_status::FAULT | plant_status::CAUSE_COMMAND_TIMEOUT,
-            Applied::Idle | Applied::OnTime => 0,
+            Applied::Faulted => PlantStatus::fault(FaultCauses::COMMAND_TIMEOUT),
+            Applied::Idle | Applied::OnTime => PlantStatus::empty(),
         };
         if k + 1 == self.run_ticks {
-            status |= plant_status::FINAL;
+            status |= PlantStatus::FINAL;
         }
         self.states.send(JointState {
             layout_version: LAYOUT_VERSION,
-            status,
+            status: status.bits(),
             tick: k,
             t_sample_ns,
             t_deadline_ns,
@@ -206,30 +200,35 @@ impl PlantLoop {
     }
 
     fn after_tick(&mut self, k: u64) -> Result<(), PortError> {
-        if k == STEADY_AFTER {
+        // The plant is Running from before its first tick: only the steady state is the books'.
+        if self.book.handled().steady {
             self.health.steady();
         }
         // An operator's explicit reset clears a latched fault (never cleared by itself).
-        while let Some(c) = self.controls.receive()? {
-            if c.layout_version == LAYOUT_VERSION
-                && c.request == control_request::RESET_FAULT
-                && self.gate.fault().is_some()
-            {
-                self.gate.reset();
-                self.fault_reported = false;
-                self.health.set_state(LifeState::Running)?;
-                self.log.push(LoopEvent::PlantReset { tick: k });
-            }
+        let cleared = plant_side::take_controls(
+            &self.controls,
+            &mut self.plant,
+            &mut self.gate,
+            self.log,
+            k,
+        )?;
+        if cleared {
+            self.fault_reported = false;
+            self.health.set_state(LifeState::Running)?;
         }
         if self.gate.fault().is_some() && !self.fault_reported {
             self.fault_reported = true;
-            self.health
-                .tick(k, counters(&self.gate.counters(), self.overruns))?;
+            self.health.tick(
+                k,
+                plant_side::counters(&self.gate.counters(), self.overruns),
+            )?;
             self.health.set_state(LifeState::Faulted)?;
             self.log.push(LoopEvent::PlantFault { tick: k });
         }
-        self.health
-            .tick(k, counters(&self.gate.counters(), self.overruns))
+        self.health.tick(
+            k,
+            plant_side::counters(&self.gate.counters(), self.overruns),
+        )
     }
 
     /// Lockstep: the command answering sample `k` (due at tick `k + 1`), if it has arrived;
@@ -239,21 +238,21 @@ impl PlantLoop {
     }
 
     /// Goes safe: zero volts, a last sample marked `FINAL` if the run did not end with one, and a
-    /// last heartbeat.
-    fn finish(mut self, outcome: Outcome) -> anyhow::Result<LoopLog> {
+    /// last heartbeat (the runner then says `Finished`).
+    fn finish(self, outcome: Outcome) -> anyhow::Result<()> {
         self.health.loop_ended();
-        let counters = counters(&self.gate.counters(), self.overruns);
+        let counters = plant_side::counters(&self.gate.counters(), self.overruns);
         if let Outcome::Stopped { next_tick } = outcome {
             let m = self.plant.measurement();
             let now = monotonic_ns();
             // A stop is not a fault: `STOPPED` at zero volts, and `FAULT` only if one is latched.
             let fault = match self.gate.fault() {
-                Some(_) => plant_status::FAULT | plant_status::CAUSE_COMMAND_TIMEOUT,
-                None => 0,
+                Some(_) => PlantStatus::fault(FaultCauses::COMMAND_TIMEOUT),
+                None => PlantStatus::empty(),
             };
             self.states.send(JointState {
                 layout_version: LAYOUT_VERSION,
-                status: plant_status::FINAL | plant_status::STOPPED | fault,
+                status: (PlantStatus::FINAL | PlantStatus::STOPPED | fault).bits(),
                 tick: next_tick,
                 t_sample_ns: now,
                 t_deadline_ns: now,
@@ -267,7 +266,6 @@ impl PlantLoop {
             Outcome::Stopped { next_tick } => next_tick,
         };
         self.health.tick(last_tick, counters)?;
-        self.health.set_state(LifeState::Finished)?;
         tracing::info!(
             "plant: {outcome:?}; {} on time, {} deadline misses, {} held, {} rejected, fault {:?}",
             counters[pk::ON_TIME],
@@ -279,23 +277,6 @@ impl PlantLoop {
                 + counters[pk::REJECTED_LATE],
             self.gate.fault()
         );
-        Ok(self.log)
+        Ok(())
     }
-}
-
-/// The plant side's heartbeat counters from the command gate's (the simulated plant and the
-/// bridge report the same ones).
-pub(super) fn counters(g: &GateCounters, overruns: u64) -> [u64; HEALTH_COUNTERS] {
-    let mut c = [0; HEALTH_COUNTERS];
-    c[pk::DEADLINE_MISSES] = g.deadline_misses;
-    c[pk::ON_TIME] = g.on_time;
-    c[pk::REJECTED_NOT_FINITE] = g.rejected_not_finite;
-    c[pk::REJECTED_OUT_OF_RANGE] = g.rejected_out_of_range;
-    c[pk::REJECTED_BAD_TICK] = g.rejected_bad_tick;
-    c[pk::HELD] = g.held;
-    c[pk::FAULTED] = g.faulted;
-    c[pk::TICK_OVERRUNS] = overruns;
-    c[pk::REJECTED_LATE] = g.rejected_late;
-    c[pk::FLOODED_TICKS] = g.flooded_ticks;
-    c
 }

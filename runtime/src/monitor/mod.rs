@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use bus::StopFlag;
-use bus::messages::{LinkStatus, plant_status};
+use bus::messages::{LinkStatus, PlantStatus};
 
 use session::Session;
 use system_config::{self as config, LoadedConfig, Overrides};
@@ -130,9 +130,10 @@ fn move_end_tick(cfg: &system_config::SystemConfig) -> anyhow::Result<u64> {
     Ok(super::planner::schedule(cfg, super::planner::RunLength::default())?.move_end_tick())
 }
 
-/// A joint state's status bits as the monitor reads them (the one place it reads them).
+/// A joint state's status bits as the monitor reads them (the one place it reads them), through
+/// the typed [`PlantStatus`].
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct PlantStatus {
+pub struct StatusSeen {
     /// The command for the previous tick came late: the last one is held (a deadline miss).
     pub holding: bool,
     /// A fault is latched: the output is zero volts.
@@ -145,23 +146,22 @@ pub struct PlantStatus {
     cause_bits: u32,
 }
 
-impl PlantStatus {
+impl StatusSeen {
     /// Reads the bits of `JointState::status`.
     pub fn read(bits: u32) -> Self {
-        let causes = plant_status::FAULT_CAUSES.len() as u32;
-        let cause_mask = ((1u32 << causes) - 1) << plant_status::CAUSE_SHIFT;
+        let typed = PlantStatus::from_bits_retain(bits);
         Self {
-            holding: bits & plant_status::HOLDING != 0,
-            fault: bits & plant_status::FAULT != 0,
-            final_sample: bits & plant_status::FINAL != 0,
-            not_enabled: bits & plant_status::NOT_ENABLED != 0,
-            cause_bits: bits & cause_mask,
+            holding: typed.contains(PlantStatus::HOLDING),
+            fault: typed.contains(PlantStatus::FAULT),
+            final_sample: typed.contains(PlantStatus::FINAL),
+            not_enabled: typed.contains(PlantStatus::NOT_ENABLED),
+            cause_bits: (typed & PlantStatus::CAUSES).bits(),
         }
     }
 
     /// The names of the latched fault's causes.
     pub fn causes(self) -> impl Iterator<Item = &'static str> {
-        plant_status::causes(self.cause_bits)
+        PlantStatus::from_bits_retain(self.cause_bits).cause_names()
     }
 
     /// What the plant view shows and logs: the fault, its causes and the drive's enable,
@@ -186,7 +186,7 @@ pub struct PlantView {
     pub causes: Vec<&'static str>,
     /// The bridge's latest link status, if any.
     pub link: Option<LinkStatus>,
-    condition: PlantStatus,
+    condition: StatusSeen,
 }
 
 impl PlantView {
@@ -195,7 +195,7 @@ impl PlantView {
     fn update(
         &mut self,
         kind: system_config::PlantKind,
-        status: PlantStatus,
+        status: StatusSeen,
         link: Option<&LinkStatus>,
     ) -> bool {
         let condition = status.condition();
@@ -280,6 +280,7 @@ fn init_logging(display: Display, system: Option<&str>) -> anyhow::Result<Option
 #[cfg(test)]
 mod tests {
     use super::*;
+    use bus::messages::plant_status;
     use system_config::PlantKind;
 
     #[test]
@@ -288,38 +289,38 @@ mod tests {
             | plant_status::FAULT
             | plant_status::CAUSE_LINK_LOSS
             | plant_status::CAUSE_COMMAND_TIMEOUT;
-        let s = PlantStatus::read(bits);
+        let s = StatusSeen::read(bits);
         assert!(s.holding && s.fault && !s.final_sample && !s.not_enabled);
         assert_eq!(
             s.causes().collect::<Vec<_>>(),
             ["link loss", "command timeout"]
         );
-        let s = PlantStatus::read(plant_status::FINAL | plant_status::NOT_ENABLED);
+        let s = StatusSeen::read(plant_status::FINAL | plant_status::NOT_ENABLED);
         assert!(s.final_sample && s.not_enabled && !s.holding && !s.fault);
         assert_eq!(s.causes().count(), 0);
         // Bits above the causes (none defined) are no cause.
-        assert_eq!(PlantStatus::read(1 << 20).causes().count(), 0);
+        assert_eq!(StatusSeen::read(1 << 20).causes().count(), 0);
     }
 
     #[test]
     fn the_plant_view_changes_with_the_fault_not_with_holding_or_the_final_sample() {
         let mut view = PlantView::default();
-        assert!(!view.update(PlantKind::Sim, PlantStatus::read(0), None));
+        assert!(!view.update(PlantKind::Sim, StatusSeen::read(0), None));
         assert_eq!(view.line, "plant: simulated arm");
         let holding = plant_status::HOLDING | plant_status::FINAL;
-        assert!(!view.update(PlantKind::Sim, PlantStatus::read(holding), None));
+        assert!(!view.update(PlantKind::Sim, StatusSeen::read(holding), None));
         let fault = plant_status::FAULT | plant_status::CAUSE_POSITION_LIMIT;
-        assert!(view.update(PlantKind::Sim, PlantStatus::read(fault), None));
+        assert!(view.update(PlantKind::Sim, StatusSeen::read(fault), None));
         assert!(view.fault);
         assert_eq!(view.line, "PLANT FAULT: position limit");
         assert!(!view.update(
             PlantKind::Sim,
-            PlantStatus::read(fault | plant_status::HOLDING),
+            StatusSeen::read(fault | plant_status::HOLDING),
             None
         ));
         assert!(view.update(
             PlantKind::Bridge,
-            PlantStatus::read(plant_status::NOT_ENABLED),
+            StatusSeen::read(plant_status::NOT_ENABLED),
             None
         ));
         assert_eq!(view.line, "plant: bridge · not enabled");

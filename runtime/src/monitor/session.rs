@@ -12,7 +12,7 @@ use trajectory_planner::ScaraKinematics;
 
 use super::processes::Processes;
 use super::view::Screen;
-use super::{Display, MonitorOptions, PlantStatus, PlantView, headless, ui};
+use super::{Display, MonitorOptions, PlantView, StatusSeen, headless, ui};
 use crate::health::HealthReporter;
 use crate::pairing::{Drained, Paired, StreamCounts, TickStreams};
 use recording::run_dir::RunInfo;
@@ -250,7 +250,7 @@ impl<'o> Session<'o> {
         )?;
         let mut paired = std::mem::take(&mut self.paired);
         for p in paired.drain(..) {
-            let status = PlantStatus::read(p.state.status);
+            let status = StatusSeen::read(p.state.status);
             if let Some(c) = &p.command {
                 let record = recording::record(&p.state, c, self.period_s, &self.kin);
                 let timing = TickTiming {
@@ -308,7 +308,7 @@ impl<'o> Session<'o> {
             .inputs
             .streams
             .last_state()
-            .map_or_else(PlantStatus::default, |s| PlantStatus::read(s.status));
+            .map_or_else(StatusSeen::default, |s| StatusSeen::read(s.status));
         if self
             .plant
             .update(self.cfg.plant.kind, status, self.link.as_ref())
