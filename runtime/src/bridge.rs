@@ -43,118 +43,24 @@ fn drive_code(d: DriveState) -> u32 {
 
 /// Runs the bridge process: up to the drive being enabled and the set complete, the run's ticks
 /// (or until a stop request), then STOP.
-#[allow(clippy::too_many_lines)] // issue 11: split next
 pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
     let mut p = startup::join(Role::Plant, config)?;
     let cfg = p.loaded.config.clone();
-    let bcfg = cfg.plant.bridge().map_err(|e| e.within("plant"))?;
-    let core = BridgeCore::from_config(bcfg).map_err(|e| e.within("plant.bridge"))?;
-    let bind = bcfg.bind_addr.parse().context("plant.bridge.bind_addr")?;
-    let device = bcfg
-        .device_addr
-        .parse()
-        .context("plant.bridge.device_addr")?;
-    let socket = super::udp::open(bind, device)
-        .with_context(|| format!("opening the bridge's socket on {bind}"))?;
     // Before going real-time: the logging thread stays SCHED_OTHER.
     let (log, log_thread) = loop_log::start().context("starting the loop's logging thread")?;
-    let mut b = Bridge {
-        log,
-        core,
-        gate: CommandGate::new(cfg.plant.command_gate()),
-        socket,
-        commands: p.bus.subscriber::<Command>(16)?,
-        controls: p.bus.subscriber::<Control>(8)?,
-        states: p.bus.publisher::<JointState>()?,
-        link: p.bus.publisher::<LinkStatus>()?,
-        late_after_ns: bcfg.late_after_us * 1000,
-        period_ns: hardware_bridge::DEVICE_PERIOD_US * 1000,
-        to_publish: Durations::new(),
-        to_command: Durations::new(),
-        to_publish_window: Durations::new(),
-        to_command_window: Durations::new(),
-        clamped_ticks: 0,
-        faulted_reported: None,
-        health_faulted: false,
-        last_recv_ns: None,
-        last_published: None,
-        last_device_tick: 0,
-        silent_ticks: 0,
-    };
+    let mut b = Bridge::open(&p, &cfg, log)?;
     p.go_realtime(Role::Plant, &cfg.runtime.plant);
     p.health.set_state(LifeState::Ready)?;
-
-    // Phase 1: answer the board (so its watchdog stays quiet) while the drive comes up and the
-    // set gets ready; the run starts with the first datagram after both.
-    let mut set_ready = None;
-    let waiting_since = std::time::Instant::now();
-    let mut heard_from_device = false;
-    b.drain_stale();
-    let first_device_tick = loop {
-        if p.stop.is_raised() {
-            b.stop_the_board();
-            p.health.set_state(LifeState::Finished)?;
-            return Ok(());
-        }
-        let (d, t_recv) = match b.next_datagram() {
-            Heard::Datagram(d, t_recv) => (d, t_recv),
-            Heard::Missing => {
-                b.silent_ticks += 1;
-                if let Some(f) = b.core.fault() {
-                    anyhow::bail!("the drive could not be brought up: {f}");
-                }
-                if b.silent_ticks.is_multiple_of(LINK_STATUS_TICKS) {
-                    p.health.send()?;
-                }
-                continue;
-            }
-            Heard::Nothing => {
-                if !heard_from_device && waiting_since.elapsed() > std::time::Duration::from_secs(1)
-                {
-                    heard_from_device = true; // said once
-                    tracing::warn!(
-                        "bridge: no state datagram from the device at {device} within 1 s; is the servo-controller board (or `scara device-emulator --config FILE`) running?"
-                    );
-                }
-                p.health.send()?;
-                continue;
-            }
-        };
-        heard_from_device = true;
-        let tick = b.core.on_state(&d, [0.0; 2]);
-        if tick.arrival == Arrival::New {
-            // The bridge's deadline runs from the first datagram on, as in the run.
-            b.last_recv_ns = Some(t_recv);
-            b.silent_ticks = 0;
-        }
-        if !tick.arrival.is_answered() {
-            continue;
-        }
-        b.send(&tick.command);
-        if set_ready.is_none() {
-            p.peers.update()?;
-            if p.peers.reached(Role::Controller, LifeState::Ready)
-                && p.peers.reached(Role::Planner, LifeState::Primed)
-            {
-                let ticks = p.peers.get(Role::Planner).map_or(0, |h| h.run_ticks);
-                set_ready = Some(if ticks == 0 { u64::MAX } else { ticks });
-            }
-            p.health.send()?;
-        }
-        if let Some(f) = tick.fault {
-            anyhow::bail!("the drive could not be brought up: {f}");
-        }
-        if tick.drive == DriveState::Enabled && set_ready.is_some() {
-            break d.tick + 1;
-        }
+    let Some((first_device_tick, run_ticks)) = b.bring_up(&mut p)? else {
+        b.stop_the_board();
+        p.health.set_state(LifeState::Finished)?;
+        return Ok(());
     };
-    let run_ticks = set_ready.unwrap_or(u64::MAX);
     p.health.set_run_ticks(run_ticks);
     p.health.set_state(LifeState::Running)?;
     tracing::info!(
         "bridge: drive enabled; running {run_ticks} ticks from device tick {first_device_tick}"
     );
-
     let last = b.run(&mut p.health, &p.stop, first_device_tick, run_ticks);
     p.health.loop_ended();
     b.stop_the_board();
@@ -168,24 +74,7 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
             return Err(e);
         }
     };
-    let c = b.core.counters();
-    let (pub_p, cmd_p) = (b.to_publish.percentiles(), b.to_command.percentiles());
-    tracing::info!(
-        "bridge: {last:?}; link: {} received, {} lost, {} duplicates, {} reordered, {} out of window, {} corrupt, {} other version; datagram in → joint state p50 {:.1} µs p99 {:.1} µs max {:.1} µs; → command out p50 {:.1} µs p99 {:.1} µs max {:.1} µs",
-        c.received,
-        c.lost,
-        c.duplicates,
-        c.reordered,
-        c.out_of_window,
-        c.corrupt,
-        c.foreign,
-        pub_p.p50_us,
-        pub_p.p99_us,
-        pub_p.max_us,
-        cmd_p.p50_us,
-        cmd_p.p99_us,
-        cmd_p.max_us
-    );
+    b.say_the_end(last);
     log_thread.finish(b.log, "bridge");
     p.health.set_state(LifeState::Finished)?;
     Ok(())
@@ -203,6 +92,8 @@ struct Bridge {
     core: BridgeCore,
     gate: CommandGate,
     socket: UdpSocket,
+    /// The board's address (for the log).
+    device: std::net::SocketAddr,
     commands: Subscriber<Command>,
     controls: Subscriber<Control>,
     states: Publisher<JointState>,
@@ -236,6 +127,146 @@ enum Heard {
 }
 
 impl Bridge {
+    /// The bridge for `cfg`'s `[plant.bridge]`: its core, its socket to the board, its ports.
+    fn open(
+        p: &startup::Joined,
+        cfg: &system_config::SystemConfig,
+        log: LoopLog,
+    ) -> anyhow::Result<Self> {
+        let bcfg = cfg.plant.bridge().map_err(|e| e.within("plant"))?;
+        let core = BridgeCore::from_config(bcfg).map_err(|e| e.within("plant.bridge"))?;
+        let bind = bcfg.bind_addr.parse().context("plant.bridge.bind_addr")?;
+        let device = bcfg
+            .device_addr
+            .parse()
+            .context("plant.bridge.device_addr")?;
+        let socket = super::udp::open(bind, device)
+            .with_context(|| format!("opening the bridge's socket on {bind}"))?;
+        Ok(Self {
+            log,
+            core,
+            gate: CommandGate::new(cfg.plant.command_gate()),
+            socket,
+            device,
+            commands: p.bus.subscriber::<Command>(16)?,
+            controls: p.bus.subscriber::<Control>(8)?,
+            states: p.bus.publisher::<JointState>()?,
+            link: p.bus.publisher::<LinkStatus>()?,
+            late_after_ns: bcfg.late_after_us * 1000,
+            period_ns: hardware_bridge::DEVICE_PERIOD_US * 1000,
+            to_publish: Durations::new(),
+            to_command: Durations::new(),
+            to_publish_window: Durations::new(),
+            to_command_window: Durations::new(),
+            clamped_ticks: 0,
+            faulted_reported: None,
+            health_faulted: false,
+            last_recv_ns: None,
+            last_published: None,
+            last_device_tick: 0,
+            silent_ticks: 0,
+        })
+    }
+
+    /// Before the run: answers the board (so its watchdog stays quiet) while the drive comes up
+    /// and the set gets ready. Returns the first device tick of the run (the first datagram after
+    /// both) and the run's length, or `None` on a stop request.
+    fn bring_up(&mut self, p: &mut startup::Joined) -> anyhow::Result<Option<(u64, u64)>> {
+        let mut set_ready = None;
+        let waiting_since = std::time::Instant::now();
+        let mut heard_from_device = false;
+        self.drain_stale();
+        loop {
+            if p.stop.is_raised() {
+                return Ok(None);
+            }
+            let (d, t_recv) = match self.next_datagram() {
+                Heard::Datagram(d, t_recv) => (d, t_recv),
+                Heard::Missing => {
+                    self.silent_ticks += 1;
+                    if let Some(f) = self.core.fault() {
+                        anyhow::bail!("the drive could not be brought up: {f}");
+                    }
+                    if self.silent_ticks.is_multiple_of(LINK_STATUS_TICKS) {
+                        p.health.send()?;
+                    }
+                    continue;
+                }
+                Heard::Nothing => {
+                    if !heard_from_device && waiting_since.elapsed().as_secs() >= 1 {
+                        heard_from_device = true; // said once
+                        self.warn_no_device();
+                    }
+                    p.health.send()?;
+                    continue;
+                }
+            };
+            heard_from_device = true;
+            if let Some(first) = self.bring_up_step(p, &d, t_recv, &mut set_ready)? {
+                return Ok(Some((first, set_ready.unwrap_or(u64::MAX))));
+            }
+        }
+    }
+
+    /// One state datagram before the run: answered as the drive's state machine says; the set's
+    /// readiness looked at. The run's first device tick once the drive is enabled and the set
+    /// ready.
+    fn bring_up_step(
+        &mut self,
+        p: &mut startup::Joined,
+        d: &StateDatagram,
+        t_recv: u64,
+        set_ready: &mut Option<u64>,
+    ) -> anyhow::Result<Option<u64>> {
+        let tick = self.core.on_state(d, [0.0; 2]);
+        if tick.arrival == Arrival::New {
+            // The bridge's deadline runs from the first datagram on, as in the run.
+            self.last_recv_ns = Some(t_recv);
+            self.silent_ticks = 0;
+        }
+        if !tick.arrival.is_answered() {
+            return Ok(None);
+        }
+        self.send(&tick.command);
+        if set_ready.is_none() {
+            *set_ready = p.set_ready()?;
+            p.health.send()?;
+        }
+        if let Some(f) = tick.fault {
+            anyhow::bail!("the drive could not be brought up: {f}");
+        }
+        Ok((tick.drive == DriveState::Enabled && set_ready.is_some()).then_some(d.tick + 1))
+    }
+
+    fn warn_no_device(&self) {
+        tracing::warn!(
+            "bridge: no state datagram from the device at {} within 1 s; is the servo-controller board (or `scara device-emulator --config FILE`) running?",
+            self.device
+        );
+    }
+
+    /// The run's last log line: how it ended, the link's counts, the bridge's own latency.
+    fn say_the_end(&self, last: Ended) {
+        let c = self.core.counters();
+        let (pub_p, cmd_p) = (self.to_publish.percentiles(), self.to_command.percentiles());
+        tracing::info!(
+            "bridge: {last:?}; link: {} received, {} lost, {} duplicates, {} reordered, {} out of window, {} corrupt, {} other version; datagram in → joint state p50 {:.1} µs p99 {:.1} µs max {:.1} µs; → command out p50 {:.1} µs p99 {:.1} µs max {:.1} µs",
+            c.received,
+            c.lost,
+            c.duplicates,
+            c.reordered,
+            c.out_of_window,
+            c.corrupt,
+            c.foreign,
+            pub_p.p50_us,
+            pub_p.p99_us,
+            pub_p.max_us,
+            cmd_p.p50_us,
+            cmd_p.p99_us,
+            cmd_p.max_us
+        );
+    }
+
     /// Drops whatever queued on the socket before the bridge listened: the link starts at the
     /// device's newest datagram, not at the oldest one a full queue kept (the kernel dropping the
     /// newer ones meanwhile, which would look like a gap or a jump out of the window).

@@ -104,17 +104,27 @@ impl Joined {
     /// endless), or `None` if a stop request came first.
     pub fn wait_for_the_loop(&mut self) -> anyhow::Result<Option<u64>> {
         while !self.stop.is_raised() {
-            self.peers.update()?;
-            if self.peers.reached(Role::Controller, LifeState::Ready)
-                && self.peers.reached(Role::Planner, LifeState::Primed)
-            {
-                let ticks = self.peers.get(Role::Planner).map_or(0, |h| h.run_ticks);
-                return Ok(Some(if ticks == 0 { u64::MAX } else { ticks }));
+            if let Some(ticks) = self.set_ready()? {
+                return Ok(Some(ticks));
             }
             self.health.send()?;
             std::thread::sleep(std::time::Duration::from_millis(10));
         }
         Ok(None)
+    }
+
+    /// Whether the set is ready for the plant side's loop — a controller ready and the
+    /// planner's first references out — and if so the run's length in ticks (`u64::MAX`:
+    /// endless). Reads the newest heartbeats first.
+    pub fn set_ready(&mut self) -> Result<Option<u64>, bus::PortError> {
+        self.peers.update()?;
+        if !(self.peers.reached(Role::Controller, LifeState::Ready)
+            && self.peers.reached(Role::Planner, LifeState::Primed))
+        {
+            return Ok(None);
+        }
+        let ticks = self.peers.get(Role::Planner).map_or(0, |h| h.run_ticks);
+        Ok(Some(if ticks == 0 { u64::MAX } else { ticks }))
     }
 
     /// Pins, schedules and locks the calling thread as `placement` says (SCHED_OTHER in lockstep,
