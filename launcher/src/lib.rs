@@ -34,7 +34,7 @@ pub use recorder::{LoopRow, Recorder, RecorderSetup};
 pub use recording::record;
 use runtime::health::{Peers, PerRole};
 pub use runtime::memory::return_large_blocks_to_the_os;
-use runtime::planner::{self, RunLength};
+use runtime::run_plan::{self, RunLength};
 use summary::{CommandCounts, FloorSummary, LostCounts, ProcessSummary};
 pub use summary::{EXIT_ERROR, EXIT_FAILED, EXIT_FAULTED, FaultSummary, LaunchSummary, Outcome};
 use system_config::{LoadedConfig, PlantKind, SystemConfig};
@@ -104,7 +104,7 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
     let _services = take_the_system(&bus, &cfg)?;
     let kin = ScaraKinematics::new(&cfg.arm).map_err(|e| e.within("arm"))?;
     let length = run_length(&cfg, options);
-    let schedule = planner::schedule(&cfg, length)?;
+    let schedule = run_plan::schedule(&cfg, length)?;
     let mut recorder = Recorder::new(&bus, kin, &recorder_setup(&cfg, options))?;
     let mut peers = Peers::new(bus.subscriber::<Health>(256)?);
     let mut link = match cfg.plant.kind {
@@ -341,7 +341,7 @@ fn take_in_the_last_messages(
 fn recorder_setup(cfg: &SystemConfig, options: &LaunchOptions) -> RecorderSetup {
     RecorderSetup {
         period_s: cfg.system.tick_period_s,
-        move_end_tick: planner::schedule(cfg, RunLength::default())
+        move_end_tick: run_plan::schedule(cfg, RunLength::default())
             .map_or(0, |s| s.move_end_tick()),
         metrics: cfg.metrics,
         realtime: cfg.runtime.mode == Mode::Realtime,

@@ -30,7 +30,7 @@ use hardware_bridge::emulated_device::{
 use nalgebra::Vector2;
 use plant_sim::ScaraPlant;
 
-use super::planner::{self, RunLength};
+use super::run_plan::{self, RunLength};
 use system_config::{self as config, Overrides};
 
 /// How long after sending a state the board waits for the answer before integrating the tick.
@@ -234,7 +234,7 @@ impl Board {
     ) -> anyhow::Result<Self> {
         let period_s = hardware_bridge::DEVICE_PERIOD_US as f64 * 1e-6;
         let em = &bridge.emulator;
-        let start_q = planner::schedule(cfg, RunLength::default())?.initial_q_rad();
+        let start_q = run_plan::schedule(cfg, RunLength::default())?.initial_q_rad();
         let arm =
             trajectory_planner::ScaraKinematics::new(&cfg.arm).map_err(|e| e.within("arm"))?;
         let plant = ScaraPlant::new(sim, arm.link_lengths_m(), start_q, period_s)

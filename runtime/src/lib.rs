@@ -24,6 +24,7 @@ pub mod pairing;
 pub mod planner;
 pub mod plant;
 pub mod plant_side;
+pub mod run_plan;
 pub mod runner;
 pub mod startup;
 pub mod udp;

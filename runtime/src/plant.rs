@@ -22,8 +22,8 @@ use plant_sim::ScaraPlant;
 
 use super::health::HealthReporter;
 use super::loop_log::{LoopEvent, LoopLog};
-use super::planner::{self, RunLength};
 use super::plant_side;
+use super::run_plan::{self, RunLength};
 use super::runner::{LoopBook, Runner, STEADY_AFTER};
 
 /// Runs the plant process: waits until the controller is ready and the planner primed, runs the
@@ -32,7 +32,7 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
     let mut runner = Runner::join(Role::Plant, config)?;
     let cfg = runner.joined.loaded.config.clone();
     let sim = cfg.plant.sim().map_err(|e| e.within("plant"))?;
-    let start_q = planner::schedule(&cfg, RunLength::default())?.initial_q_rad();
+    let start_q = run_plan::schedule(&cfg, RunLength::default())?.initial_q_rad();
     let arm = trajectory_planner::ScaraKinematics::new(&cfg.arm).map_err(|e| e.within("arm"))?;
     let plant = ScaraPlant::new(sim, arm.link_lengths_m(), start_q, cfg.system.tick_period_s)
         .map_err(|e| e.within("plant.sim"))?;

@@ -127,7 +127,7 @@ fn system_name(o: &MonitorOptions) -> anyhow::Result<String> {
 /// The tick at which the run's first move ends (the metrics' "end of the move"): the
 /// planner's own schedule says it, as it does for the launcher's recorder and `simulate`.
 fn move_end_tick(cfg: &system_config::SystemConfig) -> anyhow::Result<u64> {
-    Ok(super::planner::schedule(cfg, super::planner::RunLength::default())?.move_end_tick())
+    Ok(super::run_plan::schedule(cfg, super::run_plan::RunLength::default())?.move_end_tick())
 }
 
 /// A joint state's status bits as the monitor reads them (the one place it reads them), through
