@@ -185,7 +185,7 @@ mod tests {
     }
 
     fn bridge() -> BridgeCore {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/bridge.toml");
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/bridge.toml");
         let cfg =
             system_config::load_or_default(Some(std::path::Path::new(path)), &Default::default())
                 .unwrap();
