@@ -313,6 +313,44 @@ impl LinkStatus {
     }
 }
 
+/// The link counters of a [`LinkStatus`], for readers that report them (the launcher's summary,
+/// the monitor's JSON lines). Not a message: never sent, so neither `#[repr(C)]` nor versioned.
+/// Serialised flat (`#[serde(flatten)]` in the holder) under the field names of [`LinkStatus`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+pub struct LinkCounters {
+    /// [`LinkStatus::received`].
+    pub received: u64,
+    /// [`LinkStatus::lost`].
+    pub lost: u64,
+    /// [`LinkStatus::duplicates`].
+    pub duplicates: u64,
+    /// [`LinkStatus::reordered`].
+    pub reordered: u64,
+    /// [`LinkStatus::corrupt`].
+    pub corrupt: u64,
+    /// [`LinkStatus::foreign`].
+    pub foreign: u64,
+    /// [`LinkStatus::max_consecutive_losses`].
+    pub max_consecutive_losses: u64,
+    /// [`LinkStatus::clamped_ticks`].
+    pub clamped_ticks: u64,
+}
+
+impl From<&LinkStatus> for LinkCounters {
+    fn from(l: &LinkStatus) -> Self {
+        Self {
+            received: l.received,
+            lost: l.lost,
+            duplicates: l.duplicates,
+            reordered: l.reordered,
+            corrupt: l.corrupt,
+            foreign: l.foreign,
+            max_consecutive_losses: l.max_consecutive_losses,
+            clamped_ticks: l.clamped_ticks,
+        }
+    }
+}
+
 /// An operator's request to the set (`scara reset`): published on `scara/<system>/control`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[type_name("scara::Control")]

@@ -1,7 +1,7 @@
 //! The launcher's view of the hardware bridge's link: the newest [`LinkStatus`] and the worst
 //! per-second latency window, for the summary. Absent (and never subscribed) on a simulated plant.
 
-use bus::messages::{FaultCauses, LAYOUT_VERSION, LinkStatus, PlantStatus};
+use bus::messages::{FaultCauses, LAYOUT_VERSION, LinkCounters, LinkStatus, PlantStatus};
 use bus::{Bus, PortError, Subscriber};
 use serde::Serialize;
 
@@ -56,14 +56,7 @@ impl LinkSeen {
     fn summary(&self) -> Option<LinkSummary> {
         self.latest.map(|l| LinkSummary {
             drive_state: l.drive_state_name().to_owned(),
-            received: l.received,
-            lost: l.lost,
-            duplicates: l.duplicates,
-            reordered: l.reordered,
-            corrupt: l.corrupt,
-            foreign: l.foreign,
-            max_consecutive_losses: l.max_consecutive_losses,
-            clamped_ticks: l.clamped_ticks,
+            counters: LinkCounters::from(&l),
             fault_causes: PlantStatus::fault(FaultCauses::from_bits_retain(l.fault_causes))
                 .cause_names()
                 .map(str::to_owned)
@@ -79,22 +72,9 @@ impl LinkSeen {
 pub struct LinkSummary {
     /// Drive state at the end: disabled, ready, enabled, fault.
     pub drive_state: String,
-    /// State datagrams received.
-    pub received: u64,
-    /// Lost (sequence gaps).
-    pub lost: u64,
-    /// Duplicates.
-    pub duplicates: u64,
-    /// Out of order.
-    pub reordered: u64,
-    /// Rejected: CRC, magic or length.
-    pub corrupt: u64,
-    /// Rejected: another protocol version.
-    pub foreign: u64,
-    /// Longest run of ticks without a state datagram.
-    pub max_consecutive_losses: u64,
-    /// Ticks a command was clamped to the voltage limit.
-    pub clamped_ticks: u64,
+    /// The link's counts at the end (their keys flat in the JSON: `received`, `lost`, ...).
+    #[serde(flatten)]
+    pub counters: LinkCounters,
     /// The latched fault's causes, by name (empty: no fault).
     pub fault_causes: Vec<String>,
     /// The worst one-second window's p99, datagram in → joint state published (µs).
@@ -135,9 +115,38 @@ mod tests {
             ..status(9999, 1_000_000, 1_000_000)
         });
         let s = seen.summary().unwrap();
-        assert_eq!(s.received, 3000);
+        assert_eq!(s.counters.received, 3000);
         assert_eq!(s.worst_state_to_publish_p99_us, 70.0);
         assert_eq!(s.worst_state_to_command_p99_us, 90.0);
         assert_eq!(s.fault_causes, ["link loss", "device fault"]);
+    }
+
+    #[test]
+    fn the_summary_s_json_keeps_the_counters_flat_in_the_order_of_the_wire_message() {
+        let l = LinkStatus {
+            received: 3000,
+            lost: 4,
+            duplicates: 1,
+            reordered: 2,
+            corrupt: 3,
+            foreign: 6,
+            consecutive_losses: 9,
+            max_consecutive_losses: 7,
+            clamped_ticks: 5,
+            drive_state: 2,
+            state_to_publish_p99_ns: 31_500,
+            state_to_command_p99_ns: 72_000,
+            ..status(0, 0, 0)
+        };
+        let mut seen = LinkSeen::default();
+        seen.take(&l);
+        let json = serde_json::to_string(&seen.summary().unwrap()).unwrap();
+        assert_eq!(
+            json,
+            "{\"drive_state\":\"enabled\",\"received\":3000,\"lost\":4,\"duplicates\":1,\
+             \"reordered\":2,\"corrupt\":3,\"foreign\":6,\"max_consecutive_losses\":7,\
+             \"clamped_ticks\":5,\"fault_causes\":[],\"worst_state_to_publish_p99_us\":31.5,\
+             \"worst_state_to_command_p99_us\":72.0}"
+        );
     }
 }

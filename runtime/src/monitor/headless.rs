@@ -1,6 +1,7 @@
 //! The headless monitor: one line per second — text, or a JSON object with `--json` — and a final
 //! line with the whole run's metrics when the run ends.
 
+use bus::messages::LinkCounters;
 use monitor::live::AlarmKind;
 use monitor::{LiveMonitor, Percentiles, RunMetrics};
 use serde::Serialize;
@@ -99,14 +100,8 @@ struct PlantLine<'a> {
 #[derive(Serialize)]
 struct LinkLine {
     drive_state: u32,
-    received: u64,
-    lost: u64,
-    duplicates: u64,
-    reordered: u64,
-    corrupt: u64,
-    foreign: u64,
-    max_consecutive_losses: u64,
-    clamped_ticks: u64,
+    #[serde(flatten)]
+    counters: LinkCounters,
     state_to_publish_p99_us: f64,
     state_to_command_p99_us: f64,
 }
@@ -118,14 +113,7 @@ fn plant_line(p: &super::PlantView) -> PlantLine<'_> {
         summary: &p.line,
         link: p.link.map(|l| LinkLine {
             drive_state: l.drive_state,
-            received: l.received,
-            lost: l.lost,
-            duplicates: l.duplicates,
-            reordered: l.reordered,
-            corrupt: l.corrupt,
-            foreign: l.foreign,
-            max_consecutive_losses: l.max_consecutive_losses,
-            clamped_ticks: l.clamped_ticks,
+            counters: LinkCounters::from(&l),
             state_to_publish_p99_us: l.state_to_publish_p99_ns as f64 / 1e3,
             state_to_command_p99_us: l.state_to_command_p99_ns as f64 / 1e3,
         }),
@@ -239,4 +227,39 @@ pub fn final_text(live: &LiveMonitor, law: &str) -> String {
         out.push_str(&report::table::metrics_table(&[(law, &m)]));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bus::messages::LinkStatus;
+
+    #[test]
+    fn a_link_line_keeps_the_counters_flat_in_the_order_of_the_wire_message() {
+        let view = super::super::PlantView {
+            link: Some(LinkStatus {
+                drive_state: 2,
+                received: 3000,
+                lost: 4,
+                duplicates: 1,
+                reordered: 2,
+                corrupt: 3,
+                foreign: 6,
+                consecutive_losses: 9,
+                max_consecutive_losses: 7,
+                clamped_ticks: 5,
+                state_to_publish_p99_ns: 31_500,
+                state_to_command_p99_ns: 72_000,
+                ..LinkStatus::default()
+            }),
+            ..Default::default()
+        };
+        let json = serde_json::to_string(&plant_line(&view).link).unwrap_or_default();
+        assert_eq!(
+            json,
+            "{\"drive_state\":2,\"received\":3000,\"lost\":4,\"duplicates\":1,\"reordered\":2,\
+             \"corrupt\":3,\"foreign\":6,\"max_consecutive_losses\":7,\"clamped_ticks\":5,\
+             \"state_to_publish_p99_us\":31.5,\"state_to_command_p99_us\":72.0}"
+        );
+    }
 }

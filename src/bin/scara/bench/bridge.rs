@@ -162,10 +162,10 @@ fn print_bridge_share(bridged: &LaunchSummary) {
         );
         println!(
             "  link: {} received, {} lost, {} corrupt; longest silence {} ticks; drive {}; fault {}",
-            l.received,
-            l.lost,
-            l.corrupt,
-            l.max_consecutive_losses,
+            l.counters.received,
+            l.counters.lost,
+            l.counters.corrupt,
+            l.counters.max_consecutive_losses,
             l.drive_state,
             if l.fault_causes.is_empty() {
                 "none".to_owned()
