@@ -41,9 +41,14 @@ pub struct SetMember {
     pub role: Role,
     child: Child,
     tail: Arc<Mutex<VecDeque<String>>>,
+    /// The threads relaying its standard error (and output): they end at the pipe's end.
+    relays: Vec<std::thread::JoinHandle<()>>,
     /// How it ended, once it has.
     pub exit: Option<ExitStatus>,
 }
+
+/// How long a stopped child's relays may take to write what was still in its pipes.
+const RELAY_DRAIN: Duration = Duration::from_secs(1);
 
 impl SetMember {
     /// Starts `scara <args>` as `role`.
@@ -88,18 +93,20 @@ impl SetMember {
                         t.push_back(line);
                     }
                 }
-            });
+            })
         };
+        let mut relays = Vec::new();
         if let Some(stderr) = child.stderr.take() {
-            relay(Box::new(stderr), true);
+            relays.push(relay(Box::new(stderr), true));
         }
         if let Some(stdout) = child.stdout.take() {
-            relay(Box::new(stdout), false);
+            relays.push(relay(Box::new(stdout), false));
         }
         Ok(Self {
             role,
             child,
             tail,
+            relays,
             exit: None,
         })
     }
@@ -119,8 +126,29 @@ impl SetMember {
         self.exit
     }
 
-    /// Asks it to stop (SIGTERM), waits up to `grace`, then kills it. Returns how it ended.
+    /// Asks it to stop (SIGTERM), waits up to `grace`, then kills it. Returns how it ended, once
+    /// every line it wrote before it ended is in the log (its pipes drained, [`RELAY_DRAIN`] at
+    /// most): the launcher may exit right after, and a detached relay would lose them.
     pub fn stop(&mut self, grace: Duration) -> Option<ExitStatus> {
+        let exit = self.end(grace);
+        self.drain_relays(RELAY_DRAIN);
+        exit
+    }
+
+    /// Waits up to `within` for the relay threads to reach the end of the child's pipes.
+    fn drain_relays(&mut self, within: Duration) {
+        let deadline = Instant::now() + within;
+        while self.relays.iter().any(|h| !h.is_finished()) && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        for h in std::mem::take(&mut self.relays) {
+            if h.is_finished() {
+                let _ = h.join();
+            }
+        }
+    }
+
+    fn end(&mut self, grace: Duration) -> Option<ExitStatus> {
         if self.poll().is_some() {
             return self.exit;
         }
@@ -188,5 +216,49 @@ fn signal_name(sig: i32) -> &'static str {
         libc::SIGILL => "SIGILL",
         libc::SIGHUP => "SIGHUP",
         _ => "signal",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A sink the test can read back, slow on purpose (100 µs a write, as a loaded disk or
+    /// terminal can be): the relays surely lag behind the child.
+    #[derive(Clone, Default)]
+    struct Shared(Arc<Mutex<Vec<u8>>>);
+
+    impl std::io::Write for Shared {
+        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+            std::thread::sleep(Duration::from_micros(100));
+            self.0.lock().expect("sink").extend_from_slice(b);
+            Ok(b.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn every_line_a_child_wrote_before_it_ended_is_in_the_log_once_it_is_stopped() {
+        let shared = Shared::default();
+        let io = ChildIo {
+            log: Arc::new(Mutex::new(Box::new(shared.clone()))),
+            relay_stdout: true,
+            terminal: false,
+        };
+        // 500 lines at once (they fit the pipe), then an exit: at 100 µs a line or more the
+        // relay is still 50 ms or more behind when the launcher sees the exit.
+        let script =
+            "i=0; while [ $i -lt 500 ]; do echo line$i >&2; i=$((i+1)); done; echo last >&2";
+        let args = ["-c".to_owned(), script.to_owned()];
+        let mut m = SetMember::spawn(Role::Monitor, Path::new("/bin/sh"), &args, &io).unwrap();
+        while m.poll().is_none() {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        assert!(m.stop(Duration::from_secs(2)).is_some_and(|s| s.success()));
+        let text = String::from_utf8(shared.0.lock().unwrap().clone()).unwrap();
+        assert_eq!(text.lines().count(), 501, "every line relayed");
+        assert!(text.ends_with("[monitor] last\n"), "the last line too");
     }
 }
