@@ -157,13 +157,7 @@ fn tools_attaching_and_leaving_cost_the_simulated_set_no_loop_allocation() {
 /// this VM's stalls (the subject here is allocation, not the link: see tests/bridge.rs).
 fn bridge_config(dir: &Path, system: &str) -> PathBuf {
     let base = 24_000 + (std::process::id() % 1000) as u16 * 4;
-    bridge_config_file(
-        dir,
-        system,
-        (base, base + 1),
-        "",
-        "max_consecutive_losses = 200\n[plant.bridge.emulator]\nwatchdog_ticks = 200\n",
-    )
+    bridge_config_file(dir, system, (base, base + 1), "", STALL_TOLERANT)
 }
 
 #[test]

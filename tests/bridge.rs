@@ -15,15 +15,6 @@ use bus::Bus;
 use bus::messages::{JointState, LinkStatus, plant_status};
 use common::*;
 
-/// A configuration on `configs/bridge.toml` with its own system name and UDP ports, plus `extra`.
-/// For the tests whose subject is not the link-loss limit or the board's watchdog: both set far
-/// above the stalls of this VM's host. The emulator is not a real-time board — it wakes a full
-/// period late tens of times per 6 s run here, and now and then stalls for more than 10 ms — and
-/// the bridge rightly calls more than 10 silent ticks a lost link. With the shipped limits those
-/// tests failed now and then with a "link loss" fault; the burst and monitor tests keep them.
-const STALL_TOLERANT: &str =
-    "max_consecutive_losses = 200\n[plant.bridge.emulator]\nwatchdog_ticks = 200\n";
-
 fn bridge_config(dir: &Path, system: &str, extra: &str) -> PathBuf {
     static NEXT: AtomicU16 = AtomicU16::new(0);
     let base = 20_000

@@ -20,11 +20,6 @@ use bus::messages::{JointState, LinkStatus, plant_status};
 use common::*;
 use device_link::{CommandDatagram, StateDatagram, status};
 
-/// Link-loss limit, board watchdog and heartbeat timeout far above this VM's stalls, for the
-/// tests whose subject is none of them (as in tests/bridge.rs); the gate's late-command hold
-/// stays as shipped.
-const STALL_TOLERANT: &str =
-    "max_consecutive_losses = 200\n[plant.bridge.emulator]\nwatchdog_ticks = 200\n";
 /// The heartbeat timeout of the tests with [`STALL_TOLERANT`] (s).
 const TOLERANT_HEARTBEAT_S: f64 = 5.0;
 /// The shipped heartbeat timeout (s), for the tests whose subject is a silence longer than it.

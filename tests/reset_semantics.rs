@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use bus::Bus;
 use bus::messages::{Control, JointState, LAYOUT_VERSION, control_request, plant_status};
-use common::{bridge_config_file, hand_config, kill, scara, serial, system};
+use common::{STALL_TOLERANT, bridge_config_file, hand_config, kill, scara, serial, system};
 
 /// The tick at which the operator's reset is sent.
 const RESET_AT: u64 = 500;
@@ -92,16 +92,10 @@ fn emulator(cfg: &Path) -> Child {
 }
 
 /// The bridge's configuration on ports of this test's own, tolerant of this host's stalls (as
-/// `tests/bridge.rs`'s `STALL_TOLERANT`: a link loss here would be a fault to reset).
+/// [`STALL_TOLERANT`]: a link loss here would be a fault to reset).
 fn bridge_config(dir: &Path, system: &str) -> PathBuf {
     let base = 36_000 + (std::process::id() % 2000) as u16 * 2;
-    bridge_config_file(
-        dir,
-        system,
-        (base, base + 1),
-        "",
-        "max_consecutive_losses = 200\n[plant.bridge.emulator]\nwatchdog_ticks = 200\n",
-    )
+    bridge_config_file(dir, system, (base, base + 1), "", STALL_TOLERANT)
 }
 
 #[test]

@@ -142,6 +142,15 @@ pub fn spawn_process(args: &[&str]) -> Child {
         .expect("scara starts")
 }
 
+/// `[plant.bridge]` keys and the emulator's table for bridge tests whose subject is not the link:
+/// the link-loss limit and the board's watchdog far above the stalls of this VM's host. The
+/// emulator is not a real-time board (it wakes a full period late tens of times per 6 s run
+/// here, and now and then stalls for more than 10 ms), and the bridge rightly calls more than
+/// 10 silent ticks a lost link. The burst and monitor tests keep the shipped limits.
+#[allow(dead_code)]
+pub const STALL_TOLERANT: &str =
+    "max_consecutive_losses = 200\n[plant.bridge.emulator]\nwatchdog_ticks = 200\n";
+
 /// `configs/bridge.toml` for a test's own set: its system name, then `before_bridge` (whole
 /// tables, e.g. `[runtime]` settings), then the bridge at `bind_port` talking to the device at
 /// `device_port`, with `bridge_extra` appended after those two keys (keys of `[plant.bridge]`,
