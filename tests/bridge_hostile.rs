@@ -295,7 +295,23 @@ fn assert_no_fault(w: &Watched, why: &str) {
 }
 
 /// Runs a set through a hostile relay; returns what it published and the datagrams injected.
-fn run_through_relay(tag: &str, h: Hostility) -> (Watched, u64) {
+/// What the kernel dropped for the UDP socket bound to 127.0.0.1:`port` (its receive buffer
+/// full), from `/proc/net/udp`; `None` if no such socket is open.
+fn kernel_drops(port: u16) -> Option<u64> {
+    let table = std::fs::read_to_string("/proc/net/udp").ok()?;
+    let local = format!("0100007F:{port:04X}");
+    table.lines().skip(1).find_map(|l| {
+        let fields: Vec<&str> = l.split_whitespace().collect();
+        (fields.get(1) == Some(&local.as_str()))
+            .then(|| fields.last()?.parse().ok())
+            .flatten()
+    })
+}
+
+/// A run through the relay: what the set published, the datagrams the relay injected, and what
+/// the kernel dropped of the bridge's stream (a burst beyond its socket buffer while the host
+/// stalled the bridge), read at bus tick 2500, when every injection is long over.
+fn run_through_relay(tag: &str, h: Hostility) -> (Watched, u64, u64) {
     let dir = tempfile::tempdir().unwrap();
     let system = system(tag);
     let ports = free_ports::<4>();
@@ -317,21 +333,27 @@ fn run_through_relay(tag: &str, h: Hostility) -> (Watched, u64) {
             &format!("127.0.0.1:{peer_port}"),
         ],
     );
-    let mut w = launch_watched(&system, &cfg, |_| {});
+    let mut drops = None;
+    let mut w = launch_watched(&system, &cfg, |s| {
+        if drops.is_none() && s.tick >= 2500 {
+            drops = kernel_drops(bind_port);
+        }
+    });
     stop_and_log(device, &cfg, &mut w);
-    (w, relay.finish())
+    let drops = drops.unwrap_or_else(|| panic!("the bridge's socket at tick 2500: {}", w.summary));
+    (w, relay.finish(), drops)
 }
 
 #[test]
 fn duplicated_state_datagrams_are_answered_and_never_reach_the_command_gate() {
     let _s = serial();
-    let (w, injected) = run_through_relay("hb-dup", Hostility::Duplicates);
+    let (w, injected, drops) = run_through_relay("hb-dup", Hostility::Duplicates);
     assert_no_fault(&w, "a duplicate is harmless");
     assert!(injected >= 5 * 10, "the relay duplicated: {injected}");
     let link = w.links.last().expect("link status published");
     assert!(
-        link.duplicates >= injected,
-        "{} of {injected}",
+        link.duplicates + drops >= injected,
+        "{} of {injected} ({drops} dropped by the kernel)",
         link.duplicates
     );
     // Every copy was judged a duplicate before the gate: none counted a tick without a command.
@@ -341,13 +363,14 @@ fn duplicated_state_datagrams_are_answered_and_never_reach_the_command_gate() {
 #[test]
 fn replayed_old_state_datagrams_do_not_fault_the_controller() {
     let _s = serial();
-    let (w, injected) = run_through_relay("hb-replay", Hostility::Replay);
+    let (w, injected, drops) = run_through_relay("hb-replay", Hostility::Replay);
+    eprintln!("replayed {injected}, of the bridge's stream the kernel dropped {drops}");
     assert_no_fault(&w, "a replay is not a tick");
     assert!(injected >= 1500, "the relay replayed {injected} datagrams");
     let link = w.links.last().expect("link status published");
     assert!(
-        link.duplicates + link.reordered >= injected,
-        "duplicates {} + reordered {} vs {injected}",
+        link.duplicates + link.reordered + drops >= injected,
+        "duplicates {} + reordered {} vs {injected} ({drops} dropped by the kernel)",
         link.duplicates,
         link.reordered
     );
@@ -356,7 +379,7 @@ fn replayed_old_state_datagrams_do_not_fault_the_controller() {
 #[test]
 fn a_forged_sequence_jump_is_rejected_and_the_stream_goes_on() {
     let _s = serial();
-    let (w, injected) = run_through_relay("hb-jump", Hostility::SeqJump);
+    let (w, injected, _) = run_through_relay("hb-jump", Hostility::SeqJump);
     assert_eq!(injected, 1);
     assert_no_fault(&w, "one forged datagram is not a lost link");
     let link = w.links.last().expect("link status published");
@@ -499,6 +522,42 @@ fn a_stopped_board_is_a_link_loss_not_a_hung_controller() {
         "a stopped board is not a hung process: {}",
         w.summary
     );
+}
+
+/// The board counts the ticks it drove without their own answer: the bridge stopped for 50 ms
+/// mid-run leaves about 50 of them (its answers to the states queued meanwhile come late), which
+/// `tests/real_sensors_bridge.rs` relies on to tell a run the host perturbed from one it did not.
+#[test]
+fn a_stalled_bridge_is_counted_by_the_board_as_ticks_driven_without_their_answer() {
+    let _s = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let system = system("hb-stall");
+    let [device_port, bind_port] = free_ports::<2>();
+    let cfg = bridge_config(
+        dir.path(),
+        &system,
+        (device_port, bind_port),
+        TOLERANT_HEARTBEAT_S,
+        STALL_TOLERANT,
+    );
+    let device = emulator(&cfg, &[]);
+    let mut stopped = false;
+    let mut w = launch_watched(&system, &cfg, |s| {
+        if !stopped && s.tick >= 1000 {
+            stopped = true;
+            let pid = pid_of(&system, "plant", Duration::from_secs(1)).unwrap();
+            kill(pid, libc::SIGSTOP);
+            std::thread::sleep(Duration::from_millis(50));
+            kill(pid, libc::SIGCONT);
+        }
+    });
+    stop_and_log(device, &cfg, &mut w);
+    assert!(stopped, "the run reached tick 1000: {}", w.summary);
+    assert_no_fault(&w, "a 50 ms stall is within the tolerant limits");
+    let log = std::fs::read_to_string(cfg.with_extension("emulator.log")).unwrap();
+    let n = driven_unanswered(&log).unwrap_or_else(|| panic!("the board's last line:\n{log}"));
+    // 50 ticks of the board's clock passed with the bridge stopped; a loaded host adds more.
+    assert!(n >= 45, "{n} ticks driven without their answer:\n{log}");
 }
 
 #[test]

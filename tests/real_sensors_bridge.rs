@@ -39,8 +39,10 @@ fn the_real_arm_bridge_config_is_the_real_arm_with_the_same_sensor_behind_the_br
     assert_eq!(bridge.controller.estimator.encoder_counts_per_rev, counts);
 }
 
-/// One launch of the real arm through the bridge against the device emulator; its summary.
-fn bridge_run(attempt: u16) -> serde_json::Value {
+/// One launch of the real arm through the bridge against the device emulator: its summary, and
+/// the ticks the board drove without their own answer (the host stalled the link: a voltage
+/// held where `simulate`'s arm got the next one).
+fn bridge_run(attempt: u16) -> (serde_json::Value, u64) {
     let dir = tempfile::tempdir().unwrap();
     let system = system(&format!("ra-bridge{attempt}"));
     let base = 41_000 + (std::process::id() % 1000) as u16 * 8 + attempt * 2;
@@ -52,12 +54,13 @@ fn bridge_run(attempt: u16) -> serde_json::Value {
         &system,
         (base, base + 1),
         "",
-        "max_consecutive_losses = 200\n[plant.bridge.emulator]\nwatchdog_ticks = 200\n",
+        STALL_TOLERANT,
     );
+    let log_path = dir.path().join("emulator.log");
     let mut device = scara()
         .args(["device-emulator", "--config", cfg.to_str().unwrap()])
         .stdout(Stdio::null())
-        .stderr(Stdio::null())
+        .stderr(std::fs::File::create(&log_path).unwrap())
         .spawn()
         .unwrap();
     let o = run(&["launch", cfg.to_str().unwrap(), "--json", "--no-monitor"]);
@@ -67,10 +70,13 @@ fn bridge_run(attempt: u16) -> serde_json::Value {
     let live = json(&o);
     assert_eq!(live["outcome"], "completed");
     assert_eq!(live["ticks"], 3001);
-    live
+    let log = std::fs::read_to_string(&log_path).unwrap();
+    let unanswered = driven_unanswered(&log).unwrap_or_else(|| panic!("no last line:\n{log}"));
+    let held = live["commands"]["held"].as_u64().unwrap();
+    (live, unanswered + held)
 }
 
-/// How far each of RMS e and high-pass u is from `simulate`'s, as a share of it, worst axis.
+/// How far `key` of `live` is from `offline`'s, as a share of it, worst axis.
 fn deviation(live: &serde_json::Value, offline: &serde_json::Value, key: &str) -> f64 {
     (0..2)
         .map(|axis| {
@@ -83,33 +89,68 @@ fn deviation(live: &serde_json::Value, offline: &serde_json::Value, key: &str) -
         .fold(0.0, f64::max)
 }
 
+/// `simulate --json` on a shipped config.
+fn simulate(name: &str) -> serde_json::Value {
+    json(&run(&[
+        "simulate",
+        "--config",
+        config(name).to_str().unwrap(),
+        "--json",
+    ]))
+}
+
 /// The tracking error is within 10 % on every run. The high-pass u of the fuzzy-SMC on axis 2
 /// (0.5 mV) is made mostly by a few zero crossings of s2, each a ~20 mV step of Eq. 4's ψβ θ̇d;
-/// when this VM's host stalls the emulator (tens of late commands per run under load), one extra
-/// crossing at speed adds half of it again. So up to three runs are made, and one must come within
-/// 10 % on both figures: a broken sensor path (a missing estimator, another calibration, a
-/// command path that differs from the simulated one) misses on every run, the host's stalls do not.
+/// when this VM's host stalls the link (the board then drives ticks on a held voltage: it counts
+/// them), one extra crossing at speed adds half of it again. So:
+/// - a run the host left alone (no tick driven without its answer) must be within 10 % of
+///   `simulate` on both figures, at once: the sensor path is then the simulated one exactly;
+/// - up to three runs are made, and one within 10 % ends the test;
+/// - if the host perturbed every run and none came within 10 %, each must still keep what the
+///   perturbation leaves (README, *Through the bridge*): high-pass u at least 10× below the
+///   two-dead-zone SMC's on the same sensor, both axes (acceptance 1's claim).
+///
+/// A broken sensor path (a missing estimator, another calibration, a command path that differs
+/// from the simulated one) misses in every case: without the estimator the fuzzy-SMC chatters
+/// above the SMC (`tests/real_sensors.rs`).
 #[test]
 fn through_the_bridge_the_real_arm_chatters_and_tracks_as_simulated() {
     let _s = serial();
-    let offline = json(&run(&[
-        "simulate",
-        "--config",
-        config("real-arm.toml").to_str().unwrap(),
-        "--json",
-    ]));
+    let offline = simulate("real-arm.toml");
     let mut seen = Vec::new();
     for attempt in 0..3 {
-        let live = bridge_run(attempt);
+        let (live, perturbed_ticks) = bridge_run(attempt);
         let (e, u) = (
             deviation(&live, &offline, "rms_e_mrad"),
             deviation(&live, &offline, "hp_rms_u_mv"),
         );
         assert!(e <= 0.10, "RMS e {:.1} % from simulate's", e * 100.0);
-        seen.push(u);
         if u <= 0.10 {
             return;
         }
+        assert!(
+            perturbed_ticks > 0,
+            "a run the host left alone has high-pass u {:.1} % from simulate's",
+            u * 100.0
+        );
+        seen.push((live, perturbed_ticks, u));
     }
-    panic!("high-pass u never within 10 % of simulate's; worst-axis deviations {seen:?}");
+    let smc = simulate("real-arm-smc.toml");
+    for (live, ticks, u) in &seen {
+        eprintln!(
+            "perturbed run: {ticks} ticks driven on a held voltage, high-pass u {:.1} % from simulate's",
+            u * 100.0
+        );
+        for axis in 0..2 {
+            let (f, s) = (
+                live["axes"][axis]["hp_rms_u_mv"].as_f64().unwrap(),
+                smc["axes"][axis]["hp_rms_u_mv"].as_f64().unwrap(),
+            );
+            assert!(
+                10.0 * f <= s,
+                "axis {}: high-pass u {f:.3} mV of a perturbed run is not 10× below the SMC's {s:.3} mV",
+                axis + 1
+            );
+        }
+    }
 }

@@ -125,12 +125,13 @@ pub fn run(config_path: &Path, o: &EmulatorOptions) -> anyhow::Result<()> {
     }
     let c = &board.counts;
     tracing::info!(
-        "device-emulator: {} states sent, {} dropped, {} corrupted; {} commands applied ({} late); refused: {} undecodable, {} with a voltage not finite or beyond the rating, {} for a tick not yet sent; {} tick overruns",
+        "device-emulator: {} states sent, {} dropped, {} corrupted; {} commands applied ({} late); {} ticks driven without their own answer; refused: {} undecodable, {} with a voltage not finite or beyond the rating, {} for a tick not yet sent; {} tick overruns",
         c.sent,
         board.inject.dropped,
         board.inject.corrupted,
         c.commands,
         c.late,
+        c.driven_unanswered,
         c.undecodable,
         c.bad_value,
         c.future_tick,
@@ -199,6 +200,10 @@ struct BoardCounts {
     commands: u64,
     undecodable: u64,
     late: u64,
+    /// Ticks the enabled drive integrated without that tick's own command (none came within the
+    /// answer window: the voltage of an earlier one was held). Each is a tick on which the arm
+    /// moved differently from an arm whose controller always answers in time, as `simulate`'s.
+    driven_unanswered: u64,
     bad_value: u64,
     future_tick: u64,
 }
@@ -220,6 +225,8 @@ struct Board {
     fault: u16,
     /// The tick the drive was first enabled at (loss bursts count from it).
     enabled_at: Option<u64>,
+    /// Whether this tick's own command has arrived.
+    answered: bool,
     counts: BoardCounts,
 }
 
@@ -260,6 +267,7 @@ impl Board {
             status: 0,
             fault: 0,
             enabled_at: None,
+            answered: false,
             counts: BoardCounts::default(),
         })
     }
@@ -309,6 +317,7 @@ impl Board {
     /// The answer to tick `k`'s state (or a late one), waited for until the answer window
     /// closes: the drive takes each command judged applicable; an on-time one ends the wait.
     fn take_answers(&mut self, socket: &std::net::UdpSocket, k: u64, deadline_ns: u64) {
+        self.answered = false;
         let mut buf = [0u8; 64];
         let until =
             (deadline_ns + self.delay_ns + ANSWER_WINDOW_NS).max(monotonic_ns() + CATCH_UP_WAIT_NS);
@@ -333,6 +342,7 @@ impl Board {
             self.counts.commands += 1;
             self.drive.on_command(c.control, c.volts);
             if verdict == CommandVerdict::OnTime {
+                self.answered = true;
                 break;
             }
         }
@@ -342,6 +352,9 @@ impl Board {
     fn advance(&mut self) {
         let (s, f, u) = self.drive.tick();
         (self.status, self.fault) = (s, f);
+        if s & device_link::status::ENABLED != 0 && !self.answered {
+            self.counts.driven_unanswered += 1;
+        }
         self.plant.advance(Vector2::new(u[0], u[1]));
     }
 }

@@ -192,3 +192,17 @@ pub fn bridge_config_over(
     .expect("the test's temporary directory is writable");
     path
 }
+
+/// From the device emulator's last log line: the ticks its enabled drive integrated without that
+/// tick's own command (the bridge's answer missed the board's window, so an earlier voltage was
+/// held). `None` if the log has no such line.
+pub fn driven_unanswered(emulator_log: &str) -> Option<u64> {
+    let line = emulator_log
+        .lines()
+        .rev()
+        .find(|l| l.contains("ticks driven without their own answer"))?;
+    let before = line
+        .split(" ticks driven without their own answer")
+        .next()?;
+    before.rsplit(' ').next()?.parse().ok()
+}
