@@ -10,21 +10,23 @@ use std::net::UdpSocket;
 use std::path::Path;
 
 use anyhow::Context;
+use bus::PortError;
+use bus::Publisher;
 use bus::clock::monotonic_ns;
 use bus::messages::{
-    Command, Control, FaultCauses, JointState, LAYOUT_VERSION, LifeState, LinkStatus, PlantStatus,
-    Role,
+    Command, Control, FaultCauses, HEALTH_COUNTERS, JointState, LAYOUT_VERSION, LifeState,
+    LinkStatus, PlantStatus, Role,
 };
-use bus::{PortError, Publisher, Subscriber};
 use command_gate::{Applied, CommandGate};
 use device_link::{DecodeError, STATE_LEN, StateDatagram, control};
 use hardware_bridge::{Arrival, BridgeCore, BridgeFault, DriveState};
 use monitor::Durations;
+use nalgebra::Vector2;
 
-use super::health::HealthReporter;
-use super::loop_log::{self, LoopEvent, LoopLog};
+use super::loop_log::LoopEvent;
+use super::plant_loop::{Next, Outcome, PlantIo, PlantSide, Sample, Written};
 use super::plant_side;
-use super::runner::{LoopBook, STEADY_AFTER};
+use super::runner::{PlantPorts, Runner};
 use super::startup;
 
 /// Ticks between two link-status messages.
@@ -44,59 +46,52 @@ fn drive_code(d: DriveState) -> u32 {
 /// Runs the bridge process: up to the drive being enabled and the set complete, the run's ticks
 /// (or until a stop request), then STOP.
 pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
-    let mut p = startup::join(Role::Plant, config)?;
-    let cfg = p.loaded.config.clone();
-    // Before going real-time: the logging thread stays SCHED_OTHER.
-    let (log, log_thread) = loop_log::start().context("starting the loop's logging thread")?;
-    let mut b = Bridge::open(&p, &cfg, log)?;
-    p.go_realtime(Role::Plant, &cfg.runtime.plant);
-    p.health.set_state(LifeState::Ready)?;
-    let Some((first_device_tick, run_ticks)) = b.bring_up(&mut p)? else {
-        b.stop_the_board();
-        p.health.set_state(LifeState::Finished)?;
-        return Ok(());
-    };
-    p.health.set_run_ticks(run_ticks);
-    p.health.set_state(LifeState::Running)?;
-    tracing::info!(
-        "bridge: drive enabled; running {run_ticks} ticks from device tick {first_device_tick}"
-    );
-    let last = b.run(&mut p.health, &p.stop, first_device_tick, run_ticks);
-    p.health.loop_ended();
-    b.stop_the_board();
-    if let Ok(Ended::Stopped { next_tick }) = last {
-        b.publish_final_stop(next_tick)?;
-    }
-    let last = match last {
-        Ok(last) => last,
+    let mut runner = Runner::join(Role::Plant, config)?;
+    let cfg = runner.joined.loaded.config.clone();
+    let (mut b, ports) = Bridge::open(&runner.joined, &cfg)?;
+    runner.ready(&cfg.runtime.plant)?;
+    let up = match b.bring_up(&mut runner.joined) {
+        Ok(up) => up,
         Err(e) => {
-            log_thread.finish(b.log, "bridge");
+            b.stop_the_board();
+            runner.abort();
             return Err(e);
         }
     };
-    b.say_the_end(last);
-    log_thread.finish(b.log, "bridge");
-    p.health.set_state(LifeState::Finished)?;
-    Ok(())
+    let Some((first_device_tick, run_ticks)) = up else {
+        b.stop_the_board();
+        runner.finish()?;
+        return Ok(());
+    };
+    b.first_device_tick = first_device_tick;
+    runner.joined.health.set_run_ticks(run_ticks);
+    runner.joined.health.set_state(LifeState::Running)?;
+    tracing::info!(
+        "bridge: drive enabled; running {run_ticks} ticks from device tick {first_device_tick}"
+    );
+    match runner.run_plant(&mut b, ports, run_ticks) {
+        Ok(_) => Ok(runner.finish()?),
+        Err(e) => {
+            runner.abort();
+            Err(e.into())
+        }
+    }
 }
 
-/// How the run ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Ended {
-    Completed { last_tick: u64 },
-    Stopped { next_tick: u64 },
+/// The state datagram of the tick being done.
+#[derive(Debug, Clone, Copy)]
+struct Pending {
+    datagram: StateDatagram,
+    arrival: Arrival,
+    t_recv_ns: u64,
 }
 
+/// The bridge as a plant side.
 struct Bridge {
-    log: LoopLog,
     core: BridgeCore,
-    gate: CommandGate,
     socket: UdpSocket,
     /// The board's address (for the log).
     device: std::net::SocketAddr,
-    commands: Subscriber<Command>,
-    controls: Subscriber<Control>,
-    states: Publisher<JointState>,
     link: Publisher<LinkStatus>,
     late_after_ns: u64,
     period_ns: u64,
@@ -105,15 +100,19 @@ struct Bridge {
     to_publish_window: Durations,
     to_command_window: Durations,
     clamped_ticks: u64,
-    faulted_reported: Option<BridgeFault>,
-    health_faulted: bool,
     last_recv_ns: Option<u64>,
-    /// The newest joint state published (for the final one of a stopped run).
-    last_published: Option<JointState>,
     /// The device tick of the newest new state datagram.
     last_device_tick: u64,
+    /// The device tick that is bus tick 0.
+    first_device_tick: u64,
     /// Ticks in a row without a new state datagram, by the bridge's own deadline.
     silent_ticks: u64,
+    /// The datagram of the tick being done, and when its command went out.
+    pending: Option<Pending>,
+    t_sent_ns: u64,
+    /// The drive's state and latched fault after the newest tick's answer.
+    drive: DriveState,
+    tick_fault: Option<BridgeFault>,
 }
 
 /// What the socket brought by the bridge's deadline.
@@ -131,8 +130,7 @@ impl Bridge {
     fn open(
         p: &startup::Joined,
         cfg: &system_config::SystemConfig,
-        log: LoopLog,
-    ) -> anyhow::Result<Self> {
+    ) -> anyhow::Result<(Self, PlantPorts)> {
         let bcfg = cfg.plant.bridge().map_err(|e| e.within("plant"))?;
         let core = BridgeCore::from_config(bcfg).map_err(|e| e.within("plant.bridge"))?;
         let bind = bcfg.bind_addr.parse().context("plant.bridge.bind_addr")?;
@@ -142,15 +140,16 @@ impl Bridge {
             .context("plant.bridge.device_addr")?;
         let socket = super::udp::open(bind, device)
             .with_context(|| format!("opening the bridge's socket on {bind}"))?;
-        Ok(Self {
-            log,
-            core,
+        let ports = PlantPorts {
+            commands: p.bus.subscriber::<Command>(16)?,
+            states: p.bus.publisher::<JointState>()?,
+            controls: p.bus.subscriber::<Control>(8)?,
             gate: CommandGate::new(cfg.plant.command_gate()),
+        };
+        let b = Self {
+            core,
             socket,
             device,
-            commands: p.bus.subscriber::<Command>(16)?,
-            controls: p.bus.subscriber::<Control>(8)?,
-            states: p.bus.publisher::<JointState>()?,
             link: p.bus.publisher::<LinkStatus>()?,
             late_after_ns: bcfg.late_after_us * 1000,
             period_ns: hardware_bridge::DEVICE_PERIOD_US * 1000,
@@ -159,13 +158,16 @@ impl Bridge {
             to_publish_window: Durations::new(),
             to_command_window: Durations::new(),
             clamped_ticks: 0,
-            faulted_reported: None,
-            health_faulted: false,
             last_recv_ns: None,
-            last_published: None,
             last_device_tick: 0,
+            first_device_tick: 0,
             silent_ticks: 0,
-        })
+            pending: None,
+            t_sent_ns: 0,
+            drive: DriveState::Disabled,
+            tick_fault: None,
+        };
+        Ok((b, ports))
     }
 
     /// Before the run: answers the board (so its watchdog stays quiet) while the drive comes up
@@ -245,28 +247,6 @@ impl Bridge {
         );
     }
 
-    /// The run's last log line: how it ended, the link's counts, the bridge's own latency.
-    fn say_the_end(&self, last: Ended) {
-        let c = self.core.counters();
-        let (pub_p, cmd_p) = (self.to_publish.percentiles(), self.to_command.percentiles());
-        tracing::info!(
-            "bridge: {last:?}; link: {} received, {} lost, {} duplicates, {} reordered, {} out of window, {} corrupt, {} other version; datagram in → joint state p50 {:.1} µs p99 {:.1} µs max {:.1} µs; → command out p50 {:.1} µs p99 {:.1} µs max {:.1} µs",
-            c.received,
-            c.lost,
-            c.duplicates,
-            c.reordered,
-            c.out_of_window,
-            c.corrupt,
-            c.foreign,
-            pub_p.p50_us,
-            pub_p.p99_us,
-            pub_p.max_us,
-            cmd_p.p50_us,
-            cmd_p.p99_us,
-            cmd_p.max_us
-        );
-    }
-
     /// Drops whatever queued on the socket before the bridge listened: the link starts at the
     /// device's newest datagram, not at the oldest one a full queue kept (the kernel dropping the
     /// newer ones meanwhile, which would look like a gap or a jump out of the window).
@@ -319,105 +299,6 @@ impl Bridge {
         let _ = self.socket.send(&c.encode_to_array());
     }
 
-    /// The run: one joint state per new state datagram, one command datagram per state datagram
-    /// that is answered; a missing tick is the link's (see [`Bridge::on_silent_tick`]).
-    fn run(
-        &mut self,
-        health: &mut HealthReporter,
-        stop: &bus::StopFlag,
-        first_device_tick: u64,
-        run_ticks: u64,
-    ) -> anyhow::Result<Ended> {
-        let mut book = LoopBook::new(STEADY_AFTER);
-        let mut k = 0u64;
-        while !stop.is_raised() {
-            let (d, t_recv) = match self.next_datagram() {
-                Heard::Datagram(d, t) => (d, t),
-                Heard::Missing => {
-                    self.on_silent_tick(health, k)?;
-                    continue;
-                }
-                Heard::Nothing => continue,
-            };
-            // The datagram's kind first: only a new one is a tick of the run and reaches the
-            // command gate; a duplicate or a replay is answered with the newest output, a
-            // forgery out of the window not at all.
-            let arrival = self.core.arrive(&d);
-            if arrival != Arrival::New || d.tick < first_device_tick {
-                if arrival.is_answered() {
-                    let tick = self.core.answer(&d, arrival, [0.0; 2]);
-                    self.send(&tick.command);
-                }
-                continue;
-            }
-            let expected_ns = self.last_recv_ns.map_or(t_recv, |t| t + self.period_ns);
-            self.last_recv_ns = Some(t_recv);
-            self.last_device_tick = d.tick;
-            self.silent_ticks = 0;
-            let bus_tick = d.tick - first_device_tick;
-            let (u, applied) = plant_side::command_for(&self.commands, &mut self.gate, bus_tick)?;
-            if self.gate.fault().is_some() && self.core.fault().is_none() {
-                self.core.latch(BridgeFault::CommandTimeout);
-            }
-            let tick = self.core.answer(&d, arrival, [u.x, u.y]);
-            self.send(&tick.command);
-            let t_sent = monotonic_ns();
-            k = bus_tick;
-            let mut status = match applied {
-                Applied::Holding => PlantStatus::HOLDING,
-                _ => PlantStatus::empty(),
-            };
-            if let Some(f) = tick.fault {
-                // The bridge's fault bits are the bus's cause bits (tests/fault_causes.rs).
-                status |= PlantStatus::fault(FaultCauses::from_bits_retain(f.bit()));
-            } else if tick.drive != DriveState::Enabled {
-                status |= PlantStatus::NOT_ENABLED;
-            }
-            if bus_tick + 1 >= run_ticks {
-                status |= PlantStatus::FINAL;
-            }
-            self.publish_state(bus_tick, status, t_recv, expected_ns, &tick)?;
-            let t_pub = monotonic_ns();
-            self.record_latency(t_pub - t_recv, t_sent - t_recv);
-            self.clamped_ticks += u64::from(tick.clamped.iter().any(|c| *c));
-            if book.handled().steady {
-                health.steady();
-            }
-            self.after_tick(health, bus_tick, tick.fault, tick.drive)?;
-            if status.contains(PlantStatus::FINAL) {
-                return Ok(Ended::Completed {
-                    last_tick: bus_tick,
-                });
-            }
-        }
-        Ok(Ended::Stopped { next_tick: k + 1 })
-    }
-
-    /// Publishes the joint state of a new datagram, then wakes the readers: the controller (same
-    /// core, higher priority) runs at the notify, so the caller's stamp goes between the two.
-    fn publish_state(
-        &mut self,
-        bus_tick: u64,
-        status: PlantStatus,
-        t_recv: u64,
-        expected_ns: u64,
-        tick: &hardware_bridge::BridgeTick,
-    ) -> Result<(), PortError> {
-        let state = JointState {
-            layout_version: LAYOUT_VERSION,
-            status: status.bits(),
-            tick: bus_tick,
-            t_sample_ns: t_recv,
-            t_deadline_ns: expected_ns.min(t_recv),
-            q_rad: tick.q_rad,
-            qd_rad_s: tick.qd_rad_s,
-            applied_u_v: tick.applied_u_v,
-        };
-        self.states.send_quietly(state)?;
-        self.last_published = Some(state);
-        self.states.notify()
-    }
-
     fn record_latency(&mut self, to_publish_ns: u64, to_command_ns: u64) {
         for (total, window, ns) in [
             (
@@ -434,78 +315,6 @@ impl Bridge {
             total.record_ns(ns);
             window.record_ns(ns);
         }
-    }
-
-    /// A tick of the bridge's own deadline without a new state datagram: the link's silence,
-    /// not the controller's. A link loss latched by it is reported at once — logged, the health
-    /// state Faulted, the link status with its cause — and the board told STOP at zero volts
-    /// (its watchdog switches it off too, should the STOP not get through); meanwhile the bridge
-    /// keeps its heartbeat and link status going. No joint state is published: there is no
-    /// sample, and the bus tick moves only with the device's.
-    fn on_silent_tick(&mut self, health: &mut HealthReporter, k: u64) -> Result<(), PortError> {
-        self.silent_ticks += 1;
-        let fault = self.core.fault();
-        let drive = self.core.drive_state();
-        if fault.is_some() && self.faulted_reported != fault {
-            let stop = self.core.stop_command(self.last_device_tick);
-            self.send(&stop);
-            self.report_fault(health, k, fault, drive)?;
-        }
-        if self.silent_ticks.is_multiple_of(LINK_STATUS_TICKS) {
-            self.publish_link(k, fault, drive)?;
-            health.send()?;
-        }
-        Ok(())
-    }
-
-    /// A fault not reported yet: the loop's log, the health state, the link status.
-    fn report_fault(
-        &mut self,
-        health: &mut HealthReporter,
-        k: u64,
-        fault: Option<BridgeFault>,
-        drive: DriveState,
-    ) -> Result<(), PortError> {
-        self.faulted_reported = fault;
-        if let Some(f) = fault {
-            self.log.push(LoopEvent::BridgeFault { tick: k, fault: f });
-        }
-        self.health_faulted = true;
-        health.set_state(LifeState::Faulted)?;
-        self.publish_link(k, fault, drive)
-    }
-
-    fn after_tick(
-        &mut self,
-        health: &mut HealthReporter,
-        k: u64,
-        fault: Option<BridgeFault>,
-        drive: DriveState,
-    ) -> Result<(), PortError> {
-        plant_side::take_controls(
-            &self.controls,
-            &mut self.core,
-            &mut self.gate,
-            &mut self.log,
-            k,
-        )?;
-        if fault.is_some() && self.faulted_reported != fault {
-            self.report_fault(health, k, fault, drive)?;
-        } else if fault.is_none() && self.faulted_reported.is_some() {
-            // The reset went through: the next fault is news again.
-            self.faulted_reported = None;
-        }
-        if fault.is_none() && drive == DriveState::Enabled && self.health_faulted {
-            // Back after an operator's reset.
-            self.health_faulted = false;
-            self.log.push(LoopEvent::DriveEnabledAgain { tick: k });
-            health.set_state(LifeState::Running)?;
-        }
-        if k.is_multiple_of(LINK_STATUS_TICKS) {
-            self.publish_link(k, fault, drive)?;
-        }
-        // The device is the clock: the bridge has no tick overruns of its own.
-        health.tick(k, plant_side::counters(&self.gate.counters(), 0))
     }
 
     fn publish_link(
@@ -540,27 +349,6 @@ impl Bridge {
         Ok(())
     }
 
-    /// Answers the board's next datagrams with STOP and zero volts, so it is surely off.
-    /// A stopped run ends, as the simulated plant's does, with a last joint state: `FINAL` and
-    /// `STOPPED` (with `FAULT` and its causes only if a fault is latched), at zero volts, where
-    /// the arm was last seen — so every reader knows the run is over and the output is off.
-    fn publish_final_stop(&mut self, next_tick: u64) -> Result<(), PortError> {
-        let Some(last) = self.last_published else {
-            return Ok(());
-        };
-        let now = monotonic_ns();
-        self.states.send(JointState {
-            // A stop is not a fault: the fault bits only if one is latched.
-            status: (PlantStatus::FINAL | PlantStatus::STOPPED | last.status_flags().fault_part())
-                .bits(),
-            tick: next_tick.max(last.tick + 1),
-            t_sample_ns: now,
-            t_deadline_ns: now,
-            applied_u_v: [0.0; 2],
-            ..last
-        })
-    }
-
     fn stop_the_board(&mut self) {
         let mut answered = 0;
         let give_up = monotonic_ns() + 200_000_000;
@@ -577,5 +365,169 @@ impl Bridge {
                 answered += 1;
             }
         }
+    }
+
+    /// A tick of the bridge's own deadline without a new state datagram: the link's silence,
+    /// not the controller's. A link loss latched by it is reported at once — logged, the health
+    /// state Faulted, the link status with its cause — and the board told STOP at zero volts
+    /// (its watchdog switches it off too, should the STOP not get through); meanwhile the bridge
+    /// keeps its heartbeat and link status going. No joint state is published: there is no
+    /// sample, and the bus tick moves only with the device's.
+    fn on_silent_tick(&mut self, io: &mut PlantIo, k: u64) -> Result<(), PortError> {
+        self.silent_ticks += 1;
+        let fault = self.core.fault();
+        let drive = self.core.drive_state();
+        if let Some(f) = fault {
+            let causes = FaultCauses::from_bits_retain(f.bit());
+            if io.faults_reported() != Some(causes) {
+                let stop = self.core.stop_command(self.last_device_tick);
+                self.send(&stop);
+                let counters = plant_side::counters(&io.gate.counters(), 0);
+                let event = LoopEvent::BridgeFault { tick: k, fault: f };
+                io.report_fault(k, causes, event, counters)?;
+                self.publish_link(k, fault, drive)?;
+            }
+        }
+        if self.silent_ticks.is_multiple_of(LINK_STATUS_TICKS) {
+            self.publish_link(k, fault, drive)?;
+            io.health.send()?;
+        }
+        Ok(())
+    }
+}
+
+/// The bridge's tick: a new state datagram of the run is the sample; it is answered with the
+/// gate's voltage through the bridge's safety layer, at once, before the joint state goes out.
+impl PlantSide for Bridge {
+    type Latch = BridgeCore;
+
+    fn next(&mut self, k: u64, io: &mut PlantIo) -> Result<Next, PortError> {
+        let (d, t_recv) = match self.next_datagram() {
+            Heard::Datagram(d, t) => (d, t),
+            Heard::Missing => {
+                self.on_silent_tick(io, k.saturating_sub(1))?;
+                return Ok(Next::Idle);
+            }
+            Heard::Nothing => return Ok(Next::Idle),
+        };
+        // The datagram's kind first: only a new one is a tick of the run and reaches the
+        // command gate; a duplicate or a replay is answered with the newest output, a forgery
+        // out of the window not at all.
+        let arrival = self.core.arrive(&d);
+        if arrival != Arrival::New || d.tick < self.first_device_tick {
+            if arrival.is_answered() {
+                let tick = self.core.answer(&d, arrival, [0.0; 2]);
+                self.send(&tick.command);
+            }
+            return Ok(Next::Idle);
+        }
+        let expected_ns = self.last_recv_ns.map_or(t_recv, |t| t + self.period_ns);
+        self.last_recv_ns = Some(t_recv);
+        self.last_device_tick = d.tick;
+        self.silent_ticks = 0;
+        self.pending = Some(Pending {
+            datagram: d,
+            arrival,
+            t_recv_ns: t_recv,
+        });
+        Ok(Next::Tick(Sample {
+            k: d.tick - self.first_device_tick,
+            t_sample_ns: t_recv,
+            t_deadline_ns: expected_ns.min(t_recv),
+        }))
+    }
+
+    fn write(&mut self, _k: u64, u: Vector2<f64>, applied: Applied) -> Written {
+        if applied == Applied::Faulted && self.core.fault().is_none() {
+            self.core.latch(BridgeFault::CommandTimeout);
+        }
+        let Some(p) = self.pending else {
+            unreachable!("the loop writes only the tick `next` sampled");
+        };
+        let tick = self.core.answer(&p.datagram, p.arrival, [u.x, u.y]);
+        self.send(&tick.command);
+        self.t_sent_ns = monotonic_ns();
+        (self.drive, self.tick_fault) = (tick.drive, tick.fault);
+        self.clamped_ticks += u64::from(tick.clamped.iter().any(|c| *c));
+        let mut status = match applied {
+            Applied::Holding => PlantStatus::HOLDING,
+            _ => PlantStatus::empty(),
+        };
+        if let Some(f) = tick.fault {
+            // The bridge's fault bits are the bus's cause bits (tests/fault_causes.rs).
+            status |= PlantStatus::fault(FaultCauses::from_bits_retain(f.bit()));
+        } else if tick.drive != DriveState::Enabled {
+            status |= PlantStatus::NOT_ENABLED;
+        }
+        Written {
+            q_rad: tick.q_rad,
+            qd_rad_s: tick.qd_rad_s,
+            applied_u_v: tick.applied_u_v,
+            status,
+        }
+    }
+
+    fn after_publish(&mut self, k: u64, _io: &mut PlantIo) -> Result<(), PortError> {
+        let t_pub = monotonic_ns();
+        if let Some(p) = self.pending.take() {
+            self.record_latency(t_pub - p.t_recv_ns, self.t_sent_ns - p.t_recv_ns);
+        }
+        if k.is_multiple_of(LINK_STATUS_TICKS) {
+            self.publish_link(k, self.tick_fault, self.drive)?;
+        }
+        Ok(())
+    }
+
+    fn fault(&self, _gate: &CommandGate) -> Option<FaultCauses> {
+        // The gate's timeout is latched into the drive's fault (`write`).
+        self.tick_fault
+            .map(|f| FaultCauses::from_bits_retain(f.bit()))
+    }
+
+    fn fault_event(&self, k: u64) -> LoopEvent {
+        match self.tick_fault {
+            Some(fault) => LoopEvent::BridgeFault { tick: k, fault },
+            None => LoopEvent::PlantFault { tick: k },
+        }
+    }
+
+    fn on_fault_reported(&mut self, k: u64, _io: &mut PlantIo) -> Result<(), PortError> {
+        self.publish_link(k, self.tick_fault, self.drive)
+    }
+
+    /// Back after an operator's reset once the drive is enabled again.
+    fn back(&self, k: u64) -> Option<Option<LoopEvent>> {
+        (self.drive == DriveState::Enabled)
+            .then_some(Some(LoopEvent::DriveEnabledAgain { tick: k }))
+    }
+
+    fn latch(&mut self) -> &mut BridgeCore {
+        &mut self.core
+    }
+
+    fn safe_stop(&mut self) {
+        self.stop_the_board();
+    }
+
+    /// The run's last log line: how it ended, the link's counts, the bridge's own latency.
+    fn say_the_end(&self, outcome: Outcome, _: &[u64; HEALTH_COUNTERS], _: &CommandGate) {
+        let c = self.core.counters();
+        let (pub_p, cmd_p) = (self.to_publish.percentiles(), self.to_command.percentiles());
+        tracing::info!(
+            "bridge: {outcome:?}; link: {} received, {} lost, {} duplicates, {} reordered, {} out of window, {} corrupt, {} other version; datagram in → joint state p50 {:.1} µs p99 {:.1} µs max {:.1} µs; → command out p50 {:.1} µs p99 {:.1} µs max {:.1} µs",
+            c.received,
+            c.lost,
+            c.duplicates,
+            c.reordered,
+            c.out_of_window,
+            c.corrupt,
+            c.foreign,
+            pub_p.p50_us,
+            pub_p.p99_us,
+            pub_p.max_us,
+            cmd_p.p50_us,
+            cmd_p.p99_us,
+            cmd_p.max_us
+        );
     }
 }

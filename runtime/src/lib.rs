@@ -23,6 +23,7 @@ pub mod monitor;
 pub mod pairing;
 pub mod planner;
 pub mod plant;
+pub mod plant_loop;
 pub mod plant_side;
 pub mod run_plan;
 pub mod runner;

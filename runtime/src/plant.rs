@@ -12,19 +12,19 @@ use std::time::{Duration, Instant};
 
 use bus::clock::monotonic_ns;
 use bus::messages::{
-    Command, Control, FaultCauses, JointState, LAYOUT_VERSION, LifeState, PlantStatus, Role,
+    Command, Control, FaultCauses, HEALTH_COUNTERS, JointState, LifeState, PlantStatus, Role,
     plant_counters as pk,
 };
 use bus::ticker::DeadlineTicker;
-use bus::{Mode, PortError, Publisher, StopFlag, Subscriber};
+use bus::{Mode, PortError};
 use command_gate::{Applied, ArrivedCommand, CommandGate};
-use plant_sim::ScaraPlant;
+use nalgebra::Vector2;
+use plant_sim::{JointMeasurement, ScaraPlant};
 
-use super::health::HealthReporter;
-use super::loop_log::{LoopEvent, LoopLog};
-use super::plant_side;
+use super::loop_log::LoopEvent;
+use super::plant_loop::{Next, Outcome, PlantIo, PlantSide, Sample, Written};
 use super::run_plan::{self, RunLength};
-use super::runner::{LoopBook, Runner, STEADY_AFTER};
+use super::runner::{PlantPorts, Runner};
 
 /// Runs the plant process: waits until the controller is ready and the planner primed, runs the
 /// planner's number of ticks (or until a stop request), then goes safe.
@@ -37,9 +37,12 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
     let plant = ScaraPlant::new(sim, arm.link_lengths_m(), start_q, cfg.system.tick_period_s)
         .map_err(|e| e.within("plant.sim"))?;
     let bus = &runner.joined.bus;
-    let commands = bus.subscriber::<Command>(super::due_command::COMMAND_BUFFER)?;
-    let states = bus.publisher::<JointState>()?;
-    let controls = bus.subscriber::<Control>(8)?;
+    let ports = PlantPorts {
+        commands: bus.subscriber::<Command>(super::due_command::COMMAND_BUFFER)?,
+        states: bus.publisher::<JointState>()?,
+        controls: bus.subscriber::<Control>(8)?,
+        gate: CommandGate::new(cfg.plant.command_gate()),
+    };
     runner.ready(&cfg.runtime.plant)?;
 
     let Some(run_ticks) = runner.joined.wait_for_the_loop()? else {
@@ -48,235 +51,206 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
     };
     runner.joined.health.set_run_ticks(run_ticks);
     runner.joined.health.set_state(LifeState::Running)?;
-
-    let (health, stop, log) = runner.parts();
-    let mut lp = PlantLoop {
+    let clock = match cfg.runtime.mode {
+        Mode::Realtime => {
+            let period_ns = (cfg.system.tick_period_s * 1e9).round() as u64;
+            SimClock::Realtime(DeadlineTicker::new(
+                monotonic_ns() + 2 * period_ns,
+                period_ns,
+            ))
+        }
+        Mode::Lockstep => SimClock::Lockstep {
+            timeout: Duration::from_secs_f64(cfg.runtime.lockstep_timeout_s),
+            due: None,
+        },
+    };
+    let mut arm = SimArm {
         plant,
-        gate: CommandGate::new(cfg.plant.command_gate()),
-        commands,
-        states,
-        controls,
-        health,
-        stop: stop.clone(),
-        run_ticks,
-        overruns: 0,
-        fault_reported: false,
-        log,
-        book: LoopBook::new(STEADY_AFTER),
+        clock,
+        sample: None,
+        u: Vector2::zeros(),
     };
-    let outcome = match cfg.runtime.mode {
-        Mode::Realtime => lp.realtime(cfg.system.tick_period_s),
-        Mode::Lockstep => lp.lockstep(Duration::from_secs_f64(cfg.runtime.lockstep_timeout_s)),
-    };
-    let ended = match outcome {
-        Ok(o) => lp.finish(o),
-        Err(e) => Err(e.into()),
-    };
-    match ended {
-        Ok(()) => Ok(runner.finish()?),
+    match runner.run_plant(&mut arm, ports, run_ticks) {
+        Ok(_) => Ok(runner.finish()?),
         Err(e) => {
             runner.abort();
-            Err(e)
+            Err(e.into())
         }
     }
 }
 
-/// How the loop ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Outcome {
-    /// Every tick of the run was done; the last sample went out with `FINAL`.
-    Completed { last_tick: u64 },
-    /// A stop request, or (lockstep) a silent controller, ended it early.
-    Stopped { next_tick: u64 },
+/// The simulated arm's clock.
+enum SimClock {
+    /// Absolute deadlines of the wall clock.
+    Realtime(DeadlineTicker),
+    /// The command answering the previous sample: a tick when it has come.
+    Lockstep {
+        /// A controller silent this long is gone.
+        timeout: Duration,
+        /// The command due at the tick being done.
+        due: Option<ArrivedCommand>,
+    },
 }
 
-struct PlantLoop<'r> {
+/// The simulated arm as a plant side.
+struct SimArm {
     plant: ScaraPlant,
-    gate: CommandGate,
-    commands: Subscriber<Command>,
-    states: Publisher<JointState>,
-    controls: Subscriber<Control>,
-    health: &'r mut HealthReporter,
-    stop: StopFlag,
-    run_ticks: u64,
-    overruns: u64,
-    fault_reported: bool,
-    log: &'r mut LoopLog,
-    book: LoopBook,
+    clock: SimClock,
+    /// The sample of the tick being done.
+    sample: Option<JointMeasurement>,
+    /// The voltage written for the tick being done (integrated once its state is out).
+    u: Vector2<f64>,
 }
 
-impl PlantLoop<'_> {
-    fn realtime(&mut self, period_s: f64) -> Result<Outcome, PortError> {
-        let period_ns = (period_s * 1e9).round() as u64;
-        let mut ticker = DeadlineTicker::new(monotonic_ns() + 2 * period_ns, period_ns);
-        let mut k = 0;
-        while k < self.run_ticks {
-            let Some(tick) = ticker.wait() else {
-                if self.stop.is_raised() {
-                    return Ok(Outcome::Stopped { next_tick: k });
-                }
-                continue;
-            };
-            if self.stop.is_raised() {
-                return Ok(Outcome::Stopped { next_tick: k });
-            }
-            k = tick.index;
-            let (u, applied) = plant_side::command_for(&self.commands, &mut self.gate, k)?;
-            self.overruns = ticker.overruns();
-            let m = self.plant.measurement();
-            self.publish(k, tick.woke_ns, tick.deadline_ns, m, u, applied)?;
-            self.plant.advance(u);
-            self.after_tick(k)?;
-            k += 1;
-        }
-        // The answer to the last sample is not applied, but wait for it so every tick of the run
-        // has its command on the bus for whoever records it.
-        let _ = ticker.wait();
-        Ok(Outcome::Completed {
-            last_tick: k.saturating_sub(1),
-        })
-    }
-
-    fn lockstep(&mut self, timeout: Duration) -> Result<Outcome, PortError> {
-        let mut previous: Option<ArrivedCommand> = None;
-        for k in 0..self.run_ticks {
-            if self.stop.is_raised() {
-                return Ok(Outcome::Stopped { next_tick: k });
-            }
-            let (u, applied) = self.gate.apply(k, previous);
-            let m = self.plant.measurement();
-            let now = monotonic_ns();
-            self.publish(k, now, now, m, u, applied)?;
-            // Advance only once the command answering this sample is here.
-            let deadline = Instant::now() + timeout;
-            previous = loop {
-                if let Some(c) = self.drain_commands(k)? {
-                    break Some(c);
-                }
-                if Instant::now() >= deadline || self.stop.is_raised() {
-                    tracing::error!(
-                        "plant: no command for tick {k} in {timeout:?}: the controller is gone; going safe"
-                    );
-                    return Ok(Outcome::Stopped { next_tick: k + 1 });
-                }
-                self.commands.wait(Duration::from_millis(10))?;
-            };
-            self.plant.advance(u);
-            self.after_tick(k)?;
-        }
-        Ok(Outcome::Completed {
-            last_tick: self.run_ticks.saturating_sub(1),
-        })
-    }
-
-    fn publish(
+impl SimArm {
+    /// Lockstep: waits until the command due at tick `k` (the answer to sample `k − 1`) has come;
+    /// every other command is judged and counted by the gate as in realtime.
+    fn wait_for_due(
         &mut self,
         k: u64,
-        t_sample_ns: u64,
-        t_deadline_ns: u64,
-        m: plant_sim::JointMeasurement,
-        u: nalgebra::Vector2<f64>,
-        applied: Applied,
-    ) -> Result<(), PortError> {
-        let mut status = match applied {
-            Applied::Holding => PlantStatus::HOLDING,
-            // The gate latches only one fault: commands that stopped coming.
-            Applied::Faulted => PlantStatus::fault(FaultCauses::COMMAND_TIMEOUT),
-            Applied::Idle | Applied::OnTime => PlantStatus::empty(),
-        };
-        if k + 1 == self.run_ticks {
-            status |= PlantStatus::FINAL;
+        io: &mut PlantIo,
+        timeout: Duration,
+    ) -> Result<Option<ArrivedCommand>, PortError> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            if let Some(c) = super::due_command::due_command(&io.commands, &mut io.gate, k)? {
+                return Ok(Some(c));
+            }
+            if io.stop.is_raised() {
+                return Ok(None);
+            }
+            if Instant::now() >= deadline {
+                tracing::error!(
+                    "plant: no command for tick {} in {timeout:?}: the controller is gone; going safe",
+                    k - 1
+                );
+                return Ok(None);
+            }
+            io.commands.wait(Duration::from_millis(10))?;
         }
-        self.states.send(JointState {
-            layout_version: LAYOUT_VERSION,
-            status: status.bits(),
-            tick: k,
-            t_sample_ns,
-            t_deadline_ns,
+    }
+}
+
+impl PlantSide for SimArm {
+    type Latch = ScaraPlant;
+
+    fn next(&mut self, k: u64, io: &mut PlantIo) -> Result<Next, PortError> {
+        let sample = match &mut self.clock {
+            SimClock::Realtime(ticker) => match ticker.wait() {
+                Some(t) => Sample {
+                    k: t.index,
+                    t_sample_ns: t.woke_ns,
+                    t_deadline_ns: t.deadline_ns,
+                },
+                None => return Ok(Next::Idle),
+            },
+            SimClock::Lockstep { timeout, .. } => {
+                let timeout = *timeout;
+                let due = match k {
+                    0 => None,
+                    _ => match self.wait_for_due(k, io, timeout)? {
+                        Some(c) => Some(c),
+                        None if io.stop.is_raised() => return Ok(Next::Idle),
+                        None => return Ok(Next::Stop),
+                    },
+                };
+                if let SimClock::Lockstep { due: d, .. } = &mut self.clock {
+                    *d = due;
+                }
+                let now = monotonic_ns();
+                Sample {
+                    k,
+                    t_sample_ns: now,
+                    t_deadline_ns: now,
+                }
+            }
+        };
+        self.sample = Some(self.plant.measurement());
+        Ok(Next::Tick(sample))
+    }
+
+    fn pick(&mut self, k: u64, io: &mut PlantIo) -> Result<(Vector2<f64>, Applied), PortError> {
+        match &mut self.clock {
+            SimClock::Realtime(_) => super::plant_side::command_for(&io.commands, &mut io.gate, k),
+            SimClock::Lockstep { due, .. } => Ok(io.gate.apply(k, due.take())),
+        }
+    }
+
+    fn write(&mut self, _k: u64, u: Vector2<f64>, applied: Applied) -> Written {
+        let m = self
+            .sample
+            .take()
+            .unwrap_or_else(|| self.plant.measurement());
+        self.u = u;
+        Written {
             q_rad: [m.q_rad.x, m.q_rad.y],
             qd_rad_s: [m.qd_rad_s.x, m.qd_rad_s.y],
             applied_u_v: [u.x, u.y],
-        })
+            status: match applied {
+                Applied::Holding => PlantStatus::HOLDING,
+                // The gate latches only one fault: commands that stopped coming.
+                Applied::Faulted => PlantStatus::fault(FaultCauses::COMMAND_TIMEOUT),
+                Applied::Idle | Applied::OnTime => PlantStatus::empty(),
+            },
+        }
     }
 
-    fn after_tick(&mut self, k: u64) -> Result<(), PortError> {
-        // The plant is Running from before its first tick: only the steady state is the books'.
-        if self.book.handled().steady {
-            self.health.steady();
-        }
-        // An operator's explicit reset clears a latched fault (never cleared by itself).
-        let cleared = plant_side::take_controls(
-            &self.controls,
-            &mut self.plant,
-            &mut self.gate,
-            self.log,
-            k,
-        )?;
-        if cleared {
-            self.fault_reported = false;
-            self.health.set_state(LifeState::Running)?;
-        }
-        if self.gate.fault().is_some() && !self.fault_reported {
-            self.fault_reported = true;
-            self.health.tick(
-                k,
-                plant_side::counters(&self.gate.counters(), self.overruns),
-            )?;
-            self.health.set_state(LifeState::Faulted)?;
-            self.log.push(LoopEvent::PlantFault { tick: k });
-        }
-        self.health.tick(
-            k,
-            plant_side::counters(&self.gate.counters(), self.overruns),
-        )
+    /// The arm integrates the tick once its sample is out (the readers are not kept waiting).
+    fn after_publish(&mut self, _k: u64, _io: &mut PlantIo) -> Result<(), PortError> {
+        self.plant.advance(self.u);
+        Ok(())
     }
 
-    /// Lockstep: the command answering sample `k` (due at tick `k + 1`), if it has arrived;
-    /// every other command is judged and counted by the gate as in realtime.
-    fn drain_commands(&mut self, k: u64) -> Result<Option<ArrivedCommand>, PortError> {
-        super::due_command::due_command(&self.commands, &mut self.gate, k + 1)
+    fn fault(&self, gate: &CommandGate) -> Option<FaultCauses> {
+        gate.fault().map(|_| FaultCauses::COMMAND_TIMEOUT)
     }
 
-    /// Goes safe: zero volts, a last sample marked `FINAL` if the run did not end with one, and a
-    /// last heartbeat (the runner then says `Finished`).
-    fn finish(self, outcome: Outcome) -> anyhow::Result<()> {
-        self.health.loop_ended();
-        let counters = plant_side::counters(&self.gate.counters(), self.overruns);
-        if let Outcome::Stopped { next_tick } = outcome {
-            let m = self.plant.measurement();
-            let now = monotonic_ns();
-            // A stop is not a fault: `STOPPED` at zero volts, and `FAULT` only if one is latched.
-            let fault = match self.gate.fault() {
-                Some(_) => PlantStatus::fault(FaultCauses::COMMAND_TIMEOUT),
-                None => PlantStatus::empty(),
-            };
-            self.states.send(JointState {
-                layout_version: LAYOUT_VERSION,
-                status: (PlantStatus::FINAL | PlantStatus::STOPPED | fault).bits(),
-                tick: next_tick,
-                t_sample_ns: now,
-                t_deadline_ns: now,
-                q_rad: [m.q_rad.x, m.q_rad.y],
-                qd_rad_s: [m.qd_rad_s.x, m.qd_rad_s.y],
-                applied_u_v: [0.0; 2],
-            })?;
+    fn fault_event(&self, k: u64) -> LoopEvent {
+        LoopEvent::PlantFault { tick: k }
+    }
+
+    fn latch(&mut self) -> &mut ScaraPlant {
+        &mut self.plant
+    }
+
+    fn tick_overruns(&self) -> u64 {
+        match &self.clock {
+            SimClock::Realtime(ticker) => ticker.overruns(),
+            SimClock::Lockstep { .. } => 0,
         }
-        let last_tick = match outcome {
-            Outcome::Completed { last_tick } => last_tick,
-            Outcome::Stopped { next_tick } => next_tick,
-        };
-        self.health.tick(last_tick, counters)?;
+    }
+
+    /// The answer to the last sample is not applied, but wait for it so every tick of the run
+    /// has its command on the bus for whoever records it (lockstep: the run stops without it).
+    fn settle(&mut self, k: u64, io: &mut PlantIo) -> Result<bool, PortError> {
+        match &mut self.clock {
+            SimClock::Realtime(ticker) => {
+                let _ = ticker.wait();
+                Ok(true)
+            }
+            SimClock::Lockstep { timeout, .. } => {
+                let timeout = *timeout;
+                Ok(self.wait_for_due(k + 1, io, timeout)?.is_some())
+            }
+        }
+    }
+
+    fn now_seen(&self) -> Option<([f64; 2], [f64; 2])> {
+        let m = self.plant.measurement();
+        Some(([m.q_rad.x, m.q_rad.y], [m.qd_rad_s.x, m.qd_rad_s.y]))
+    }
+
+    fn say_the_end(&self, outcome: Outcome, c: &[u64; HEALTH_COUNTERS], gate: &CommandGate) {
         tracing::info!(
             "plant: {outcome:?}; {} on time, {} deadline misses, {} held, {} rejected, fault {:?}",
-            counters[pk::ON_TIME],
-            counters[pk::DEADLINE_MISSES],
-            counters[pk::HELD],
-            counters[pk::REJECTED_NOT_FINITE]
-                + counters[pk::REJECTED_OUT_OF_RANGE]
-                + counters[pk::REJECTED_BAD_TICK]
-                + counters[pk::REJECTED_LATE],
-            self.gate.fault()
+            c[pk::ON_TIME],
+            c[pk::DEADLINE_MISSES],
+            c[pk::HELD],
+            c[pk::REJECTED_NOT_FINITE]
+                + c[pk::REJECTED_OUT_OF_RANGE]
+                + c[pk::REJECTED_BAD_TICK]
+                + c[pk::REJECTED_LATE],
+            gate.fault()
         );
-        Ok(())
     }
 }

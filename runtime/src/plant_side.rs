@@ -1,7 +1,9 @@
-//! The plant side of the loop, shared by the simulated arm (`plant.rs`) and the hardware bridge
-//! (`bridge.rs`): one trait for what differs, one set of steps for what does not.
+//! What the plant side's one loop (`plant_loop.rs`) shares between the simulated arm
+//! (`plant.rs`) and the hardware bridge (`bridge.rs`) beyond the loop itself: the command gate's
+//! pick at each tick ([`command_for`]), the operator's reset ([`reset`]: one semantics, below) and
+//! the heartbeat's counters ([`counters`]).
 //!
-//! How each one ticks (why the plant side waits on its own clock, not on the runner's WaitSet):
+//! How each side ticks (why the plant side waits on its own clock, not on the runner's WaitSet):
 //! - the simulated arm in `realtime` sleeps to absolute CLOCK_MONOTONIC deadlines
 //!   (`clock_nanosleep(TIMER_ABSTIME)`, [`bus::ticker::DeadlineTicker`]): a WaitSet interval is
 //!   relative and re-armed after each wake, so its lateness would accumulate;
@@ -9,10 +11,6 @@
 //!   (a wait on the command stream's event, bounded by the lockstep timeout);
 //! - the bridge ticks on the device's state datagrams: a `poll` on its UDP socket, bounded by
 //!   its own late deadline (iceoryx2's WaitSet takes only its own file-descriptor type).
-//!
-//! What is the same for both, here: the command gate's pick at each tick ([`command_for`]), the
-//! operator's reset ([`reset`]: one semantics, below), the heartbeat's counters ([`counters`])
-//! and the loop's books ([`super::runner::LoopBook`]).
 //!
 //! **Reset semantics** (the same for the simulated arm and the bridge): a reset request
 //! (`scara reset`, a `Control` message with `RESET_FAULT`) clears a latched fault — the command
@@ -30,7 +28,7 @@ use nalgebra::Vector2;
 use super::loop_log::{LoopEvent, LoopLog};
 
 /// What differs between the simulated arm and the bridge in a reset.
-pub trait PlantSide {
+pub trait LatchedFault {
     /// Whether the plant side itself has latched a fault (besides the command gate's).
     fn own_fault_latched(&self) -> bool;
 
@@ -43,7 +41,7 @@ pub trait PlantSide {
 }
 
 /// The simulated arm latches no fault of its own: the command gate's is the only one.
-impl PlantSide for plant_sim::ScaraPlant {
+impl LatchedFault for plant_sim::ScaraPlant {
     fn own_fault_latched(&self) -> bool {
         false
     }
@@ -57,7 +55,7 @@ impl PlantSide for plant_sim::ScaraPlant {
 
 /// The bridge's own fault is its drive's (the safety layer's, the link's, or the gate's timeout
 /// latched into it); clearing it takes the drive through its reset back to enabled.
-impl PlantSide for hardware_bridge::BridgeCore {
+impl LatchedFault for hardware_bridge::BridgeCore {
     fn own_fault_latched(&self) -> bool {
         self.fault().is_some()
     }
@@ -83,7 +81,7 @@ pub enum ResetOutcome {
 /// The operator's reset, as the module doc says: clears the gate's and the side's latched
 /// fault, or does nothing if none is latched; logs either.
 pub fn reset(
-    side: &mut impl PlantSide,
+    side: &mut impl LatchedFault,
     gate: &mut CommandGate,
     log: &mut LoopLog,
     k: u64,
@@ -102,7 +100,7 @@ pub fn reset(
 /// Returns whether a fault was cleared.
 pub fn take_controls(
     controls: &Subscriber<Control>,
-    side: &mut impl PlantSide,
+    side: &mut impl LatchedFault,
     gate: &mut CommandGate,
     log: &mut LoopLog,
     k: u64,
@@ -193,7 +191,7 @@ mod tests {
     }
 
     /// Without a latched fault a reset changes nothing: the gate still holds what it applied.
-    fn assert_nothing_to_reset(side: &mut impl PlantSide) {
+    fn assert_nothing_to_reset(side: &mut impl LatchedFault) {
         let (mut log, thread) = super::super::loop_log::start().unwrap();
         let mut g = holding_gate();
         assert_eq!(
@@ -216,7 +214,7 @@ mod tests {
     }
 
     /// A latched gate fault: the reset clears it and the controller's commands apply again.
-    fn assert_gate_fault_cleared(side: &mut impl PlantSide) {
+    fn assert_gate_fault_cleared(side: &mut impl LatchedFault) {
         let (mut log, thread) = super::super::loop_log::start().unwrap();
         let mut g = holding_gate();
         for k in 3..6 {

@@ -14,20 +14,22 @@
 //!   the logging thread writes what is left.
 //!
 //! The plant side is clocked differently (the deadline ticker, lockstep, or the device's
-//! datagrams) and runs its own wait inside [`super::plant_side`], but with the same books and the
-//! same start and end from here.
+//! datagrams): its one loop ([`Runner::run_plant`], `plant_loop.rs`) lets the side wait on its
+//! own clock, with the same books and the same start and end from here.
 
 use std::ops::ControlFlow;
 use std::path::Path;
 use std::time::Duration;
 
 use anyhow::Context;
-use bus::messages::{HEALTH_COUNTERS, LifeState, Role};
+use bus::messages::{Command, Control, HEALTH_COUNTERS, JointState, LifeState, Role};
 use bus::services::OnStream;
-use bus::{Placement, PortError, StopFlag, Subscriber};
+use bus::{Placement, PortError, Publisher, StopFlag, Subscriber};
+use command_gate::CommandGate;
 
 use super::health::HealthReporter;
 use super::loop_log::{self, LogThread, LoopLog};
+use super::plant_loop::{self, FaultBook, Outcome, PlantIo, PlantSide};
 use super::startup::{self, Joined};
 
 /// Handled ticks after which a loop counts as steady: its allocations are counted from there.
@@ -222,11 +224,49 @@ impl Runner {
         self.log_thread.finish(self.log, self.role.name());
     }
 
-    /// The loop log and the health reporter, for a loop the runner does not wait for (the plant
-    /// side).
-    pub fn parts(&mut self) -> (&mut HealthReporter, &StopFlag, &mut LoopLog) {
-        (&mut self.joined.health, &self.joined.stop, &mut self.log)
+    /// The plant side's loop (`plant_loop.rs`): `side` ticks on its own clock for `run_ticks`
+    /// ticks (or until a stop request) over `ports`, then goes safe. A loop that failed still
+    /// goes safe ([`PlantSide::safe_stop`]) before its error is returned.
+    pub fn run_plant<S: PlantSide>(
+        &mut self,
+        side: &mut S,
+        ports: PlantPorts,
+        run_ticks: u64,
+    ) -> Result<Outcome, PortError> {
+        let Self { joined, log, .. } = self;
+        let mut io = PlantIo {
+            commands: ports.commands,
+            states: ports.states,
+            controls: ports.controls,
+            gate: ports.gate,
+            health: &mut joined.health,
+            log,
+            stop: joined.stop.clone(),
+            faults: FaultBook::default(),
+            last: None,
+        };
+        let outcome = match plant_loop::run(side, &mut io, run_ticks) {
+            Ok(o) => o,
+            Err(e) => {
+                side.safe_stop();
+                return Err(e);
+            }
+        };
+        plant_loop::finish(side, &mut io, outcome)?;
+        Ok(outcome)
     }
+}
+
+/// What a plant side's loop reads and writes on the bus, and its command gate.
+pub struct PlantPorts {
+    /// The controller's commands.
+    pub commands: Subscriber<Command>,
+    /// The joint states.
+    pub states: Publisher<JointState>,
+    /// The operator's control requests.
+    pub controls: Subscriber<Control>,
+    /// The late-command gate.
+    pub gate: CommandGate,
 }
 
 /// The loop of [`Runner::run`], on its parts.
