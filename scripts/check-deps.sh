@@ -69,6 +69,7 @@ only report "files in, pictures and text out: no bus, runtime, clock or threads"
     recording offline system-config monitor serde serde_json thiserror plotters epaint_default_fonts
 never runtime "the binary parses, the runtime runs: no command-line parser, no launcher" scara clap launcher
 never launcher "the binary parses, the launcher runs the set: no command-line parser" scara clap
+never bench "the binary parses, the benches measure: no command-line parser" scara clap
 # The scara package is a thin command: its library only re-exports the crates above.
 if grep -vE '^(//!.*|pub use [a-z_:{}, ]+;|)$' src/lib.rs | grep -q .; then
     echo "error: src/lib.rs holds more than re-exports: the scara package must stay a thin command over the crates" >&2

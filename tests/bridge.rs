@@ -75,11 +75,6 @@ fn the_bridge_tracks_like_the_simulated_arm_with_the_same_controller_section() {
     assert_ne!(sim.plant.kind, bridge.plant.kind);
 
     let dir = tempfile::tempdir().unwrap();
-    let system = system("br-track");
-    let cfg = bridge_config(dir.path(), &system, STALL_TOLERANT);
-    let device = emulator(&cfg, &[]);
-    let live = launch(&cfg, &[]);
-    stop(device);
     // The board reports counts (and their difference): the simulated arm to compare with has
     // the same sensor, axis by axis (the plant's encoder setting is one for both axes, so one
     // simulation per axis, at that axis's joint counts per turn of the bridge's calibration).
@@ -101,21 +96,25 @@ fn the_bridge_tracks_like_the_simulated_arm_with_the_same_controller_section() {
             json(&run(&["simulate", "--config", layer.to_str().unwrap(), "--json"]))
         })
         .collect();
-    assert_eq!(live["outcome"], "completed");
-    assert_eq!(live["ticks"], 3001);
-    for axis in 0..2 {
-        for key in ["rms_e_mrad", "max_e_mrad"] {
-            let (l, s) = (
-                live["axes"][axis][key].as_f64().unwrap(),
-                offline[axis]["axes"][axis][key].as_f64().unwrap(),
-            );
+    // Within 10 % on one of at most three runs; a run the host left alone (the board drove no
+    // tick without its own answer, the gate held none) must be within 10 % at once. A host that
+    // stalls the link perturbs the trajectory (tests/real_sensors_bridge.rs says how).
+    let mut seen = Vec::new();
+    let live = (0..3)
+        .find_map(|attempt| {
+            let (live, perturbed_ticks) = tracked_run(dir.path(), attempt);
+            let misses = tracking_misses(&live, &offline);
+            if misses.is_empty() {
+                return Some(live);
+            }
             assert!(
-                (l - s).abs() <= 0.10 * s,
-                "axis {} {key}: bridge {l} vs simulated {s}",
-                axis + 1
+                perturbed_ticks > 0,
+                "a run the host left alone misses: {misses:?}"
             );
-        }
-    }
+            seen.push((perturbed_ticks, misses));
+            None
+        })
+        .unwrap_or_else(|| panic!("no run within 10 % (ticks perturbed, misses): {seen:?}"));
     let plant = live["processes"]
         .as_array()
         .unwrap()
@@ -130,6 +129,51 @@ fn the_bridge_tracks_like_the_simulated_arm_with_the_same_controller_section() {
         plant["loop_pooled_blocks"].as_u64().unwrap() > 2000,
         "{plant}"
     );
+}
+
+/// One run of `configs/bridge.toml` against the emulator: its summary, and the ticks the host
+/// perturbed (the board drove them without their own answer, or the gate held a voltage).
+fn tracked_run(dir: &Path, attempt: u32) -> (serde_json::Value, u64) {
+    let system = system(&format!("br-track{attempt}"));
+    let cfg = bridge_config(dir, &system, STALL_TOLERANT);
+    let log_path = dir.join(format!("emulator-{attempt}.log"));
+    let device = scara()
+        .args(["device-emulator", "--config", cfg.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&log_path).unwrap())
+        .spawn()
+        .unwrap();
+    let live = launch(&cfg, &[]);
+    stop(device);
+    assert_eq!(live["outcome"], "completed");
+    assert_eq!(live["ticks"], 3001);
+    let log = std::fs::read_to_string(&log_path).unwrap();
+    let unanswered = driven_unanswered(&log).unwrap_or_else(|| panic!("no last line:\n{log}"));
+    (
+        live,
+        unanswered + live["commands"]["held"].as_u64().unwrap(),
+    )
+}
+
+/// Where `live`'s RMS and max error are more than 10 % from the simulated arm's (per axis, on
+/// that axis's sensor): each as (axis, key, bridge, simulated).
+fn tracking_misses(
+    live: &serde_json::Value,
+    offline: &[serde_json::Value],
+) -> Vec<(usize, &'static str, f64, f64)> {
+    let mut misses = Vec::new();
+    for axis in 0..2 {
+        for key in ["rms_e_mrad", "max_e_mrad"] {
+            let (l, s) = (
+                live["axes"][axis][key].as_f64().unwrap(),
+                offline[axis]["axes"][axis][key].as_f64().unwrap(),
+            );
+            if (l - s).abs() > 0.10 * s {
+                misses.push((axis + 1, key, l, s));
+            }
+        }
+    }
+    misses
 }
 
 /// Runs a set on the emulator with `flags`, watching its joint states and link status.

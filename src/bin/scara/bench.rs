@@ -1,17 +1,12 @@
-//! `scara bench`: the offline composition and the controller step ([`offline`], [`steps`]), the
-//! process set in realtime, through the hardware bridge ([`bridge`]), and over a long run
-//! ([`soak`]).
+//! `scara bench`: its flags, parsed into the option structs of the `bench` crate, which runs
+//! the benchmarks (the offline composition and the controller step, the process set in realtime,
+//! through the hardware bridge, and over a long run).
 
 use std::process::ExitCode;
 
 use clap::{Args, Subcommand};
 
-use scara::config::{self, Overrides};
-
-mod bridge;
-mod offline;
-mod soak;
-mod steps;
+use bench::{BridgeOptions, OfflineOptions, RealtimeOptions, SoakOptions};
 
 /// Subcommands of `scara bench`.
 #[derive(Subcommand)]
@@ -135,83 +130,57 @@ fn positive_ratio(s: &str) -> Result<f64, String> {
 /// Runs one `scara bench` subcommand.
 pub fn run(cmd: &BenchCommand) -> anyhow::Result<ExitCode> {
     match cmd {
-        BenchCommand::Offline(a) => offline::offline_bench(a),
-        BenchCommand::Realtime(a) => realtime_bench(a),
-        BenchCommand::Bridge(a) => bridge::bridge_bench(a),
-        BenchCommand::Soak(a) => soak::run(a),
+        BenchCommand::Offline(a) => bench::offline(&a.into()),
+        BenchCommand::Realtime(a) => bench::realtime(&a.into()),
+        BenchCommand::Bridge(a) => bench::bridge(&a.into()),
+        BenchCommand::Soak(a) => bench::soak::run(&a.into()),
     }
 }
 
-fn realtime_bench(a: &RealtimeArgs) -> anyhow::Result<ExitCode> {
-    use scara::launch::{self, LaunchOptions};
-    let overrides = Overrides {
-        mode: Some(bus::Mode::Realtime),
-        system_name: Some(format!("bench-{}", std::process::id())),
-        ..Overrides::default()
-    };
-    let loaded = config::load_or_default(a.config.as_deref(), &overrides)?;
-    let outcome = launch::launch(
-        loaded,
-        &LaunchOptions {
-            cycles: Some(a.cycles),
-            duration_s: None,
-            // The monitor runs too, headless: its cost is part of the figures.
-            monitor: launch::MonitorMode::Headless,
-            record: None,
-            out: None,
-        },
-    )?;
-    let s = &outcome.summary;
-    // With --json, standard output carries the JSON object alone; the table goes to stderr.
-    if a.json {
-        eprint!("{}", s.render());
-    } else {
-        print!("{}", s.render());
-    }
-    if let Some(f) = &s.failure {
-        if a.json {
-            println!("{}", serde_json::to_string(s)?);
+impl From<&SoakArgs> for SoakOptions {
+    fn from(a: &SoakArgs) -> Self {
+        Self {
+            duration: a.duration,
+            config: a.config.clone(),
+            interval: a.interval,
+            warmup: a.warmup,
+            max_growth_bytes: a.max_growth_bytes,
+            system: a.system.clone(),
+            json: a.json,
         }
-        eprintln!("error: {f}");
     }
-    if let Some(f) = &s.fault {
-        eprintln!("error: the plant side latched a fault: {}", f.describe());
+}
+
+impl From<&BridgeArgs> for BridgeOptions {
+    fn from(a: &BridgeArgs) -> Self {
+        Self {
+            cycles: a.cycles,
+            config: a.config.clone(),
+            baseline: a.baseline.clone(),
+            json: a.json,
+        }
     }
-    if s.outcome.exit_code() != 0 {
-        return Ok(ExitCode::from(s.outcome.exit_code()));
+}
+
+impl From<&RealtimeArgs> for RealtimeOptions {
+    fn from(a: &RealtimeArgs) -> Self {
+        Self {
+            cycles: a.cycles,
+            config: a.config.clone(),
+            max_latency_p50_us: a.max_latency_p50_us,
+            max_misses_per_floor_overrun: a.max_misses_per_floor_overrun,
+            json: a.json,
+        }
     }
-    let floor_overruns = s.floor.as_ref().map_or(0, |f| f.overruns);
-    let allowed = (a.max_misses_per_floor_overrun * floor_overruns as f64).floor() as u64;
-    let latency_ok = s.latency_us.p50_us < a.max_latency_p50_us;
-    let misses_ok = s.deadline_misses <= allowed;
-    if a.json {
-        let mut value = serde_json::to_value(s)?;
-        value["targets"] = serde_json::json!({
-            "latency_p50_us_below": a.max_latency_p50_us,
-            "latency_met": latency_ok,
-            "deadline_misses_allowed": allowed,
-            "misses_met": misses_ok,
-        });
-        println!("{value}");
+}
+
+impl From<&OfflineArgs> for OfflineOptions {
+    fn from(a: &OfflineArgs) -> Self {
+        Self {
+            runs: a.runs,
+            min_realtime_factor: a.min_realtime_factor,
+            max_plant_alone_ratio: a.max_plant_alone_ratio,
+            max_fsmc_observer_step_ns: a.max_fsmc_observer_step_ns,
+        }
     }
-    let line = format!(
-        "\ntargets: sample→command p50 {:.1} µs < {} µs: {}; deadline misses {} ≤ {}× floor overruns ({} → {allowed}): {}",
-        s.latency_us.p50_us,
-        a.max_latency_p50_us,
-        if latency_ok { "met" } else { "MISSED" },
-        s.deadline_misses,
-        a.max_misses_per_floor_overrun,
-        floor_overruns,
-        if misses_ok { "met" } else { "MISSED" },
-    );
-    if a.json {
-        eprintln!("{line}");
-    } else {
-        println!("{line}");
-    }
-    Ok(if latency_ok && misses_ok {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::FAILURE
-    })
 }

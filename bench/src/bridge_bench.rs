@@ -5,14 +5,14 @@
 use std::path::Path;
 use std::process::ExitCode;
 
-use scara::config::{self, EMBEDDED_FILES, LoadedConfig, Overrides, Source};
-use scara::launch::{self, LaunchOptions, LaunchSummary};
+use launcher::{self as launch, LaunchOptions, LaunchSummary};
+use system_config::{self as config, EMBEDDED_FILES, LoadedConfig, Overrides, Source};
 
-use super::BridgeArgs;
+use crate::BridgeOptions;
 
 /// The baseline (the simulated arm) and the bridge, one after the other with the same law,
 /// placement and length; the emulator runs on core 0 as `[plant.bridge.emulator]` says.
-pub(super) fn bridge_bench(a: &BridgeArgs) -> anyhow::Result<ExitCode> {
+pub(crate) fn bridge_bench(a: &BridgeOptions) -> anyhow::Result<ExitCode> {
     let options = LaunchOptions {
         cycles: Some(a.cycles),
         duration_s: None,
@@ -66,7 +66,7 @@ fn load(given: Option<&Path>, embedded: &str, tag: &str) -> anyhow::Result<Loade
 }
 
 /// The bridge's configuration and the baseline's, each checked to drive the plant it must.
-fn configs(a: &BridgeArgs) -> anyhow::Result<(LoadedConfig, LoadedConfig)> {
+fn configs(a: &BridgeOptions) -> anyhow::Result<(LoadedConfig, LoadedConfig)> {
     let bridge_cfg = load(a.config.as_deref(), "configs/bridge.toml", "bridge")?;
     let sim_cfg = load(a.baseline.as_deref(), "configs/fsmc.toml", "sim")?;
     if bridge_cfg.config.plant.kind != config::PlantKind::Bridge {
@@ -124,7 +124,7 @@ fn run_with_emulator(
 }
 
 /// The latency table of both runs, and the bridge's over the baseline's.
-fn print_latency(a: &BridgeArgs, sim: &LaunchSummary, bridged: &LaunchSummary) {
+fn print_latency(a: &BridgeOptions, sim: &LaunchSummary, bridged: &LaunchSummary) {
     println!(
         "the set on the simulated arm, then through the bridge to the device emulator: {} cycles ({} ticks) each, law {}",
         a.cycles, sim.ticks_planned, sim.law

@@ -1,6 +1,6 @@
 //! `scara bench offline`: how fast the offline composition runs, as a multiple of real time and as
 //! a ratio to the plant alone timed in the same run, what one controller step costs (over a whole
-//! run and each step alone, [`super::steps`]) and what one fuzzy inference costs — each against a
+//! run and each step alone, [`crate::steps`]) and what one fuzzy inference costs — each against a
 //! baseline measured in the same run.
 
 use std::hint::black_box;
@@ -9,14 +9,14 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use controller::FuzzyEngine;
-use scara::config::{self, EMBEDDED_FILES, Overrides, Source};
-use scara::offline::{self, OfflineSet};
+use offline::{self, OfflineSet};
+use system_config::{self as config, EMBEDDED_FILES, Overrides, Source};
 
-use super::OfflineArgs;
-use super::steps::{self, ObserverStep};
+use crate::OfflineOptions;
+use crate::steps::{self, ObserverStep};
 
 /// The laws every table times, by their shipped configuration.
-pub(super) const LAWS: [&str; 3] = [
+pub(crate) const LAWS: [&str; 3] = [
     "configs/fsmc.toml",
     "configs/smc-two-dead-zones.toml",
     "configs/pd.toml",
@@ -27,10 +27,10 @@ pub(super) const LAWS: [&str; 3] = [
 const REFERENCE_REALTIME_FACTOR: f64 = 300.0;
 
 /// p50, p90 and max of repeated measurements.
-pub(super) struct Percentiles {
-    pub(super) p50: Duration,
-    pub(super) p90: Duration,
-    pub(super) max: Duration,
+pub(crate) struct Percentiles {
+    pub(crate) p50: Duration,
+    pub(crate) p90: Duration,
+    pub(crate) max: Duration,
 }
 
 fn percentiles(mut samples: Vec<Duration>) -> Percentiles {
@@ -44,7 +44,7 @@ fn percentiles(mut samples: Vec<Duration>) -> Percentiles {
 }
 
 /// `f` timed whole, `runs` times.
-pub(super) fn time<T>(runs: usize, mut f: impl FnMut() -> T) -> Percentiles {
+pub(crate) fn time<T>(runs: usize, mut f: impl FnMut() -> T) -> Percentiles {
     let samples = (0..runs.max(1)).map(|_| timed(&mut f)).collect();
     percentiles(samples)
 }
@@ -69,12 +69,12 @@ fn time_interleaved<T, U>(
 }
 
 /// `d` per one of `n` items, in ns.
-pub(super) fn ns_per(d: Duration, n: usize) -> f64 {
+pub(crate) fn ns_per(d: Duration, n: usize) -> f64 {
     d.as_nanos() as f64 / n as f64
 }
 
 /// A shipped configuration, from the copy embedded in the binary.
-pub(super) fn embedded(path: &str) -> anyhow::Result<config::LoadedConfig> {
+pub(crate) fn embedded(path: &str) -> anyhow::Result<config::LoadedConfig> {
     Ok(config::load_from(
         Path::new(path),
         Source::Embedded(EMBEDDED_FILES),
@@ -93,7 +93,7 @@ struct RunFigures {
 
 /// `scara bench offline`: every table, then the target lines; exits 1 when a gating target is
 /// missed.
-pub(super) fn offline_bench(a: &OfflineArgs) -> anyhow::Result<ExitCode> {
+pub(crate) fn offline_bench(a: &OfflineOptions) -> anyhow::Result<ExitCode> {
     let run = offline_runs(a)?;
     let default = config::load_embedded_default(&Overrides::default())?;
     steps::law_steps(a)?;
@@ -115,7 +115,7 @@ pub(super) fn offline_bench(a: &OfflineArgs) -> anyhow::Result<ExitCode> {
 
 /// The absolute figure: gates only when `--min-realtime-factor` is given (it depends on the host's
 /// load as much as on the code).
-fn realtime_target(a: &OfflineArgs, run: &RunFigures) -> bool {
+fn realtime_target(a: &OfflineOptions, run: &RunFigures) -> bool {
     let factor = run.realtime_factor;
     match a.min_realtime_factor {
         Some(min) => {
@@ -135,7 +135,7 @@ fn realtime_target(a: &OfflineArgs, run: &RunFigures) -> bool {
 }
 
 /// The ratio to the plant alone in the same run: gates by default.
-fn plant_alone_target(a: &OfflineArgs, run: &RunFigures) -> bool {
+fn plant_alone_target(a: &OfflineOptions, run: &RunFigures) -> bool {
     let max = a.max_plant_alone_ratio;
     println!(
         "fuzzy-SMC offline run: ×{:.2} the time of the plant alone over the same ticks (p50 over p50, timed interleaved in this run; target ≤ ×{max})",
@@ -152,7 +152,7 @@ fn plant_alone_target(a: &OfflineArgs, run: &RunFigures) -> bool {
 }
 
 /// The observer's cost, on the mean per step over a run (p50 of the runs).
-fn observer_target(a: &OfflineArgs, o: &ObserverStep) -> bool {
+fn observer_target(a: &OfflineOptions, o: &ObserverStep) -> bool {
     println!(
         "fuzzy-SMC + observer step: {:.1} ns (mean per step over a run, p50 of the runs; single step: p50 {} ns, p99.9 {} ns, worst {} ns), ×{:.2} the fuzzy-SMC step without an estimator ({:.1} ns) (target ≤ {} ns)",
         o.observer_ns,
@@ -174,7 +174,7 @@ fn observer_target(a: &OfflineArgs, o: &ObserverStep) -> bool {
 }
 
 /// The offline run of each law against its baselines; returns the fuzzy-SMC's figures.
-fn offline_runs(a: &OfflineArgs) -> anyhow::Result<RunFigures> {
+fn offline_runs(a: &OfflineOptions) -> anyhow::Result<RunFigures> {
     let mut fsmc = RunFigures {
         realtime_factor: f64::NAN,
         per_plant_alone: f64::NAN,
@@ -251,7 +251,7 @@ fn print_run_row(label: &str, p: &Percentiles, simulated_s: f64) {
 }
 
 /// One fuzzy inference over a grid of the input square, against multiplying the inputs.
-fn fuzzy_inference(a: &OfflineArgs, cfg: &controller::ControllerConfig) -> anyhow::Result<()> {
+fn fuzzy_inference(a: &OfflineOptions, cfg: &controller::ControllerConfig) -> anyhow::Result<()> {
     let engine = FuzzyEngine::from_config(cfg.rule_base_for_axis(0))?;
     let grid: Vec<[f64; 2]> = (0..101)
         .flat_map(|i| (0..101).map(move |j| [-1.0 + 0.02 * i as f64, -1.0 + 0.02 * j as f64]))

@@ -11,12 +11,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use bus::messages::{Command, LAYOUT_VERSION, Role};
+use launcher::{self as launch, LaunchOptions, MonitorMode};
 use monitor::{Durations, Percentiles};
-use scara::config::{self, Overrides};
-use scara::launch::{self, LaunchOptions, MonitorMode};
 use serde::Serialize;
+use system_config::{self as config, Overrides};
 
-use super::SoakArgs;
+use crate::SoakOptions;
 
 /// The set's members, as their bus nodes are named (`<system>-<role>`; the bridge joins as the
 /// plant, so `Role::Plant` covers it).
@@ -77,7 +77,7 @@ struct Report {
 }
 
 /// Runs the soak.
-pub fn run(a: &SoakArgs) -> anyhow::Result<ExitCode> {
+pub fn run(a: &SoakOptions) -> anyhow::Result<ExitCode> {
     if !(a.duration.is_finite() && a.duration >= 10.0) {
         anyhow::bail!("--duration must be at least 10 s (got {})", a.duration);
     }
@@ -295,7 +295,7 @@ fn row(s: &Sample) -> String {
 }
 
 fn verdict(
-    a: &SoakArgs,
+    a: &SoakOptions,
     system: &str,
     interval_s: f64,
     warmup_s: f64,

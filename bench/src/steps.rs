@@ -11,11 +11,11 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use controller::{Controller, EstimatorConfig, EstimatorKind};
-use scara::config::Overrides;
-use scara::offline;
+use offline;
+use system_config::Overrides;
 
-use super::OfflineArgs;
-use super::offline::{LAWS, Percentiles, embedded, ns_per, time};
+use crate::OfflineOptions;
+use crate::offline_bench::{LAWS, Percentiles, embedded, ns_per, time};
 
 /// Single steps up to this (ns) are counted per nanosecond; a slower one (a step the host
 /// preempted) is kept by itself.
@@ -76,12 +76,12 @@ impl StepTimes {
 }
 
 /// The distribution of a single step (ns).
-pub(super) struct SingleStep {
-    pub(super) p50: u64,
-    pub(super) p99: u64,
-    pub(super) p999: u64,
+pub(crate) struct SingleStep {
+    pub(crate) p50: u64,
+    pub(crate) p99: u64,
+    pub(crate) p999: u64,
     /// The slowest single step of all.
-    pub(super) worst: u64,
+    pub(crate) worst: u64,
     /// How many steps were timed.
     steps: u64,
 }
@@ -220,8 +220,8 @@ fn print_step_row(width: usize, label: &str, row: &StepRow, n: usize) {
 }
 
 /// Controller step per law: replay the fuzzy-SMC run's references and states through each law.
-pub(super) fn law_steps(a: &OfflineArgs) -> anyhow::Result<()> {
-    let loaded = scara::config::load_embedded_default(&Overrides::default())?;
+pub(crate) fn law_steps(a: &OfflineOptions) -> anyhow::Result<()> {
+    let loaded = system_config::load_embedded_default(&Overrides::default())?;
     let inputs = recorded_inputs(&offline::simulate(&loaded.config)?.trace);
     let n = inputs.len();
     println!(
@@ -243,13 +243,13 @@ pub(super) fn law_steps(a: &OfflineArgs) -> anyhow::Result<()> {
 }
 
 /// The estimator rows' figures the target line needs.
-pub(super) struct ObserverStep {
+pub(crate) struct ObserverStep {
     /// Fuzzy-SMC with the observer: mean per step over a run, p50 (ns).
-    pub(super) observer_ns: f64,
+    pub(crate) observer_ns: f64,
     /// Fuzzy-SMC with the observer, each step alone.
-    pub(super) observer_single: SingleStep,
+    pub(crate) observer_single: SingleStep,
     /// Fuzzy-SMC with no estimator, on the same inputs: mean per step over a run, p50 (ns).
-    pub(super) none_ns: f64,
+    pub(crate) none_ns: f64,
 }
 
 /// The configuration file the estimator rows take their sensor and estimator settings from.
@@ -259,7 +259,7 @@ const REAL_ARM: &str = "configs/real-arm.toml";
 /// angles on its encoder's count grid, the velocity by difference of counts, as a drive reports
 /// them): each law's configuration with `[controller.estimator]` of `configs/real-arm.toml`, its
 /// `kind` set to each estimator in turn.
-pub(super) fn estimator_steps(a: &OfflineArgs) -> anyhow::Result<ObserverStep> {
+pub(crate) fn estimator_steps(a: &OfflineOptions) -> anyhow::Result<ObserverStep> {
     let real_arm = embedded(REAL_ARM)?;
     let sensor = real_arm.config.controller.estimator.clone();
     let inputs = recorded_inputs(&offline::simulate(&real_arm.config)?.trace);
