@@ -149,10 +149,8 @@ fn tracked_run(dir: &Path, attempt: u32) -> (serde_json::Value, u64) {
     assert_eq!(live["ticks"], 3001);
     let log = std::fs::read_to_string(&log_path).unwrap();
     let unanswered = driven_unanswered(&log).unwrap_or_else(|| panic!("no last line:\n{log}"));
-    (
-        live,
-        unanswered + live["commands"]["held"].as_u64().unwrap(),
-    )
+    let held = live["commands"]["held"].as_u64().unwrap();
+    (live, unanswered + held)
 }
 
 /// Where `live`'s RMS and max error are more than 10 % from the simulated arm's (per axis, on
