@@ -524,14 +524,17 @@ fn the_emulator_reports_counts_and_their_backward_difference_never_the_plants_ve
 #[test]
 fn a_latched_fault_holds_until_scara_reset_and_then_the_drive_comes_back() {
     let _s = serial();
-    // A link-loss fault while the arm holds at the end of its move (bus ticks ~2300-2330), then
-    // `scara reset` at tick 2700: the drive is enabled again and follows the controller.
+    // A link-loss fault while the arm holds at the end of its move (a 250-tick burst from bus
+    // tick ~2300, beyond the 200 missing ticks allowed here), then `scara reset` at tick 2700:
+    // the drive is enabled again and follows the controller. The limits are stall-tolerant (the
+    // board's watchdog above the burst) so that the host's own stalls, tens of ms on this VM,
+    // latch no second fault after the reset: the subject is the reset, not the host.
     let reset_at = 2700;
     let mut reset: Option<Child> = None;
     let (summary, states, _) = run_watched(
         "br-reset",
-        "",
-        &["--loss-burst-at", "2300", "--loss-burst-ticks", "30"],
+        "max_consecutive_losses = 200\n[plant.bridge.emulator]\nwatchdog_ticks = 1000\n",
+        &["--loss-burst-at", "2300", "--loss-burst-ticks", "250"],
         |s, bus| {
             if reset.is_none() && s.tick >= reset_at {
                 let system = bus.system().to_owned();
