@@ -94,6 +94,37 @@ pub enum PlanError {
         max_samples: usize,
     },
 
+    /// A segment of a job (1-based `index`) cannot be followed: out of reach, too near a
+    /// singularity, outside the joint limits, or not a proper line or arc.
+    #[error("segment {index} ({kind}): {problem}")]
+    JobSegment {
+        /// The segment, counted from 1.
+        index: usize,
+        /// `"line"`, `"arc"`, or `"blend at its end"` for the blend after that segment.
+        kind: &'static str,
+        /// What is wrong, with the point and the limit.
+        problem: String,
+    },
+
+    /// The job's `blend_radius_m` does not fit a corner between two lines.
+    #[error(
+        "corner {corner} (between segments {corner} and {next}): a blend of radius \
+         {blend_radius_m} m does not fit the {turn_deg:.1}° turn there, the lines are too short; \
+         at most about {max_radius_m:.4} m fits",
+        next = .corner + 1,
+        turn_deg = .turn_rad.to_degrees()
+    )]
+    BlendTooLarge {
+        /// The corner, after segment `corner` (1-based).
+        corner: usize,
+        /// The radius asked for, metres.
+        blend_radius_m: f64,
+        /// How much the path turns there, rad.
+        turn_rad: f64,
+        /// About the largest radius that fits there, metres.
+        max_radius_m: f64,
+    },
+
     /// A configuration value breaks a rule.
     #[error(transparent)]
     Invalid(#[from] InvalidKey),
@@ -102,6 +133,8 @@ pub enum PlanError {
 impl PlanError {
     /// The `[planner]` key most to blame, relative to the section.
     ///
+    /// For a job: `segment` for a segment that cannot be followed, `blend_radius_m` for a blend
+    /// that does not fit.
     /// For a path that leaves the workspace or nears the singularity: `start_xy_m` if the start
     /// point itself is bad, otherwise `end_xy_m` (the start being fine, the end is what sends the
     /// line there). `duration_s` for too many samples. Empty where no `[planner]` key is to blame:
@@ -112,6 +145,8 @@ impl PlanError {
                 key
             }
             PlanError::TooManySamples { .. } => "duration_s",
+            PlanError::JobSegment { .. } => "segment",
+            PlanError::BlendTooLarge { .. } => "blend_radius_m",
             PlanError::SingularJacobian { .. } | PlanError::InvalidPeriod { .. } => "",
             PlanError::Invalid(invalid) => &invalid.key,
         }

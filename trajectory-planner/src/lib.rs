@@ -9,11 +9,20 @@
 //! Paths that leave the workspace or near a singularity are refused when the plan is built
 //! ([`PlanError`]), never discovered mid-run.
 //!
+//! A job ([`JobConfig`]) is a sequence of lines and arcs with dwells and blended corners, timed
+//! under tip speed and acceleration limits; [`JobPlan`] evaluates it at any time and
+//! [`JobPathPlan`] precomputes one sample per tick.
+//!
 //! A pure core: it must never depend on IPC, the clock, threads, files or the network, nor on any
 //! other crate of the stack but `config-rules`. Time comes in as a number (`t_s`, a tick index).
 
 mod config;
 mod error;
+mod job_config;
+mod job_geometry;
+mod job_plan;
+mod job_samples;
+mod job_timing;
 mod kinematics;
 mod line_path;
 mod plan;
@@ -27,6 +36,13 @@ mod test_support;
 
 pub use config::{ArmConfig, DEFAULT_ACCEL_FRACTION, PlannerConfig};
 pub use error::PlanError;
+pub use job_config::{
+    JobConfig, MAX_ACCEL_LIMIT_M_S2, MAX_BLEND_RADIUS_M, MAX_JOINT_LIMIT_RAD, MAX_SEGMENTS,
+    MAX_SPEED_LIMIT_M_S, SegmentConfig,
+};
+pub use job_geometry::ARC_RADIUS_TOLERANCE_M;
+pub use job_plan::{JOINT_LIMIT_STEP_M, JobPlan, JobState, TipState};
+pub use job_samples::JobPathPlan;
 pub use kinematics::{Elbow, MIN_ABS_SIN_Q2, ScaraKinematics};
 pub use line_path::{LinePlan, reference_at};
 pub use plan::{ContinuousPathPlan, MAX_SAMPLES};

@@ -35,8 +35,18 @@ pub fn check_segment(
         ("end_xy_m", end),
         ("end_xy_m", nearest_point_to_base(start, end)),
     ];
+    check_points(kin, &candidates)
+}
+
+/// Rejects the first of `candidates` out of reach, then the first too near a singularity, each
+/// error with that candidate's key. A set of points that holds a path's nearest and farthest
+/// points from the base checks the whole path (see the module docs).
+pub(crate) fn check_points(
+    kin: &ScaraKinematics,
+    candidates: &[(&'static str, Vector2<f64>)],
+) -> Result<(), PlanError> {
     // Out of reach is the more basic fault: report it before any singularity.
-    for (key, point) in candidates {
+    for &(key, point) in candidates {
         let radius_m = point.norm();
         if radius_m > kin.max_reach_m() || radius_m < kin.min_reach_m() {
             return Err(PlanError::OutsideWorkspace {
@@ -50,7 +60,7 @@ pub fn check_segment(
     }
     // |cos q2| may not exceed this where |sin q2| = MIN_ABS_SIN_Q2.
     let max_abs_cos = (1.0 - MIN_ABS_SIN_Q2 * MIN_ABS_SIN_Q2).sqrt();
-    for (key, point) in candidates {
+    for &(key, point) in candidates {
         let radius_m = point.norm();
         let cos_q2 = kin.cos_q2_at_radius(radius_m).clamp(-1.0, 1.0);
         let abs_sin_q2 = (1.0 - cos_q2 * cos_q2).sqrt();
