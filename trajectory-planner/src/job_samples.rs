@@ -28,7 +28,9 @@ impl JobPathPlan {
             return Err(PlanError::InvalidPeriod { period_s });
         }
         let duration_s = job.duration_s();
-        if duration_s > MAX_RUN_S {
+        // Written so that NaN fails too.
+        let within = duration_s <= MAX_RUN_S;
+        if !within {
             return Err(config_rules::InvalidKey::new(
                 "segment",
                 format!(
@@ -40,7 +42,9 @@ impl JobPathPlan {
         }
         let last_tick = (duration_s / period_s).ceil();
         let samples = last_tick + 1.0;
-        if !(samples <= MAX_SAMPLES as f64) {
+        // Compared as floats: the count may not fit an integer.
+        let fits = samples <= MAX_SAMPLES as f64;
+        if !fits {
             return Err(PlanError::TooManySamples {
                 duration_s,
                 period_s,
