@@ -40,7 +40,7 @@ pub struct JobConfig {
     /// Tip acceleration limit, m/s²; positive. Bounds the tangential acceleration, and the normal
     /// acceleration v²/r on arcs and blends (the speed is lowered there).
     pub max_accel_m_s2: f64,
-    /// Radius of the circular blend replacing each corner between two lines without a dwell, m.
+    /// Radius of the circular blend replacing each corner without a dwell, m.
     /// 0 (the default) stops at every corner.
     #[serde(default)]
     pub blend_radius_m: f64,

@@ -1,13 +1,15 @@
 //! A job's path as pieces of constant curvature (lines and circular arcs) parametrised by arc
 //! length, with the corners between two lines replaced by circular blends.
 //!
-//! A blend of radius r at a corner turning by δ is tangent to both lines at distance r·tan(|δ|/2)
-//! from the corner; the lines are shortened by that much. Corners that are already tangent
-//! (collinear lines, a line or arc meeting the next piece with the same direction) are passed
-//! through. Every other corner is a stop.
+//! A blend of radius r at a corner is a circular arc tangent to both pieces (see
+//! [`crate::job_fillet`]): between two lines turning by δ it touches each at r·tan(|δ|/2) from
+//! the corner. The pieces are shortened by what the blend replaces. Corners that are already
+//! tangent (collinear lines, a line or arc meeting the next piece in the same direction) are
+//! passed through. Corners with a dwell, and all corners when the blend radius is 0, are stops.
 
 use nalgebra::Vector2;
 
+use crate::job_fillet::fillet;
 use crate::{JobConfig, PlanError, SegmentConfig};
 
 /// Start and `to_m` of an arc may differ in radius by this much, metres.
@@ -135,15 +137,27 @@ pub fn build_pieces(cfg: &JobConfig) -> Result<Vec<Piece>, PlanError> {
         if cfg.segments[i].dwell_s().is_some() || cfg.blend_radius_m == 0.0 {
             continue;
         }
-        let blend = corner_blend(&raws[i], &raws[i + 1], cfg.blend_radius_m);
-        if let Some((piece, trim_m)) = blend {
-            trims[i][1] = trim_m;
-            trims[i + 1][0] = trim_m;
-            blends[i] = Some(Piece {
-                origin: PieceOrigin::Blend(i + 1),
-                ..piece
-            });
+        let (a, b) = (&raws[i], &raws[i + 1]);
+        let turn_rad = turn_angle(a, b);
+        if turn_rad.abs() < TANGENT_TOLERANCE_RAD {
+            continue;
         }
+        let blend = fillet(
+            (a.shape, a.length_m),
+            (b.shape, b.length_m),
+            turn_rad.signum(),
+            cfg.blend_radius_m,
+        )
+        .ok_or_else(|| blend_too_large(cfg, &raws, i + 1))?;
+        trims[i][1] = blend.tail_m;
+        trims[i + 1][0] = blend.head_m;
+        blends[i] = Some(Piece {
+            shape: blend.shape,
+            length_m: blend.length_m,
+            stop_after: false,
+            dwell_s: 0.0,
+            origin: PieceOrigin::Blend(i + 1),
+        });
     }
     assemble(cfg, &raws, &trims, &blends)
 }
@@ -173,7 +187,17 @@ fn assemble(
                 start_m: start_m + dir * head_m,
                 dir,
             },
-            arc => arc,
+            Shape::Arc {
+                center_m,
+                radius_m,
+                start_rad,
+                sign,
+            } => Shape::Arc {
+                center_m,
+                radius_m,
+                start_rad: start_rad + sign * head_m / radius_m,
+                sign,
+            },
         };
         if length_m > MIN_PIECE_M {
             pieces.push(Piece {
@@ -223,39 +247,6 @@ fn turn_angle(a: &Raw, b: &Raw) -> f64 {
 /// Whether `a` ends in the direction `b` starts.
 fn tangent_join(a: &Raw, b: &Raw) -> bool {
     turn_angle(a, b).abs() < TANGENT_TOLERANCE_RAD
-}
-
-/// The blend at the corner between two lines, and how much it takes off each; None where no
-/// blend is made (a tangent join, or an arc on either side).
-fn corner_blend(a: &Raw, b: &Raw, radius_m: f64) -> Option<(Piece, f64)> {
-    let (Shape::Line { dir: d1, .. }, Shape::Line { dir: d2, .. }) = (a.shape, b.shape) else {
-        return None;
-    };
-    let turn_rad = turn_angle(a, b);
-    if turn_rad.abs() < TANGENT_TOLERANCE_RAD {
-        return None;
-    }
-    let trim_m = radius_m * (turn_rad.abs() / 2.0).tan();
-    let sign = turn_rad.signum();
-    let start_m = a.end_m - d1 * trim_m;
-    let normal = Vector2::new(-d1[1], d1[0]) * sign;
-    let center_m = start_m + normal * radius_m;
-    let radial = start_m - center_m;
-    let shape = Shape::Arc {
-        center_m,
-        radius_m,
-        start_rad: radial[1].atan2(radial[0]),
-        sign,
-    };
-    debug_assert!((shape.at(radius_m * turn_rad.abs()).tangent - d2).norm() < 1e-9);
-    let piece = Piece {
-        shape,
-        length_m: radius_m * turn_rad.abs(),
-        stop_after: false,
-        dwell_s: 0.0,
-        origin: PieceOrigin::Blend(0),
-    };
-    Some((piece, trim_m))
 }
 
 /// One segment from `from_m`, checked: nonzero length, an arc's radii agree.

@@ -19,6 +19,7 @@
 mod config;
 mod error;
 mod job_config;
+mod job_fillet;
 mod job_geometry;
 mod job_plan;
 mod job_samples;

@@ -71,16 +71,62 @@ fn mixed_plan() -> JobPathPlan {
     JobPathPlan::new(&mixed_job(), &paper_arm(), PERIOD_S).expect("the mixed job is valid")
 }
 
+/// Corners between arcs, and between arcs and lines, none tangent: all blended.
+fn arc_corner_job() -> JobConfig {
+    job(
+        vec![
+            line(0.4, 0.0),
+            arc([0.4, -0.1], [0.3, -0.1], false), // line → arc, 90° right
+            arc([0.3, -0.2], [0.4, -0.2], true),  // arc → arc, 90° left
+            line(0.5, -0.25),                     // arc → line, 63° left
+            arc([0.4, -0.25], [0.4, -0.15], false),
+        ],
+        0.02,
+    )
+}
+
 #[test]
 fn the_mixed_job_is_continuous_within_its_limits_and_ends_at_rest() {
     let plan = mixed_plan();
+    let (dx, dv) = check_continuity_and_limits(&plan, [0.45, 0.2]);
+    println!(
+        "mixed job: {:.4} s, {} samples, largest per-tick |dx| {dx:.3e} m, |dv| {dv:.3e} m/s",
+        plan.job().duration_s(),
+        plan.len()
+    );
+}
+
+#[test]
+fn corners_with_arcs_are_blended_continuously() {
+    let plan = JobPathPlan::new(&arc_corner_job(), &paper_arm(), PERIOD_S).expect("valid");
+    assert_eq!(plan.job().stops_s().count(), 0, "every corner blended");
+    let (dx, dv) = check_continuity_and_limits(&plan, [0.4, -0.15]);
+    println!(
+        "arc-corner job: {:.4} s, {} samples, largest per-tick |dx| {dx:.3e} m, |dv| {dv:.3e} m/s",
+        plan.job().duration_s(),
+        plan.len()
+    );
+    // Without blends each of the four corners is a stop.
+    let stopping = JobConfig {
+        blend_radius_m: 0.0,
+        ..arc_corner_job()
+    };
+    let plan = JobPathPlan::new(&stopping, &paper_arm(), PERIOD_S).expect("valid");
+    assert_eq!(plan.job().stops_s().count(), 4);
+    check_continuity_and_limits(&plan, [0.4, -0.15]);
+}
+
+/// Starts at the job's start and ends at `end_m`, at rest; per-tick jumps, speed and
+/// accelerations within the limits; velocity the derivative of position. Returns the largest
+/// per-tick jumps in position and velocity.
+fn check_continuity_and_limits(plan: &JobPathPlan, end_m: [f64; 2]) -> (f64, f64) {
     let s = plan.samples();
     assert!(s.len() > 1000, "{} samples", s.len());
     let (first, last) = (s[0].tip, s[s.len() - 1].tip);
     assert_eq!(first.xy_m, Vector2::new(0.4, 0.15));
     assert_eq!(first.velocity_m_s, Vector2::zeros());
     assert!(
-        (last.xy_m - Vector2::new(0.45, 0.2)).norm() < 1e-12,
+        (last.xy_m - Vector2::from(end_m)).norm() < 1e-12,
         "{last:?}"
     );
     assert_eq!(last.velocity_m_s, Vector2::zeros());
@@ -125,11 +171,7 @@ fn the_mixed_job_is_continuous_within_its_limits_and_ends_at_rest() {
             "tick {k}: {err}"
         );
     }
-    println!(
-        "mixed job: {:.4} s, {} samples, largest per-tick |dx| {worst_dx:.3e} m, |dv| {worst_dv:.3e} m/s",
-        plan.job().duration_s(),
-        s.len()
-    );
+    (worst_dx, worst_dv)
 }
 
 #[test]
@@ -168,7 +210,16 @@ fn the_mixed_job_reaches_its_cruise_speed_and_blends_its_corners() {
 #[test]
 fn the_joint_references_follow_the_tip_and_are_consistent() {
     let kin = paper_arm();
-    let plan = mixed_plan();
+    check_joints(&mixed_plan(), &kin);
+    check_joints(
+        &JobPathPlan::new(&arc_corner_job(), &kin, PERIOD_S).expect("valid"),
+        &kin,
+    );
+}
+
+/// θd puts the tip where the plan says, θ̇d and θ̈d give its velocity and acceleration; θd is
+/// continuous and θ̇d agrees with its central differences.
+fn check_joints(plan: &JobPathPlan, kin: &ScaraKinematics) {
     let s = plan.samples();
     assert_eq!(s[0].reference.q_rad, plan.initial_q_rad());
     let max_qd = s
