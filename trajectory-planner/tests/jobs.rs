@@ -470,3 +470,26 @@ fn the_job_is_deterministic_and_matches_its_time_function() {
     let err = JobPathPlan::new(&mixed_job(), &paper_arm(), 0.0).expect_err("bad period");
     assert!(matches!(err, PlanError::InvalidPeriod { .. }));
 }
+
+#[test]
+fn q1_unwraps_continuously_round_the_base() {
+    // A full circle about the base: θ1 turns by 2π without a jump, θ2 stays put.
+    let kin = paper_arm();
+    let cfg = JobConfig {
+        start_xy_m: [0.4, 0.0],
+        segments: vec![arc([0.0, 0.0], [0.4, 0.0], false)],
+        ..job(vec![], 0.0)
+    };
+    let plan = JobPathPlan::new(&cfg, &kin, PERIOD_S).expect("a reachable circle");
+    let s = plan.samples();
+    for pair in s.windows(2) {
+        let dq = (pair[1].reference.q_rad - pair[0].reference.q_rad).amax();
+        assert!(dq < MAX_SPEED_M_S / 0.4 * PERIOD_S * 1.01, "{dq}");
+    }
+    let (q0, q1) = (s[0].reference.q_rad, s[s.len() - 1].reference.q_rad);
+    assert!(
+        (q1[0] - q0[0] - std::f64::consts::TAU).abs() < 1e-9,
+        "{q0} {q1}"
+    );
+    assert!((q1[1] - q0[1]).abs() < 1e-9);
+}
