@@ -135,7 +135,7 @@ fn the_bridge_tracks_like_the_simulated_arm_with_the_same_controller_section() {
 /// perturbed (the board drove them without their own answer, or the gate held a voltage).
 fn tracked_run(dir: &Path, attempt: u32) -> (serde_json::Value, u64) {
     let system = system(&format!("br-track{attempt}"));
-    let cfg = bridge_config(dir, &system, STALL_TOLERANT);
+    let cfg = bridge_config(dir, &system, COMPARED_WITH_SIMULATE);
     let log_path = dir.join(format!("emulator-{attempt}.log"));
     let device = scara()
         .args(["device-emulator", "--config", cfg.to_str().unwrap()])
@@ -265,9 +265,12 @@ fn one_percent_loss_is_counted_on_the_bus_and_the_loop_runs_on() {
 fn a_loss_burst_longer_than_the_limit_faults_and_zeroes_the_output() {
     let _s = serial();
     // 30 ticks lost from about bus tick 1500 (mid-move), beyond max_consecutive_losses = 10.
+    // The board's own watchdog is set above the burst: with the shipped 20 ticks, a stall of the
+    // host at the burst's start could let the board's watchdog fault (a device fault) reach the
+    // bridge before its own count of the silence; the subject here is the bridge's link loss.
     let (summary, states, links) = run_watched(
         "br-burst",
-        "",
+        "[plant.bridge.emulator]\nwatchdog_ticks = 100\n",
         &["--loss-burst-at", "1500", "--loss-burst-ticks", "30"],
         |_, _| {},
     );

@@ -46,15 +46,15 @@ fn bridge_run(attempt: u16) -> (serde_json::Value, u64) {
     let dir = tempfile::tempdir().unwrap();
     let system = system(&format!("ra-bridge{attempt}"));
     let base = 41_000 + (std::process::id() % 1000) as u16 * 8 + attempt * 2;
-    // Stall-tolerant link limits, as tests/bridge.rs explains: the emulator is not a real-time
-    // board on this VM.
+    // Stall-tolerant link limits and a long answer window (common::COMPARED_WITH_SIMULATE):
+    // the emulator is not a real-time board on this VM.
     let cfg = bridge_config_over(
         "real-arm-bridge.toml",
         dir.path(),
         &system,
         (base, base + 1),
         "",
-        STALL_TOLERANT,
+        COMPARED_WITH_SIMULATE,
     );
     let log_path = dir.path().join("emulator.log");
     let mut device = scara()

@@ -107,7 +107,16 @@ pub struct EmulatorConfig {
     /// The emulated board's command watchdog: no valid command for this many ticks switches the
     /// output off (and, while enabled, latches a watchdog fault).
     pub watchdog_ticks: u32,
+    /// How long after sending a state the board waits for its answer before it integrates the
+    /// tick on the voltage it holds (µs), in [100, [`MAX_ANSWER_WINDOW_US`]]. A board's is under
+    /// its period; the tests that compare the bridge with `simulate` lengthen it so that the
+    /// host's stalls (this emulator is no real-time board) delay the board's ticks instead of
+    /// changing the arm's motion.
+    pub answer_window_us: u64,
 }
+
+/// Longest `answer_window_us` accepted (µs): a second.
+pub const MAX_ANSWER_WINDOW_US: u64 = 1_000_000;
 
 /// `value` must parse as a `SocketAddr` with a port other than 0.
 fn socket_addr(key: &str, value: &str) -> Result<SocketAddr, InvalidKey> {
@@ -236,7 +245,13 @@ impl EmulatorConfig {
         count_in_range("delay_us", self.delay_us, 0, MAX_EMULATOR_DELAY_US)?;
         in_range("corrupt_percent", self.corrupt_percent, 0.0, 100.0)?;
         count_in_range("stuck_encoder_axis", self.stuck_encoder_axis, 0, 2)?;
-        count_in_range("watchdog_ticks", self.watchdog_ticks, 1, 10_000)
+        count_in_range("watchdog_ticks", self.watchdog_ticks, 1, 10_000)?;
+        count_in_range(
+            "answer_window_us",
+            self.answer_window_us,
+            100,
+            MAX_ANSWER_WINDOW_US,
+        )
     }
 }
 
@@ -290,6 +305,7 @@ mod tests {
                 stuck_from_tick: 0,
                 seed: 1,
                 watchdog_ticks: 20,
+                answer_window_us: 800,
             }
         );
         assert_eq!(cfg.validate(), Ok(()));

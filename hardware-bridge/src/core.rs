@@ -295,6 +295,7 @@ mod tests {
                 stuck_from_tick: 0,
                 seed: 1,
                 watchdog_ticks: 20,
+                answer_window_us: 800,
             },
         }
     }

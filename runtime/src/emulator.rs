@@ -33,8 +33,6 @@ use plant_sim::ScaraPlant;
 use super::run_plan::{self, RunLength};
 use system_config::{self as config, Overrides};
 
-/// How long after sending a state the board waits for the answer before integrating the tick.
-const ANSWER_WINDOW_NS: u64 = 800_000;
 /// After a stall of the emulator's own host (a VM's, not a real board's: a board's clock does not
 /// stop), its ticker catches up tick by tick with every deadline already past. Each caught-up
 /// tick still waits this long for its answer, so the bridge's answers are seen and the board's
@@ -219,6 +217,8 @@ struct Board {
     frozen: Option<i32>,
     inject: FaultInjector,
     delay_ns: u64,
+    /// How long after sending a state the board waits for its answer (`answer_window_us`).
+    answer_window_ns: u64,
     limit_v: [f64; 2],
     /// The drive's status and fault words of the last tick.
     status: u16,
@@ -263,6 +263,7 @@ impl Board {
                 o.loss_burst,
             ),
             delay_ns: o.delay_us.unwrap_or(em.delay_us) * 1000,
+            answer_window_ns: em.answer_window_us * 1000,
             limit_v: bridge.voltage_limit_v,
             status: 0,
             fault: 0,
@@ -319,8 +320,8 @@ impl Board {
     fn take_answers(&mut self, socket: &std::net::UdpSocket, k: u64, deadline_ns: u64) {
         self.answered = false;
         let mut buf = [0u8; 64];
-        let until =
-            (deadline_ns + self.delay_ns + ANSWER_WINDOW_NS).max(monotonic_ns() + CATCH_UP_WAIT_NS);
+        let until = (deadline_ns + self.delay_ns + self.answer_window_ns)
+            .max(monotonic_ns() + CATCH_UP_WAIT_NS);
         while super::udp::wait_readable_until(socket, until) {
             let Ok(n) = socket.recv(&mut buf) else {
                 continue;

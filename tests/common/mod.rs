@@ -151,6 +151,13 @@ pub fn spawn_process(args: &[&str]) -> Child {
 pub const STALL_TOLERANT: &str =
     "max_consecutive_losses = 200\n[plant.bridge.emulator]\nwatchdog_ticks = 200\n";
 
+/// [`STALL_TOLERANT`], and the emulated board waits up to 50 ms for each state's answer
+/// (`answer_window_us`; a board's is 0.8 ms): for the tests that compare the bridge's run with
+/// `simulate`, so that a stall of this VM's host delays the board's ticks instead of having it
+/// integrate ticks on a held voltage, which changes the arm's motion (the board counts those:
+/// [`driven_unanswered`]).
+pub const COMPARED_WITH_SIMULATE: &str = "max_consecutive_losses = 200\n[plant.bridge.emulator]\nwatchdog_ticks = 200\nanswer_window_us = 50000\n";
+
 /// `configs/bridge.toml` for a test's own set: its system name, then `before_bridge` (whole
 /// tables, e.g. `[runtime]` settings), then the bridge at `bind_port` talking to the device at
 /// `device_port`, with `bridge_extra` appended after those two keys (keys of `[plant.bridge]`,
