@@ -33,16 +33,6 @@ fn emulator(cfg: &Path, flags: &[&str]) -> Child {
         .unwrap()
 }
 
-fn launch(cfg: &Path, flags: &[&str]) -> serde_json::Value {
-    let o = run(&[
-        &["launch", cfg.to_str().unwrap(), "--json", "--no-monitor"],
-        flags,
-    ]
-    .concat());
-    assert!(o.status.success(), "{}", text(&o).1);
-    json(&o)
-}
-
 fn stop(mut child: Child) {
     kill(child.id(), libc::SIGTERM);
     let _ = child.wait();
@@ -136,21 +126,7 @@ fn the_bridge_tracks_like_the_simulated_arm_with_the_same_controller_section() {
 fn tracked_run(dir: &Path, attempt: u32) -> (serde_json::Value, u64) {
     let system = system(&format!("br-track{attempt}"));
     let cfg = bridge_config(dir, &system, COMPARED_WITH_SIMULATE);
-    let log_path = dir.join(format!("emulator-{attempt}.log"));
-    let device = scara()
-        .args(["device-emulator", "--config", cfg.to_str().unwrap()])
-        .stdout(Stdio::null())
-        .stderr(std::fs::File::create(&log_path).unwrap())
-        .spawn()
-        .unwrap();
-    let live = launch(&cfg, &[]);
-    stop(device);
-    assert_eq!(live["outcome"], "completed");
-    assert_eq!(live["ticks"], 3001);
-    let log = std::fs::read_to_string(&log_path).unwrap();
-    let unanswered = driven_unanswered(&log).unwrap_or_else(|| panic!("no last line:\n{log}"));
-    let held = live["commands"]["held"].as_u64().unwrap();
-    (live, unanswered + held)
+    run_on_the_emulator(&cfg)
 }
 
 /// Where `live`'s RMS and max error are more than 10 % from the simulated arm's (per axis, on

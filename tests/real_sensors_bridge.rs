@@ -7,8 +7,6 @@
 
 mod common;
 
-use std::process::Stdio;
-
 use common::*;
 
 #[test]
@@ -56,24 +54,7 @@ fn bridge_run(attempt: u16) -> (serde_json::Value, u64) {
         "",
         COMPARED_WITH_SIMULATE,
     );
-    let log_path = dir.path().join("emulator.log");
-    let mut device = scara()
-        .args(["device-emulator", "--config", cfg.to_str().unwrap()])
-        .stdout(Stdio::null())
-        .stderr(std::fs::File::create(&log_path).unwrap())
-        .spawn()
-        .unwrap();
-    let o = run(&["launch", cfg.to_str().unwrap(), "--json", "--no-monitor"]);
-    kill(device.id(), libc::SIGTERM);
-    let _ = device.wait();
-    assert!(o.status.success(), "{}", text(&o).1);
-    let live = json(&o);
-    assert_eq!(live["outcome"], "completed");
-    assert_eq!(live["ticks"], 3001);
-    let log = std::fs::read_to_string(&log_path).unwrap();
-    let unanswered = driven_unanswered(&log).unwrap_or_else(|| panic!("no last line:\n{log}"));
-    let held = live["commands"]["held"].as_u64().unwrap();
-    (live, unanswered + held)
+    run_on_the_emulator(&cfg)
 }
 
 /// How far `key` of `live` is from `offline`'s, as a share of it, worst axis.

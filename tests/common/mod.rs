@@ -213,3 +213,37 @@ pub fn driven_unanswered(emulator_log: &str) -> Option<u64> {
         .next()?;
     before.rsplit(' ').next()?.parse().ok()
 }
+
+/// One launch of `cfg` (`--json --no-monitor`) against the device emulator on the same file,
+/// its log beside `cfg` (`.emulator.log`): the summary of a completed 3001-tick run, and the
+/// ticks the host perturbed — the board drove them without their own answer
+/// ([`driven_unanswered`]), or the gate held a voltage.
+pub fn run_on_the_emulator(cfg: &Path) -> (serde_json::Value, u64) {
+    let log_path = cfg.with_extension("emulator.log");
+    let mut device = scara()
+        .args([
+            "device-emulator",
+            "--config",
+            cfg.to_str().unwrap_or_default(),
+        ])
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&log_path).expect("the test's directory is writable"))
+        .spawn()
+        .expect("the device emulator starts");
+    let o = run(&[
+        "launch",
+        cfg.to_str().unwrap_or_default(),
+        "--json",
+        "--no-monitor",
+    ]);
+    kill(device.id(), libc::SIGTERM);
+    let _ = device.wait();
+    assert!(o.status.success(), "{}", text(&o).1);
+    let live = json(&o);
+    assert_eq!(live["outcome"], "completed");
+    assert_eq!(live["ticks"], 3001);
+    let log = std::fs::read_to_string(&log_path).unwrap_or_default();
+    let unanswered = driven_unanswered(&log).unwrap_or_else(|| panic!("no last line:\n{log}"));
+    let held = live["commands"]["held"].as_u64().unwrap_or_default();
+    (live, unanswered + held)
+}
