@@ -94,6 +94,10 @@ pub struct LiveMonitor {
     history: VecDeque<(TickRecord, TickTiming)>,
     history_len: usize,
     window_len: usize,
+    /// One refresh period (`1 / refresh_hz`) in ticks: the alarms are judged at least this often
+    /// in the run's own time, however fast the ticks come (a lockstep run outruns the clock).
+    refresh_ticks: usize,
+    ticks_since_refresh: usize,
     run: RunAccumulator,
     region_ticks: [[u64; REGION_SLOTS]; 2],
     totals: Totals,
@@ -125,6 +129,8 @@ impl LiveMonitor {
             history: VecDeque::with_capacity(ticks(cfg.history_s) + 1),
             history_len: ticks(cfg.history_s),
             window_len: ticks(cfg.window_s),
+            refresh_ticks: ticks(1.0 / cfg.refresh_hz),
+            ticks_since_refresh: 0,
             run: RunAccumulator::new(metrics, period_s, move_end_tick),
             region_ticks: [[0; REGION_SLOTS]; 2],
             totals: Totals::default(),
@@ -149,6 +155,7 @@ impl LiveMonitor {
             }
         }
         self.totals.ticks += 1;
+        self.ticks_since_refresh += 1;
         self.totals.last_tick = Some(record.tick);
         if timing.deadline_missed {
             self.totals.deadline_misses += 1;
@@ -182,8 +189,16 @@ impl LiveMonitor {
         *self = Self::new(&cfg, &metrics, period_s, move_end);
     }
 
+    /// Whether a refresh period of the run's own ticks has passed since the last
+    /// [`Self::refresh`]: the shell refreshes then too, between its clock's refreshes, so that
+    /// no window goes unjudged when ticks arrive faster than real time or in a burst.
+    pub fn refresh_due(&self) -> bool {
+        self.ticks_since_refresh >= self.refresh_ticks
+    }
+
     /// Recomputes the window's figures and checks the alarms; returns the alarms that changed.
     pub fn refresh(&mut self) -> Vec<AlarmEvent> {
+        self.ticks_since_refresh = 0;
         let n = self.history.len().min(self.window_len);
         let start = self.history.len() - n;
         let window: Vec<TickRecord> = self.history.iter().skip(start).map(|(r, _)| *r).collect();
@@ -527,5 +542,49 @@ mod tests {
         m.push(record(0, 0.0, 0), timing(0, 30_000, false));
         assert_eq!(m.totals().ticks, 1);
         assert_eq!(m.run.ticks(), 1);
+    }
+
+    /// A lockstep run outruns the shell's clock: a chattering burst that begins and ends between
+    /// two of its wall-clock refreshes is still judged, because the shell also refreshes when a
+    /// refresh period of ticks has passed (`refresh_due`).
+    #[test]
+    fn a_burst_between_two_clock_refreshes_is_judged_on_the_runs_own_ticks() {
+        let u_v = |k: u64| match (800..1900).contains(&k) {
+            true if k % 2 == 0 => 0.2,
+            true => -0.2,
+            false => 0.0,
+        };
+        let mut m = monitor();
+        assert!(!m.refresh_due(), "nothing pushed yet");
+        let mut events = Vec::new();
+        let mut refreshes = 0;
+        // 3 s of ticks: quiet, a 1.1 s chattering burst, quiet again; all between two clock
+        // refreshes, so only `refresh_due` refreshes.
+        for k in 0..3000 {
+            m.push(record(k, u_v(k), 0), timing(k, 40_000, false));
+            if m.refresh_due() {
+                events.extend(m.refresh());
+                refreshes += 1;
+            }
+        }
+        assert_eq!(refreshes, 30, "one refresh per 100 ticks (10 Hz at 1 kHz)");
+        assert!(!m.refresh_due(), "a refresh starts the count again");
+        assert_eq!(
+            m.alarms().raised(AlarmKind::ChatteringAxis1),
+            1,
+            "{events:?}"
+        );
+        assert!(
+            !m.alarms().is_active(AlarmKind::ChatteringAxis1),
+            "cleared once the burst left the window"
+        );
+        // The same ticks refreshed only at the end (what the clock alone did): never judged.
+        let mut late = monitor();
+        for k in 0..3000 {
+            late.push(record(k, u_v(k), 0), timing(k, 40_000, false));
+        }
+        assert!(late.refresh_due());
+        late.refresh();
+        assert_eq!(late.alarms().raised(AlarmKind::ChatteringAxis1), 0);
     }
 }

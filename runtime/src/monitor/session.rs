@@ -262,6 +262,11 @@ impl<'o> Session<'o> {
                     deadline_missed: status.holding,
                 };
                 self.live.push(record, timing);
+                if self.live.refresh_due() {
+                    // A lockstep run (or a burst after a stall) outruns the clock's refreshes:
+                    // every refresh period of ticks is judged all the same.
+                    self.refresh_alarms();
+                }
                 self.between_runs = false;
                 if self.phase != RunPhase::Running {
                     self.phase = RunPhase::Running;
