@@ -202,6 +202,11 @@ impl<T: OnStream> Subscriber<T> {
         }
     }
 
+    /// Whether messages are queued (without taking one).
+    pub fn has_messages(&self) -> Result<bool, PortError> {
+        self.port.has_samples().map_err(|_| PortError::Receive)
+    }
+
     /// Sleeps until the stream's event fires or `timeout` passes, then drains every pending
     /// notification (else the next wait would return at once). Returns whether it was woken.
     /// A signal (SIGTERM, SIGINT) ends the sleep early, as a wake-up without an event: the caller

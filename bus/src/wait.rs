@@ -6,7 +6,10 @@
 //!
 //! The wait set is built once, before the loop; each wake-up then costs one `epoll_wait` and, inside
 //! iceoryx2 0.10, two small vectors of the triggered descriptors (served by the loop thread's
-//! pool, see [`crate::alloc_counter`], never the heap).
+//! pool, see [`crate::alloc_counter`], never the heap). On an event the step runs before the
+//! listener's notifications are read: draining them first put two reads on the socket between the
+//! sample and the command (the runner's first version measured 1.24× the sample→command p50 of the
+//! listener loop before it; README, *How the shells are built*).
 
 use core::ops::ControlFlow;
 use core::time::Duration;
@@ -21,7 +24,9 @@ use crate::services::OnStream;
 /// Why the loop woke.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Wake {
-    /// The stream's event fired: messages are waiting (its notifications are drained already).
+    /// The stream's event fired: messages are waiting, and the step takes every one. Its
+    /// notifications are drained after the step returns (the step's latency never pays for the
+    /// listener's reads), and the step runs again while messages still wait.
     Event,
     /// The interval elapsed.
     Interval,
@@ -58,28 +63,29 @@ pub fn wait_loop<T: OnStream, B>(
     let mut failed = false;
     loop {
         let mut dispatch = |id: WaitSetAttachmentId<ipc::Service>| {
-            let wake = if event_guard.as_ref().is_some_and(|g| id.has_event_from(g)) {
-                if stream.drain_notifications().is_err() {
-                    failed = true;
-                    return CallbackProgression::Stop;
-                }
-                Wake::Event
+            let event = event_guard.as_ref().is_some_and(|g| id.has_event_from(g));
+            let flow = if event {
+                on_event(stream, &mut on_wake)
             } else if id.has_event_from(&interval_guard) {
-                Wake::Interval
+                let polled = event_guard.is_none();
+                match on_wake(Wake::Interval) {
+                    ControlFlow::Continue(()) if polled => Ok(on_wake(Wake::Event)),
+                    flow => Ok(flow),
+                }
             } else {
                 return CallbackProgression::Continue;
             };
-            let polled = wake == Wake::Interval && event_guard.is_none();
-            for w in [Some(wake), polled.then_some(Wake::Event)]
-                .into_iter()
-                .flatten()
-            {
-                if let ControlFlow::Break(b) = on_wake(w) {
+            match flow {
+                Ok(ControlFlow::Continue(())) => CallbackProgression::Continue,
+                Ok(ControlFlow::Break(b)) => {
                     broke = Some(b);
-                    return CallbackProgression::Stop;
+                    CallbackProgression::Stop
+                }
+                Err(()) => {
+                    failed = true;
+                    CallbackProgression::Stop
                 }
             }
-            CallbackProgression::Continue
         };
         let result = waitset
             .wait_and_process_once(&mut dispatch)
@@ -96,6 +102,25 @@ pub fn wait_loop<T: OnStream, B>(
         ) && let ControlFlow::Break(b) = on_wake(Wake::Signal)
         {
             return Ok(b);
+        }
+    }
+}
+
+/// The stream's event fired: the step runs first, and only then are the notifications drained,
+/// so that the step's latency (sample to command) never pays for the listener's reads. A message
+/// that came while the step ran had its notification drained with the others: while messages
+/// wait, the step runs again.
+fn on_event<T: OnStream, B>(
+    stream: &Subscriber<T>,
+    on_wake: &mut impl FnMut(Wake) -> ControlFlow<B>,
+) -> Result<ControlFlow<B>, ()> {
+    loop {
+        if let ControlFlow::Break(b) = on_wake(Wake::Event) {
+            return Ok(ControlFlow::Break(b));
+        }
+        stream.drain_notifications().map_err(|_| ())?;
+        if !stream.has_messages().map_err(|_| ())? {
+            return Ok(ControlFlow::Continue(()));
         }
     }
 }

@@ -36,6 +36,9 @@ fn with_nothing_sent_the_loop_wakes_on_its_interval() {
     assert_eq!(wakes, vec![Wake::Interval; 3]);
 }
 
+/// Each step sends the next message itself, while the loop is inside the step: its notification
+/// is drained with the one that woke the step, so only the loop's look at the queue after the
+/// step (`has_messages`) finds it; without that look the loop would sleep until the interval.
 #[test]
 fn a_sent_message_wakes_the_loop_with_an_event_and_no_heap_allocation() {
     std::thread::spawn(|| {
