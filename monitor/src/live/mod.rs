@@ -550,7 +550,7 @@ mod tests {
     #[test]
     fn a_burst_between_two_clock_refreshes_is_judged_on_the_runs_own_ticks() {
         let u_v = |k: u64| match (800..1900).contains(&k) {
-            true if k % 2 == 0 => 0.2,
+            true if k.is_multiple_of(2) => 0.2,
             true => -0.2,
             false => 0.0,
         };
