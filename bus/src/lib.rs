@@ -10,6 +10,7 @@ pub mod alloc_counter;
 pub mod clock;
 pub mod config;
 pub mod messages;
+pub mod operator;
 pub mod ports;
 pub mod realtime;
 pub mod services;

@@ -49,6 +49,9 @@ pub mod plant_status {
     /// the last sample, at zero volts. Not a fault: `FAULT` is set beside it only if one is
     /// latched.
     pub const STOPPED: u32 = 1 << 4;
+    /// An operator's e-stop is latched (`scara ctl estop`): the output is zero volts until
+    /// `scara ctl reset`. Not a fault of the arm: `FAULT` is set beside it only if one is latched.
+    pub const ESTOPPED: u32 = 1 << 5;
     /// Why the fault is latched, one bit per cause from bit 8 on (`FAULT_CAUSES`).
     pub const CAUSE_SHIFT: u32 = 8;
     /// The cause bits, in order: their names.
@@ -110,6 +113,8 @@ bitflags::bitflags! {
         const NOT_ENABLED = plant_status::NOT_ENABLED;
         /// [`plant_status::STOPPED`].
         const STOPPED = plant_status::STOPPED;
+        /// [`plant_status::ESTOPPED`].
+        const ESTOPPED = plant_status::ESTOPPED;
         /// Every cause bit ([`FaultCauses`] shifted up by [`plant_status::CAUSE_SHIFT`]).
         const CAUSES = 0xFF << plant_status::CAUSE_SHIFT;
     }

@@ -82,6 +82,11 @@ impl Bus {
         &self.system
     }
 
+    /// The node (for the operator service's ports).
+    pub(crate) fn node(&self) -> &Node<ipc::Service> {
+        &self.node
+    }
+
     /// Removes the shared-memory resources of every dead node (a crashed earlier run). Returns
     /// (cleaned, failed). Takes milliseconds: never call it from a real-time loop.
     pub fn clean_dead_nodes(&self) -> (u64, u64) {

@@ -13,6 +13,7 @@ use std::mem::{align_of, offset_of, size_of};
 use std::path::Path;
 
 use bus::messages::{Command, Control, Health, JointState, LinkStatus, Reference};
+use bus::operator::{OperatorAnswer, OperatorRequest};
 
 /// One field as the type has it: name, offset, size and type (`u32`, `[f64; 2]`, ...).
 #[derive(Debug, PartialEq)]
@@ -155,6 +156,24 @@ fn status_layouts() -> Vec<Layout> {
             request,
             seq,
             t_ns,
+        }),
+        layout!(OperatorRequest {
+            layout_version,
+            kind,
+            seq,
+            t_sent_ns,
+            args,
+        }),
+        layout!(OperatorAnswer {
+            layout_version,
+            role,
+            seq,
+            tick,
+            t_arrived_ns,
+            t_answered_ns,
+            verdict,
+            kind,
+            reason,
         }),
     ]
 }
@@ -373,9 +392,9 @@ fn page() -> String {
 fn every_size_offset_and_type_in_docs_messages_md_is_the_types() {
     let page = page();
     let messages = parse_page(&page).unwrap();
-    assert_eq!(messages.len(), 6, "message sections found: {messages:?}");
+    assert_eq!(messages.len(), 8, "message sections found: {messages:?}");
     let rows: usize = messages.iter().map(|m| m.rows.len()).sum();
-    assert_eq!(rows, 8 + 8 + 16 + 16 + 17 + 4, "field rows found");
+    assert_eq!(rows, 8 + 8 + 16 + 16 + 17 + 4 + 5 + 9, "field rows found");
     let version = format!(
         "`layout_version` (now **{}**)",
         bus::messages::LAYOUT_VERSION

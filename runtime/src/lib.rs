@@ -20,6 +20,7 @@ pub mod health;
 pub mod loop_log;
 pub mod memory;
 pub mod monitor;
+pub mod operator_desk;
 pub mod pairing;
 pub mod planner;
 pub mod plant;

@@ -45,6 +45,20 @@ pub enum LoopEvent {
         /// Tick.
         tick: u64,
     },
+    /// An operator's e-stop (`scara ctl estop`) latched: zero volts from this tick.
+    EStop {
+        /// The first tick at zero volts.
+        tick: u64,
+        /// The request's number.
+        seq: u64,
+    },
+    /// An operator's reset released the e-stop.
+    EStopReleased {
+        /// Tick.
+        tick: u64,
+        /// The request's number.
+        seq: u64,
+    },
 }
 
 impl LoopEvent {
@@ -67,6 +81,14 @@ impl LoopEvent {
             ),
             Self::DriveEnabledAgain { tick } => {
                 tracing::info!("bridge: drive enabled again at tick {tick}");
+            }
+            Self::EStop { tick, seq } => tracing::warn!(
+                "operator: e-stop (request {seq}) at tick {tick}: zero volts, latched until `scara ctl reset`"
+            ),
+            Self::EStopReleased { tick, seq } => {
+                tracing::warn!(
+                    "operator: e-stop released by a reset (request {seq}) at tick {tick}"
+                );
             }
         }
     }

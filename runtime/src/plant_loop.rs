@@ -6,12 +6,14 @@
 //! Each tick, in this order:
 //! 1. [`PlantSide::next`]: the side waits on its own clock (`plant_side`'s module doc says why
 //!    not on a WaitSet) and samples the joints: tick `k`'s sample, or nothing to publish yet;
-//! 2. the command gate's pick for tick `k` ([`PlantSide::pick`]: the command answering sample
+//! 2. the operator's requests that arrived ([`super::operator_desk`]): an e-stop taken now puts
+//!    this tick's voltage, and every later one until a reset, at zero (`ESTOPPED`);
+//! 3. the command gate's pick for tick `k` ([`PlantSide::pick`]: the command answering sample
 //!    `k − 1`, or the gate's hold, then zero volts and a latched fault);
-//! 3. [`PlantSide::write`]: the voltage goes to the arm (the simulated arm integrates the tick;
+//! 4. [`PlantSide::write`]: the voltage goes to the arm (the simulated arm integrates the tick;
 //!    the bridge sends its command datagram), and the side says what the bus is told;
-//! 4. the joint state is published (`FINAL` on the run's last tick) and its readers woken;
-//! 5. the books: the steady state, the operator's reset (`plant_side::reset`, one semantics),
+//! 5. the joint state is published (`FINAL` on the run's last tick) and its readers woken;
+//! 6. the books: the steady state, the operator's reset (`plant_side::reset`, one semantics),
 //!    a fault reported once (the heartbeat, `Faulted`, the loop log) and the way back to
 //!    `Running`, the heartbeat's counters.
 //!
@@ -24,12 +26,14 @@ use bus::messages::{
     Command, Control, FaultCauses, HEALTH_COUNTERS, JointState, LAYOUT_VERSION, LifeState,
     PlantStatus,
 };
+use bus::operator::OperatorServer;
 use bus::{PortError, Publisher, StopFlag, Subscriber};
 use command_gate::{Applied, CommandGate};
 use nalgebra::Vector2;
 
 use super::health::HealthReporter;
 use super::loop_log::{LoopEvent, LoopLog};
+use super::operator_desk::{self, Desk, EStopLatch};
 use super::plant_side::{self, LatchedFault};
 use super::runner::{LoopBook, STEADY_AFTER};
 
@@ -97,8 +101,12 @@ pub struct PlantIo<'r> {
     pub commands: Subscriber<Command>,
     /// The joint states published.
     pub states: Publisher<JointState>,
-    /// The operator's control requests (reset).
+    /// The operator's control requests (`scara reset`).
     pub controls: Subscriber<Control>,
+    /// The operator service's server (`scara ctl`): the plant side owns `estop` and `reset`.
+    pub operator: Option<OperatorServer>,
+    /// The operator's e-stop.
+    pub estop: EStopLatch,
     /// The late-command gate.
     pub gate: CommandGate,
     /// The heartbeat.
@@ -231,8 +239,13 @@ pub fn run(
             return Ok(Outcome::Stopped { next_tick: k });
         }
         k = s.k;
+        serve_operator(side, io, k)?;
         let (u, applied) = side.pick(k, io)?;
-        let mut w = side.write(k, u, applied);
+        let estopped = io.estop.engaged();
+        let mut w = side.write(k, if estopped { Vector2::zeros() } else { u }, applied);
+        if estopped {
+            w.status |= PlantStatus::ESTOPPED;
+        }
         let is_last = k + 1 >= run_ticks;
         if is_last {
             w.status |= PlantStatus::FINAL;
@@ -254,6 +267,20 @@ pub fn run(
     }
 }
 
+/// The operator's requests that arrived before tick `k`'s voltage is picked (`operator_desk`).
+fn serve_operator(side: &mut impl PlantSide, io: &mut PlantIo, k: u64) -> Result<(), PortError> {
+    let Some(server) = io.operator.as_ref() else {
+        return Ok(());
+    };
+    let desk = Desk {
+        estop: &mut io.estop,
+        side: side.latch(),
+        gate: &mut io.gate,
+        log: io.log,
+    };
+    operator_desk::serve(server, desk, k)
+}
+
 /// Publishes tick `s.k`'s joint state, then wakes its readers.
 fn publish(io: &mut PlantIo, s: &Sample, w: &Written) -> Result<JointState, PortError> {
     let state = JointState {
@@ -270,9 +297,15 @@ fn publish(io: &mut PlantIo, s: &Sample, w: &Written) -> Result<JointState, Port
     Ok(state)
 }
 
-/// The books after tick `k` (the module doc's step 5).
+/// The books after tick `k` (the module doc's step 6).
 fn books(side: &mut impl PlantSide, io: &mut PlantIo, k: u64) -> Result<(), PortError> {
-    plant_side::take_controls(&io.controls, side.latch(), &mut io.gate, io.log, k)?;
+    let desk = Desk {
+        estop: &mut io.estop,
+        side: side.latch(),
+        gate: &mut io.gate,
+        log: io.log,
+    };
+    operator_desk::take_controls(&io.controls, desk, k)?;
     let fault = side.fault(&io.gate);
     match fault {
         Some(f) => {
@@ -315,9 +348,12 @@ pub fn finish(
             .last
             .map(|l| (l.q_rad, l.qd_rad_s, next_tick.max(l.tick + 1))));
         if let Some((q_rad, qd_rad_s, tick)) = seen {
-            let fault = side
+            let mut fault = side
                 .fault(&io.gate)
                 .map_or(PlantStatus::empty(), PlantStatus::fault);
+            if io.estop.engaged() {
+                fault |= PlantStatus::ESTOPPED;
+            }
             let now = monotonic_ns();
             io.states.send(JointState {
                 layout_version: LAYOUT_VERSION,
@@ -454,6 +490,8 @@ mod tests {
             commands: bus.subscriber::<Command>(16).unwrap(),
             states: bus.publisher::<JointState>().unwrap(),
             controls: bus.subscriber::<Control>(8).unwrap(),
+            operator: None,
+            estop: EStopLatch::default(),
             gate: CommandGate::new(CommandGateConfig {
                 hold_ticks: 2,
                 limit_v: 10.0,

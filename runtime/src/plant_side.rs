@@ -20,7 +20,7 @@
 //! voltage it holds — and is logged as such. Counters are never reset.
 
 use bus::messages::plant_counters as pk;
-use bus::messages::{Command, Control, HEALTH_COUNTERS, LAYOUT_VERSION, control_request};
+use bus::messages::{Command, HEALTH_COUNTERS};
 use bus::{PortError, Subscriber};
 use command_gate::{Applied, CommandGate, GateCounters};
 use nalgebra::Vector2;
@@ -94,24 +94,6 @@ pub fn reset(
     side.clear_own_fault();
     log.push(side.reset_event(k));
     ResetOutcome::Cleared
-}
-
-/// Takes the control requests that arrived; each reset request is handled by [`reset`].
-/// Returns whether a fault was cleared.
-pub fn take_controls(
-    controls: &Subscriber<Control>,
-    side: &mut impl LatchedFault,
-    gate: &mut CommandGate,
-    log: &mut LoopLog,
-    k: u64,
-) -> Result<bool, PortError> {
-    let mut cleared = false;
-    while let Some(c) = controls.receive()? {
-        if c.layout_version == LAYOUT_VERSION && c.request == control_request::RESET_FAULT {
-            cleared |= reset(side, gate, log, k) == ResetOutcome::Cleared;
-        }
-    }
-    Ok(cleared)
 }
 
 /// The voltage for tick `k` and how the gate chose it: the command due (the answer to sample

@@ -238,6 +238,8 @@ impl Runner {
             commands: ports.commands,
             states: ports.states,
             controls: ports.controls,
+            operator: Some(ports.operator),
+            estop: super::operator_desk::EStopLatch::default(),
             gate: ports.gate,
             health: &mut joined.health,
             log,
@@ -265,6 +267,8 @@ pub struct PlantPorts {
     pub states: Publisher<JointState>,
     /// The operator's control requests.
     pub controls: Subscriber<Control>,
+    /// The operator service's server (`scara ctl estop`, `reset`).
+    pub operator: bus::operator::OperatorServer,
     /// The late-command gate.
     pub gate: CommandGate,
 }

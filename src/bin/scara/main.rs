@@ -7,6 +7,7 @@
 mod args;
 mod bench;
 mod check;
+mod ctl;
 mod emulator;
 mod fuzzy_surface;
 mod launch;
@@ -39,6 +40,8 @@ enum Command {
     DeviceEmulator(emulator::EmulatorArgs),
     /// Clear a latched plant or bridge fault (the operator's explicit reset).
     Reset(reset::ResetArgs),
+    /// An operator's request to the running set: `estop`, `reset`.
+    Ctl(ctl::CtlArgs),
     /// Run the path offline (planner, controller and simulated arm in one process).
     Simulate(simulate::SimulateArgs),
     /// Run several configurations offline and show their metrics side by side.
@@ -79,6 +82,7 @@ fn main() -> ExitCode {
         Command::Launch(a) => launch::launch(&a),
         Command::Monitor(a) => monitor::monitor(&a),
         Command::Reset(a) => reset::reset(&a),
+        Command::Ctl(a) => ctl::ctl(&a),
         Command::DeviceEmulator(a) => emulator::device_emulator(&a),
         Command::Simulate(a) => simulate::simulate(&a),
         Command::Compare(a) => simulate::compare(&a),

@@ -1,0 +1,293 @@
+//! The operator service (`scara ctl`, `bus::operator`): the e-stop puts zero volts at the plant
+//! side within two ticks of the request, on the simulated arm and through the bridge, in
+//! realtime; it stays latched until a reset; the plant's loop allocates nothing while it serves
+//! the requests; `scara ctl` says what was done and exits 0, or says why not and exits non-zero.
+#![allow(clippy::unwrap_used)] // tests: a failed unwrap is a failed test
+
+mod common;
+
+use std::net::UdpSocket;
+use std::path::Path;
+use std::process::{Child, Stdio};
+use std::time::{Duration, Instant};
+
+use bus::Bus;
+use bus::clock::monotonic_ns;
+use bus::messages::{JointState, PlantStatus};
+use bus::operator::{OperatorAnswer, OperatorClient, request_kind};
+use common::{STALL_TOLERANT, bridge_config_file, hand_config, json, run, scara, serial, system};
+
+/// E-stop trials per run.
+const TRIALS: usize = 100;
+/// How long one answer may take (a host stall is no failure of the e-stop: its tick is judged).
+const ANSWER_WAIT: Duration = Duration::from_secs(2);
+
+/// The joint state of one tick, as the test keeps it.
+#[derive(Debug, Clone, Copy)]
+struct Seen {
+    tick: u64,
+    t_sample_ns: u64,
+    estopped: bool,
+    zero_volts: bool,
+}
+
+/// One trial: when the e-stop was sent, its answer, and the reset's answer.
+#[derive(Debug, Clone, Copy)]
+struct Trial {
+    t_sent_ns: u64,
+    estop: OperatorAnswer,
+    reset: OperatorAnswer,
+}
+
+/// A small deterministic generator for the trials' random instants.
+struct Lcg(u64);
+
+impl Lcg {
+    fn below(&mut self, n: u64) -> u64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (self.0 >> 33) % n
+    }
+}
+
+fn launch(cfg: &Path) -> Child {
+    scara()
+        .args(["launch", cfg.to_str().unwrap(), "--json", "--no-monitor"])
+        .args(["--duration", "60"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Takes every joint state that arrived.
+fn drain(states: &bus::Subscriber<JointState>, seen: &mut Vec<Seen>) {
+    while let Some(s) = states.receive().unwrap() {
+        let status = s.status_flags();
+        seen.push(Seen {
+            tick: s.tick,
+            t_sample_ns: s.t_sample_ns,
+            estopped: status.contains(PlantStatus::ESTOPPED),
+            zero_volts: s.applied_u_v == [0.0, 0.0],
+        });
+    }
+}
+
+/// Sleeps `ms` while keeping the joint states.
+fn keep_for(ms: u64, states: &bus::Subscriber<JointState>, seen: &mut Vec<Seen>) {
+    let until = Instant::now() + Duration::from_millis(ms);
+    while Instant::now() < until {
+        states.wait(Duration::from_millis(1)).unwrap();
+        drain(states, seen);
+    }
+}
+
+/// Runs [`TRIALS`] e-stops at random instants (each released by a reset after a random hold)
+/// against the set on `cfg`, which must be running; then stops the set. Returns the trials,
+/// the joint states and the launcher's JSON summary.
+fn estop_trials(cfg: &Path, system: &str) -> (Vec<Trial>, Vec<Seen>, serde_json::Value) {
+    let bus = Bus::join(system, "test-operator").unwrap();
+    let states = bus.subscriber::<JointState>(4096).unwrap();
+    let mut client = OperatorClient::new(&bus).unwrap();
+    let launcher = launch(cfg);
+    let mut seen = Vec::new();
+    // Moving, past the start-up: the e-stops hit the arm on its path.
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while seen.last().is_none_or(|s: &Seen| s.tick < 300) && Instant::now() < deadline {
+        keep_for(5, &states, &mut seen);
+    }
+    let mut rng = Lcg(0x5ca2a);
+    let mut trials = Vec::new();
+    for _ in 0..TRIALS {
+        keep_for(3 + rng.below(25), &states, &mut seen);
+        let t_sent_ns = monotonic_ns();
+        let estop = client
+            .ask(request_kind::ESTOP, [0.0; 4], ANSWER_WAIT)
+            .unwrap();
+        keep_for(5 + rng.below(15), &states, &mut seen);
+        let reset = client
+            .ask(request_kind::RESET, [0.0; 4], ANSWER_WAIT)
+            .unwrap();
+        trials.push(Trial {
+            t_sent_ns,
+            estop,
+            reset,
+        });
+    }
+    keep_for(20, &states, &mut seen);
+    common::kill(launcher.id(), libc::SIGINT);
+    let o = launcher.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    (trials, seen, json(&o))
+}
+
+/// The ticks from the request to zero volts at the plant side, per trial: the e-stop's tick less
+/// the newest tick sampled before the request was sent (0: the tick being written then; 1: the
+/// next one). Asserts what every trial must show on its joint states.
+fn ticks_to_zero_volts(trials: &[Trial], seen: &[Seen]) -> Vec<u64> {
+    let at = |tick: u64| seen.iter().find(|s| s.tick == tick);
+    let mut out = Vec::new();
+    for (i, t) in trials.iter().enumerate() {
+        assert!(t.estop.accepted() && t.reset.accepted(), "trial {i}: {t:?}");
+        assert_eq!(t.estop.role, bus::messages::Role::Plant as u32);
+        let e = t.estop.tick;
+        let before = seen
+            .iter()
+            .filter(|s| s.t_sample_ns < t.t_sent_ns)
+            .map(|s| s.tick)
+            .max()
+            .unwrap();
+        assert!(
+            e >= before,
+            "trial {i}: e-stop at tick {e}, sent after tick {before}"
+        );
+        out.push(e - before);
+        // The first tick that says so is the one the answer names, and the arm is at zero volts
+        // from it to the reset.
+        assert!(
+            at(e - 1).is_none_or(|s| !s.estopped),
+            "trial {i}: tick {} was e-stopped already",
+            e - 1
+        );
+        for k in e..t.reset.tick {
+            let s = at(k).unwrap_or_else(|| panic!("trial {i}: tick {k} not seen"));
+            assert!(s.estopped && s.zero_volts, "trial {i}: tick {k}: {s:?}");
+        }
+        assert!(t.reset.tick > e, "trial {i}: reset after the e-stop");
+        let after = at(t.reset.tick).unwrap();
+        assert!(!after.estopped, "trial {i}: released at the reset's tick");
+    }
+    out
+}
+
+/// The distribution, printed.
+fn report(what: &str, ticks: &[u64], trials: &[Trial]) {
+    let mut hist = [0usize; 4];
+    for t in ticks {
+        hist[(*t as usize).min(3)] += 1;
+    }
+    let mut us: Vec<f64> = trials
+        .iter()
+        .map(|t| (t.estop.t_arrived_ns.saturating_sub(t.t_sent_ns)) as f64 / 1e3)
+        .collect();
+    us.sort_by(f64::total_cmp);
+    println!(
+        "{what}: {} e-stops, ticks from the request to zero volts: 0: {}, 1: {}, 2: {}, more: {}; \
+         request sent -> taken by the plant: p50 {:.0} us, max {:.0} us",
+        ticks.len(),
+        hist[0],
+        hist[1],
+        hist[2],
+        hist[3],
+        us[us.len() / 2],
+        us[us.len() - 1]
+    );
+}
+
+/// The plant side's loop made no heap allocation while it served the requests.
+fn assert_plant_loop_allocated_nothing(summary: &serde_json::Value, name: &str) {
+    let p = summary["processes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["name"] == name)
+        .unwrap_or_else(|| panic!("no {name} in {summary}"));
+    assert_eq!(p["loop_allocations"], 0, "{p}");
+}
+
+#[test]
+fn an_estop_puts_the_simulated_arm_at_zero_volts_within_two_ticks_in_every_trial() {
+    let _s = serial();
+    let system = system("estop-sim");
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = hand_config(dir.path(), &system, "");
+    let (trials, seen, summary) = estop_trials(&cfg, &system);
+    let ticks = ticks_to_zero_volts(&trials, &seen);
+    report("simulated arm", &ticks, &trials);
+    assert!(ticks.iter().all(|t| *t <= 2), "{ticks:?}");
+    assert_plant_loop_allocated_nothing(&summary, "plant");
+}
+
+#[test]
+fn an_estop_puts_the_bridge_at_zero_volts_within_two_ticks_in_every_trial() {
+    let _s = serial();
+    let system = system("estop-bridge");
+    let dir = tempfile::tempdir().unwrap();
+    let sockets: Vec<UdpSocket> = (0..2)
+        .map(|_| UdpSocket::bind("127.0.0.1:0").unwrap())
+        .collect();
+    let port = |i: usize| sockets[i].local_addr().unwrap().port();
+    let cfg = bridge_config_file(dir.path(), &system, (port(0), port(1)), "", STALL_TOLERANT);
+    drop(sockets);
+    let mut device = scara()
+        .args(["device-emulator", "--config", cfg.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let (trials, seen, summary) = estop_trials(&cfg, &system);
+    common::kill(device.id(), libc::SIGTERM);
+    let _ = device.wait();
+    let ticks = ticks_to_zero_volts(&trials, &seen);
+    report("bridge", &ticks, &trials);
+    assert!(ticks.iter().all(|t| *t <= 2), "{ticks:?}");
+    assert_plant_loop_allocated_nothing(&summary, "plant");
+}
+
+#[test]
+fn scara_ctl_says_what_was_done_and_why_not() {
+    let _s = serial();
+    // No set of that name: refused with the reason, non-zero.
+    let o = run(&[
+        "ctl",
+        "--system",
+        &system("ctl-none"),
+        "--wait",
+        "0.5",
+        "estop",
+    ]);
+    let (_, err) = common::text(&o);
+    assert!(!o.status.success());
+    assert!(err.contains("no process of the set serves"), "{err}");
+    // A running set: accepted, latched, released.
+    let system = system("ctl");
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = hand_config(dir.path(), &system, "");
+    let bus = Bus::join(&system, "test-ctl").unwrap();
+    let states = bus.subscriber::<JointState>(4096).unwrap();
+    let launcher = launch(&cfg);
+    let mut seen = Vec::new();
+    while seen.last().is_none_or(|s: &Seen| s.tick < 200) {
+        keep_for(5, &states, &mut seen);
+    }
+    let ctl = |request: &str| {
+        let o = run(&["ctl", "--system", &system, request]);
+        let (out, err) = common::text(&o);
+        (o.status.success(), out, err)
+    };
+    let (ok, out, err) = ctl("estop");
+    assert!(ok, "{err}");
+    assert!(out.contains("estop: accepted by the plant"), "{out}");
+    let (ok, out, _) = ctl("estop");
+    assert!(ok && out.contains("already latched"), "{out}");
+    keep_for(20, &states, &mut seen);
+    assert!(
+        seen.last().unwrap().estopped,
+        "still latched: {:?}",
+        seen.last()
+    );
+    let (ok, out, _) = ctl("reset");
+    assert!(ok && out.contains("e-stop released"), "{out}");
+    let (ok, out, _) = ctl("reset");
+    assert!(ok && out.contains("nothing to reset"), "{out}");
+    keep_for(20, &states, &mut seen);
+    assert!(!seen.last().unwrap().estopped);
+    common::kill(launcher.id(), libc::SIGINT);
+    let o = launcher.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("operator: e-stop (request"), "logged: {err}");
+    assert!(err.contains("operator: e-stop released"), "logged: {err}");
+}
