@@ -291,3 +291,102 @@ fn scara_ctl_says_what_was_done_and_why_not() {
     assert!(err.contains("operator: e-stop (request"), "logged: {err}");
     assert!(err.contains("operator: e-stop released"), "logged: {err}");
 }
+
+/// The terminal UI's keys, in a real terminal (tmux): `e` e-stops the running set, `r` resets it;
+/// the joint states show both, and the run's log has the monitor's lines with the answers.
+#[test]
+fn in_the_terminal_ui_e_estops_and_r_resets_the_running_set() {
+    let _s = serial();
+    let system = system("tui-keys");
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = hand_config(dir.path(), &system, "");
+    let bus = Bus::join(&system, "test-keys").unwrap();
+    let states = bus.subscriber::<JointState>(4096).unwrap();
+    let session = format!("scara-{system}");
+    let command = format!(
+        "{} launch {} --duration 60",
+        env!("CARGO_BIN_EXE_scara"),
+        cfg.display()
+    );
+    let tmux = |args: &[&str]| {
+        let o = std::process::Command::new("tmux")
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "tmux {args:?}: {o:?}");
+    };
+    tmux(&[
+        "new-session",
+        "-d",
+        "-s",
+        &session,
+        "-x",
+        "120",
+        "-y",
+        "40",
+        &command,
+    ]);
+    let _gone = KillSession(session.clone());
+    let mut seen = Vec::new();
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while seen.last().is_none_or(|s: &Seen| s.tick < 500) && Instant::now() < deadline {
+        keep_for(5, &states, &mut seen);
+    }
+    assert!(!seen.is_empty(), "the set runs under tmux");
+    // Each key until the joint states show it (a key pressed while the UI was busy is read at
+    // its next frame).
+    let press_until = |key: &str, estopped: bool, seen: &mut Vec<Seen>| {
+        tmux(&["send-keys", "-t", &session, key]);
+        let deadline = Instant::now() + Duration::from_secs(10);
+        while seen.last().is_none_or(|s| s.estopped != estopped) && Instant::now() < deadline {
+            keep_for(5, &states, seen);
+        }
+        assert_eq!(
+            seen.last().map(|s| s.estopped),
+            Some(estopped),
+            "after `{key}`"
+        );
+    };
+    press_until("e", true, &mut seen);
+    let estopped_at = seen.last().unwrap().tick;
+    keep_for(50, &states, &mut seen);
+    assert!(
+        seen.iter()
+            .filter(|s| s.tick >= estopped_at)
+            .all(|s| s.estopped && s.zero_volts)
+    );
+    press_until("r", false, &mut seen);
+    tmux(&["send-keys", "-t", &session, "C-c"]);
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while Instant::now() < deadline
+        && std::process::Command::new("tmux")
+            .args(["has-session", "-t", &session])
+            .status()
+            .unwrap()
+            .success()
+    {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    // The run's log (the launcher's while the UI owns the screen): the monitor's answers.
+    let prefix = format!("scara-launch-{system}-");
+    let log = std::fs::read_dir(std::env::temp_dir())
+        .unwrap()
+        .filter_map(Result::ok)
+        .find(|e| e.file_name().to_string_lossy().starts_with(&prefix))
+        .map(|e| std::fs::read_to_string(e.path()).unwrap())
+        .unwrap_or_else(|| panic!("no {prefix}* log"));
+    assert!(log.contains("monitor: estop: accepted at tick"), "{log}");
+    assert!(log.contains("monitor: reset: accepted at tick"), "{log}");
+    assert!(log.contains("e-stop released"), "{log}");
+}
+
+/// Kills the tmux session when the test ends, however it ends.
+struct KillSession(String);
+
+impl Drop for KillSession {
+    fn drop(&mut self) {
+        let _ = std::process::Command::new("tmux")
+            .args(["kill-session", "-t", &self.0])
+            .output();
+    }
+}

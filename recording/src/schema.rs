@@ -27,7 +27,8 @@ macro_rules! named {
 }
 
 /// The status bits of [`messages::plant_status`]; the cause bits are its `FAULT_CAUSES`.
-const PLANT_STATUS: &[Named] = named!(plant_status: HOLDING, FAULT, FINAL, NOT_ENABLED, STOPPED);
+const PLANT_STATUS: &[Named] =
+    named!(plant_status: HOLDING, FAULT, FINAL, NOT_ENABLED, STOPPED, ESTOPPED);
 /// The bits of [`messages::command_flags`].
 const COMMAND_FLAGS: &[Named] = named!(command_flags: REFERENCE_HELD, STATE_INVALID);
 /// The indices of [`messages::plant_counters`].

@@ -228,14 +228,29 @@ impl PlantView {
 }
 
 /// `q` quits the monitor; Ctrl-C stops the set (the launcher, if it started us) and quits.
-fn keys() -> anyhow::Result<Option<&'static str>> {
+/// What a key asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Key {
+    /// End the monitor, for this reason.
+    Quit(&'static str),
+    /// Send the set this operator request (`bus::operator::request_kind`).
+    Request(u32),
+}
+
+fn keys() -> anyhow::Result<Option<Key>> {
     use ratatui::crossterm::event::{self, Event, KeyCode, KeyEventKind, KeyModifiers};
     while event::poll(Duration::ZERO)? {
         if let Event::Key(k) = event::read()?
             && k.kind == KeyEventKind::Press
         {
             match k.code {
-                KeyCode::Char('q') | KeyCode::Esc => return Ok(Some("q")),
+                KeyCode::Char('q') | KeyCode::Esc => return Ok(Some(Key::Quit("q"))),
+                KeyCode::Char('e') => {
+                    return Ok(Some(Key::Request(bus::operator::request_kind::ESTOP)));
+                }
+                KeyCode::Char('r') => {
+                    return Ok(Some(Key::Request(bus::operator::request_kind::RESET)));
+                }
                 KeyCode::Char('c') if k.modifiers.contains(KeyModifiers::CONTROL) => {
                     if std::env::var_os("SCARA_SUPERVISED").is_some() {
                         // Our parent, the launcher, with SIGINT.
@@ -244,7 +259,7 @@ fn keys() -> anyhow::Result<Option<&'static str>> {
                             let _ = rustix::process::kill_process(launcher, signal);
                         }
                     }
-                    return Ok(Some("Ctrl-C"));
+                    return Ok(Some(Key::Quit("Ctrl-C")));
                 }
                 _ => {}
             }

@@ -6,6 +6,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use bus::messages::{Health, LAYOUT_VERSION, LifeState, LinkStatus, Reference, Role};
+use bus::operator::OperatorClient;
 use bus::{Bus, StopFlag, Subscriber};
 use monitor::{LiveMonitor, TickTiming};
 use trajectory_planner::ScaraKinematics;
@@ -21,6 +22,8 @@ use system_config::{LoadedConfig, SystemConfig};
 
 /// Alarm lines kept for the screen.
 const ALARM_LOG_LINES: usize = 8;
+/// How long a key's operator request waits for its answer (the screen is not redrawn meanwhile).
+const KEY_ANSWER_WAIT: Duration = Duration::from_millis(300);
 
 /// Where the run stands, as the status line says it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -130,6 +133,8 @@ pub(super) struct Session<'o> {
     plant: PlantView,
     pacing: Pacing,
     terminal: Option<ratatui::DefaultTerminal>,
+    /// The terminal UI's client on the operator service (its `e` and `r` keys).
+    operator: Option<OperatorClient>,
     quit_reason: Option<&'static str>,
 }
 
@@ -166,6 +171,10 @@ impl<'o> Session<'o> {
             None => None,
         };
         health.set_state(LifeState::Ready)?;
+        let operator = match display {
+            Display::Terminal => Some(OperatorClient::new(&bus)?),
+            Display::Text | Display::Json => None,
+        };
         let terminal = (display == Display::Terminal).then(ratatui::init);
         let now = Instant::now();
         let pacing = Pacing {
@@ -199,6 +208,7 @@ impl<'o> Session<'o> {
             plant: PlantView::default(),
             pacing,
             terminal,
+            operator,
             quit_reason: None,
             cfg,
         })
@@ -340,6 +350,26 @@ impl<'o> Session<'o> {
         Ok(())
     }
 
+    /// A key's operator request (`e`, `r`): sent, and its answer (or why none came) logged and
+    /// shown in the alarm panel.
+    fn ask(&mut self, kind: u32) {
+        let Some(client) = self.operator.as_mut() else {
+            return;
+        };
+        let name = bus::operator::request_kind::name(kind);
+        let line = match client.ask(kind, [0.0; 4], KEY_ANSWER_WAIT) {
+            Ok(a) => format!(
+                "{name}: {} at tick {}: {}",
+                if a.accepted() { "accepted" } else { "refused" },
+                a.tick,
+                a.reason_text()
+            ),
+            Err(e) => format!("{name}: {e}"),
+        };
+        tracing::warn!("monitor: {line}");
+        self.alarm_log.push(line);
+    }
+
     /// The live core's alarms raised or cleared since the last refresh: logged and kept.
     fn refresh_alarms(&mut self) {
         for e in self.live.refresh() {
@@ -383,7 +413,11 @@ impl<'o> Session<'o> {
                     };
                     term.draw(|f| ui::draw(f, &screen))?;
                 }
-                self.quit_reason = super::keys()?;
+                match super::keys()? {
+                    Some(super::Key::Quit(reason)) => self.quit_reason = Some(reason),
+                    Some(super::Key::Request(kind)) => self.ask(kind),
+                    None => {}
+                }
             }
             Display::Text | Display::Json
                 if !self.between_runs && (now >= self.pacing.next_line || self.finished) =>

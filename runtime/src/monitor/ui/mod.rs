@@ -16,7 +16,7 @@
 //! │ and run; misses; lost;      │┌ alarms ──────────────────────────────────────────────────┐
 //! │ latency histogram           ││ kinds ×count, latest log lines                           │
 //! └─────────────────────────────┘└──────────────────────────────────────────────────────────┘
-//!  q quit monitor · Ctrl-C stop the set
+//!  q quit monitor · Ctrl-C stop the set · e e-stop · r reset
 //! ```
 //!
 //! Below 100×32 the layout is compact: fewer series per axis, the process table drops columns,
@@ -216,7 +216,11 @@ fn draw_footer(frame: &mut Frame, area: Rect, screen: &Screen) {
         Span::styled(" q", Style::new().fg(Color::Cyan).bold()),
         Span::raw(" quit monitor · "),
         Span::styled("Ctrl-C", Style::new().fg(Color::Cyan).bold()),
-        Span::raw(" stop the set"),
+        Span::raw(" stop the set · "),
+        Span::styled("e", Style::new().fg(Color::Cyan).bold()),
+        Span::raw(" e-stop · "),
+        Span::styled("r", Style::new().fg(Color::Cyan).bold()),
+        Span::raw(" reset"),
     ]);
     let settings = Span::styled(
         format!(
@@ -227,8 +231,9 @@ fn draw_footer(frame: &mut Frame, area: Rect, screen: &Screen) {
         ),
         Style::new().fg(Color::DarkGray),
     );
+    let room = keys.width() + settings.width() + 1;
     frame.render_widget(Paragraph::new(keys), area);
-    if area.width >= 80 {
+    if usize::from(area.width) >= room {
         frame.render_widget(Paragraph::new(settings).alignment(Alignment::Right), area);
     }
 }
