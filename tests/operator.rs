@@ -390,3 +390,86 @@ impl Drop for KillSession {
             .output();
     }
 }
+
+/// The board's own emergency stop (`EMERGENCY_STOP`, `docs/device-protocol.md`) latches the
+/// operator's e-stop on the bus at the very tick the bridge sees it, beside the device fault; a
+/// `scara ctl reset` releases both and the drive comes back.
+#[test]
+fn the_boards_emergency_stop_latches_the_estop_until_a_reset() {
+    let _s = serial();
+    let system = system("device-estop");
+    let dir = tempfile::tempdir().unwrap();
+    let sockets: Vec<UdpSocket> = (0..2)
+        .map(|_| UdpSocket::bind("127.0.0.1:0").unwrap())
+        .collect();
+    let port = |i: usize| sockets[i].local_addr().unwrap().port();
+    let cfg = bridge_config_file(dir.path(), &system, (port(0), port(1)), "", STALL_TOLERANT);
+    drop(sockets);
+    let mut device = scara()
+        .args(["device-emulator", "--config", cfg.to_str().unwrap()])
+        .args(["--estop-at", "800"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let bus = Bus::join(&system, "test-device-estop").unwrap();
+    let states = bus.subscriber::<JointState>(4096).unwrap();
+    let mut client = OperatorClient::new(&bus).unwrap();
+    let launcher = launch(&cfg);
+    let mut raw: Vec<JointState> = Vec::new();
+    let take = |raw: &mut Vec<JointState>, ms: u64| {
+        let until = Instant::now() + Duration::from_millis(ms);
+        while Instant::now() < until {
+            states.wait(Duration::from_millis(1)).unwrap();
+            while let Some(s) = states.receive().unwrap() {
+                raw.push(s);
+            }
+        }
+    };
+    let flags = |s: &JointState| s.status_flags();
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while !raw.iter().any(|s| flags(s).contains(PlantStatus::ESTOPPED)) && Instant::now() < deadline
+    {
+        take(&mut raw, 10);
+    }
+    let first = raw
+        .iter()
+        .position(|s| flags(s).contains(PlantStatus::ESTOPPED))
+        .expect("the board's e-stop reached the bus");
+    let device_fault = PlantStatus::fault(bus::messages::FaultCauses::DEVICE_FAULT);
+    let first_fault = raw
+        .iter()
+        .position(|s| flags(s).contains(device_fault))
+        .expect("and the device fault");
+    assert_eq!(first, first_fault, "the same tick: {:?}", raw[first]);
+    take(&mut raw, 50);
+    assert!(
+        raw[first..]
+            .iter()
+            .all(|s| flags(s).contains(PlantStatus::ESTOPPED) && s.applied_u_v == [0.0, 0.0]),
+        "latched at zero volts"
+    );
+    let answer = client
+        .ask(request_kind::RESET, [0.0; 4], ANSWER_WAIT)
+        .unwrap();
+    assert!(answer.accepted(), "{answer:?}");
+    assert!(
+        answer.reason_text().contains("e-stop released"),
+        "{}",
+        answer.reason_text()
+    );
+    let back = Instant::now() + Duration::from_secs(10);
+    let running = |s: &JointState| {
+        !flags(s).intersects(PlantStatus::ESTOPPED | PlantStatus::FAULT | PlantStatus::NOT_ENABLED)
+    };
+    while !raw.last().is_some_and(running) && Instant::now() < back {
+        take(&mut raw, 10);
+    }
+    assert!(raw.last().is_some_and(running), "back: {:?}", raw.last());
+    common::kill(launcher.id(), libc::SIGINT);
+    let o = launcher.wait_with_output().unwrap();
+    common::kill(device.id(), libc::SIGTERM);
+    let _ = device.wait();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("the device's emergency stop is open"), "{err}");
+}

@@ -60,6 +60,13 @@ impl EmulatedDrive {
         };
     }
 
+    /// The board's emergency-stop input opened (a momentary press): the output goes off at once
+    /// and `FAULT` latches with `EMERGENCY_STOP`, until a `FAULT_RESET`.
+    pub fn press_emergency_stop(&mut self) {
+        self.state = BoardState::Fault;
+        self.fault_bits |= device_fault::EMERGENCY_STOP;
+    }
+
     /// One tick of the board's clock: the watchdog counts; returns the status and fault bits to
     /// report and the voltage the amplifiers apply over the tick.
     pub fn tick(&mut self) -> (u16, u16, [f64; 2]) {

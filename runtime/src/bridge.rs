@@ -479,6 +479,13 @@ impl PlantSide for Bridge {
         Ok(())
     }
 
+    fn device_estop(&self) -> bool {
+        matches!(
+            self.tick_fault,
+            Some(BridgeFault::Device { bits }) if bits & device_link::device_fault::EMERGENCY_STOP != 0
+        )
+    }
+
     fn fault(&self, _gate: &CommandGate) -> Option<FaultCauses> {
         // The gate's timeout is latched into the drive's fault (`write`).
         self.tick_fault

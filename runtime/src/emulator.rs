@@ -51,6 +51,9 @@ pub struct EmulatorOptions {
     /// Drop every state datagram of ticks `[first, first + count)`, counted from the tick the
     /// drive was first enabled (the start of the bridge's run, to within a few ticks).
     pub loss_burst: Option<(u64, u64)>,
+    /// The tick (from the drive's first enable, as `loss_burst`) the board's emergency-stop
+    /// input opens, momentarily: `FAULT` with `EMERGENCY_STOP`, until a fault reset.
+    pub estop_at: Option<u64>,
     /// Share of state datagrams corrupted (%).
     pub corrupt_percent: Option<f64>,
     /// Send every state datagram this late (µs).
@@ -225,6 +228,8 @@ struct Board {
     fault: u16,
     /// The tick the drive was first enabled at (loss bursts count from it).
     enabled_at: Option<u64>,
+    /// `EmulatorOptions::estop_at`.
+    estop_at: Option<u64>,
     /// Whether this tick's own command has arrived.
     answered: bool,
     counts: BoardCounts,
@@ -268,6 +273,7 @@ impl Board {
             status: 0,
             fault: 0,
             enabled_at: None,
+            estop_at: o.estop_at,
             answered: false,
             counts: BoardCounts::default(),
         })
@@ -306,6 +312,9 @@ impl Board {
         }
         // Bursts count from the first enable; before it, none.
         let since_enable = self.enabled_at.map_or(u64::MAX, |e| k - e);
+        if self.estop_at == Some(since_enable) {
+            self.drive.press_emergency_stop();
+        }
         match self.inject.decide(since_enable, STATE_LEN) {
             Injection::Drop => return,
             Injection::Corrupt { index } => bytes[index] ^= 0xFF,

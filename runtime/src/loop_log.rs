@@ -52,6 +52,12 @@ pub enum LoopEvent {
         /// The request's number.
         seq: u64,
     },
+    /// The device's own emergency stop opened (the bridge's board reports `EMERGENCY_STOP`):
+    /// the operator's e-stop latched from this tick.
+    DeviceEStop {
+        /// Tick.
+        tick: u64,
+    },
     /// An operator's reset released the e-stop.
     EStopReleased {
         /// Tick.
@@ -84,6 +90,9 @@ impl LoopEvent {
             }
             Self::EStop { tick, seq } => tracing::warn!(
                 "operator: e-stop (request {seq}) at tick {tick}: zero volts, latched until `scara ctl reset`"
+            ),
+            Self::DeviceEStop { tick } => tracing::warn!(
+                "bridge: the device's emergency stop is open at tick {tick}: e-stop latched until `scara ctl reset`"
             ),
             Self::EStopReleased { tick, seq } => {
                 tracing::warn!(

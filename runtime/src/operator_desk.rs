@@ -23,6 +23,8 @@ use super::plant_side::{self, LatchedFault, ResetOutcome};
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct EStopLatch {
     engaged_at: Option<u64>,
+    /// The device's own e-stop input as last seen (the bridge's board).
+    device_open: bool,
 }
 
 impl EStopLatch {
@@ -35,6 +37,20 @@ impl EStopLatch {
     /// from which the output is zero.
     pub fn engage(&mut self, k: u64) -> u64 {
         *self.engaged_at.get_or_insert(k)
+    }
+
+    /// The device's e-stop input at tick `k`: its opening latches the e-stop (an edge, so a
+    /// reset while the board still reports it — its own fault reset under way — does not latch
+    /// it again; a board whose input stays open keeps its device fault, and zero volts, anyway).
+    /// Returns whether it latched now.
+    pub fn device_input(&mut self, open: bool, k: u64) -> bool {
+        let opened = open && !self.device_open;
+        self.device_open = open;
+        if opened && !self.engaged() {
+            self.engage(k);
+            return true;
+        }
+        false
     }
 
     /// Releases it; whether it was latched.
@@ -179,5 +195,20 @@ mod tests {
         assert!(!e.engaged());
         assert!(!e.release(), "nothing left to release");
         assert_eq!(e.engage(12), 12);
+    }
+
+    #[test]
+    fn the_devices_input_latches_on_its_opening_only() {
+        let mut e = EStopLatch::default();
+        assert!(!e.device_input(false, 1));
+        assert!(e.device_input(true, 2), "it opened");
+        assert!(!e.device_input(true, 3), "still open: latched already");
+        assert!(e.release());
+        // Released while the board still reports it (its fault reset under way): not again.
+        assert!(!e.device_input(true, 4));
+        assert!(!e.engaged());
+        assert!(!e.device_input(false, 5));
+        assert!(e.device_input(true, 6), "a new opening latches again");
+        assert_eq!(e.engage(9), 6);
     }
 }

@@ -170,6 +170,12 @@ pub trait PlantSide {
         Ok(())
     }
 
+    /// Whether the device's own emergency stop is open now (the bridge: its board reports
+    /// `EMERGENCY_STOP`): the loop latches the operator's e-stop from it.
+    fn device_estop(&self) -> bool {
+        false
+    }
+
     /// The fault latched now, as the bus names its causes (the gate's, or the side's own).
     fn fault(&self, gate: &CommandGate) -> Option<FaultCauses>;
 
@@ -243,7 +249,11 @@ pub fn run(
         let (u, applied) = side.pick(k, io)?;
         let estopped = io.estop.engaged();
         let mut w = side.write(k, if estopped { Vector2::zeros() } else { u }, applied);
-        if estopped {
+        if io.estop.device_input(side.device_estop(), k) {
+            // The board's e-stop input opened: its output is off already; ours from this tick on.
+            io.log.push(LoopEvent::DeviceEStop { tick: k });
+        }
+        if io.estop.engaged() {
             w.status |= PlantStatus::ESTOPPED;
         }
         let is_last = k + 1 >= run_ticks;

@@ -31,6 +31,10 @@ pub struct EmulatorArgs {
     /// Length of the burst of --loss-burst-at.
     #[arg(long, value_name = "N", requires = "loss_burst_at")]
     loss_burst_ticks: Option<u64>,
+    /// Open the board's emergency-stop input at this tick, momentarily (counted from the drive's
+    /// first enable, as --loss-burst-at): the board faults with EMERGENCY_STOP until a reset.
+    #[arg(long, value_name = "TICK")]
+    estop_at: Option<u64>,
     /// Share of state datagrams with a flipped byte (%).
     #[arg(long, value_name = "P")]
     corrupt_percent: Option<f64>,
@@ -76,6 +80,7 @@ pub fn device_emulator(a: &EmulatorArgs) -> anyhow::Result<ExitCode> {
             peer: a.peer.clone(),
             loss_percent: a.loss_percent,
             loss_burst: a.loss_burst_at.zip(a.loss_burst_ticks),
+            estop_at: a.estop_at,
             corrupt_percent: a.corrupt_percent,
             delay_us: a.delay_us,
             stuck_encoder: a.stuck_encoder.zip(a.stuck_from),
