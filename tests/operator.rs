@@ -221,15 +221,16 @@ fn an_estop_puts_the_bridge_at_zero_volts_within_two_ticks_in_every_trial() {
     let port = |i: usize| sockets[i].local_addr().unwrap().port();
     let cfg = bridge_config_file(dir.path(), &system, (port(0), port(1)), "", STALL_TOLERANT);
     drop(sockets);
-    let mut device = scara()
-        .args(["device-emulator", "--config", cfg.to_str().unwrap()])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let device = KillOnDrop(
+        scara()
+            .args(["device-emulator", "--config", cfg.to_str().unwrap()])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
     let (trials, seen, summary) = estop_trials(&cfg, &system);
-    common::kill(device.id(), libc::SIGTERM);
-    let _ = device.wait();
+    drop(device);
     let ticks = ticks_to_zero_volts(&trials, &seen);
     report("bridge", &ticks, &trials);
     assert!(ticks.iter().all(|t| *t <= 2), "{ticks:?}");
@@ -405,13 +406,15 @@ fn the_boards_emergency_stop_latches_the_estop_until_a_reset() {
     let port = |i: usize| sockets[i].local_addr().unwrap().port();
     let cfg = bridge_config_file(dir.path(), &system, (port(0), port(1)), "", STALL_TOLERANT);
     drop(sockets);
-    let mut device = scara()
-        .args(["device-emulator", "--config", cfg.to_str().unwrap()])
-        .args(["--estop-at", "800"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let device = KillOnDrop(
+        scara()
+            .args(["device-emulator", "--config", cfg.to_str().unwrap()])
+            .args(["--estop-at", "800"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
     let bus = Bus::join(&system, "test-device-estop").unwrap();
     let states = bus.subscriber::<JointState>(4096).unwrap();
     let mut client = OperatorClient::new(&bus).unwrap();
@@ -468,8 +471,17 @@ fn the_boards_emergency_stop_latches_the_estop_until_a_reset() {
     assert!(raw.last().is_some_and(running), "back: {:?}", raw.last());
     common::kill(launcher.id(), libc::SIGINT);
     let o = launcher.wait_with_output().unwrap();
-    common::kill(device.id(), libc::SIGTERM);
-    let _ = device.wait();
+    drop(device);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("the device's emergency stop is open"), "{err}");
+}
+
+/// The device emulator, stopped (SIGTERM, then waited for) when the test ends, however it ends.
+struct KillOnDrop(Child);
+
+impl Drop for KillOnDrop {
+    fn drop(&mut self) {
+        common::kill(self.0.id(), libc::SIGTERM);
+        let _ = self.0.wait();
+    }
 }

@@ -70,6 +70,13 @@ pub fn wait_loop<T: OnStream, B>(
                 let polled = event_guard.is_none();
                 match on_wake(Wake::Interval) {
                     ControlFlow::Continue(()) if polled => Ok(on_wake(Wake::Event)),
+                    // Messages waiting whose notification never came (a listener the notifier
+                    // could not reach while this process was starved): taken now, not never.
+                    ControlFlow::Continue(()) => match stream.has_messages() {
+                        Ok(true) => on_event(stream, &mut on_wake),
+                        Ok(false) => Ok(ControlFlow::Continue(())),
+                        Err(_) => Err(()),
+                    },
                     flow => Ok(flow),
                 }
             } else {
