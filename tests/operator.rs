@@ -215,20 +215,7 @@ fn an_estop_puts_the_bridge_at_zero_volts_within_two_ticks_in_every_trial() {
     let _s = serial();
     let system = system("estop-bridge");
     let dir = tempfile::tempdir().unwrap();
-    let sockets: Vec<UdpSocket> = (0..2)
-        .map(|_| UdpSocket::bind("127.0.0.1:0").unwrap())
-        .collect();
-    let port = |i: usize| sockets[i].local_addr().unwrap().port();
-    let cfg = bridge_config_file(dir.path(), &system, (port(0), port(1)), "", STALL_TOLERANT);
-    drop(sockets);
-    let device = KillOnDrop(
-        scara()
-            .args(["device-emulator", "--config", cfg.to_str().unwrap()])
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap(),
-    );
+    let (cfg, device) = bridge_on_the_emulator(dir.path(), &system, &[]);
     let (trials, seen, summary) = estop_trials(&cfg, &system);
     drop(device);
     let ticks = ticks_to_zero_volts(&trials, &seen);
@@ -400,21 +387,7 @@ fn the_boards_emergency_stop_latches_the_estop_until_a_reset() {
     let _s = serial();
     let system = system("device-estop");
     let dir = tempfile::tempdir().unwrap();
-    let sockets: Vec<UdpSocket> = (0..2)
-        .map(|_| UdpSocket::bind("127.0.0.1:0").unwrap())
-        .collect();
-    let port = |i: usize| sockets[i].local_addr().unwrap().port();
-    let cfg = bridge_config_file(dir.path(), &system, (port(0), port(1)), "", STALL_TOLERANT);
-    drop(sockets);
-    let device = KillOnDrop(
-        scara()
-            .args(["device-emulator", "--config", cfg.to_str().unwrap()])
-            .args(["--estop-at", "800"])
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap(),
-    );
+    let (cfg, device) = bridge_on_the_emulator(dir.path(), &system, &["--estop-at", "800"]);
     let bus = Bus::join(&system, "test-device-estop").unwrap();
     let states = bus.subscriber::<JointState>(4096).unwrap();
     let mut client = OperatorClient::new(&bus).unwrap();
@@ -484,4 +457,27 @@ impl Drop for KillOnDrop {
         common::kill(self.0.id(), libc::SIGTERM);
         let _ = self.0.wait();
     }
+}
+
+/// `configs/bridge.toml` for `system` on two free ports (stall-tolerant limits), and the device
+/// emulator on it with `flags`, stopped when the returned guard drops.
+fn bridge_on_the_emulator(
+    dir: &Path,
+    system: &str,
+    flags: &[&str],
+) -> (std::path::PathBuf, KillOnDrop) {
+    let sockets: Vec<UdpSocket> = (0..2)
+        .map(|_| UdpSocket::bind("127.0.0.1:0").unwrap())
+        .collect();
+    let port = |i: usize| sockets[i].local_addr().unwrap().port();
+    let cfg = bridge_config_file(dir, system, (port(0), port(1)), "", STALL_TOLERANT);
+    drop(sockets);
+    let device = scara()
+        .args(["device-emulator", "--config", cfg.to_str().unwrap()])
+        .args(flags)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    (cfg, KillOnDrop(device))
 }
