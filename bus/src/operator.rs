@@ -38,15 +38,40 @@ pub mod request_kind {
     pub const ESTOP: u32 = 1;
     /// Release the e-stop and clear a latched fault (the one semantics of `scara reset`).
     pub const RESET: u32 = 2;
+    /// A controlled stop on the path (the planner).
+    pub const PAUSE: u32 = 3;
+    /// Continue the paused path from where the reference stopped, re-timed (the planner).
+    pub const RESUME: u32 = 4;
+    /// A straight line from the reference at rest to `args[0..2]` = x, y (m); `args[2]` the
+    /// duration (s) or NaN, `args[3]` the tip's speed limit (m/s) or NaN (the planner).
+    pub const MOVE_TO: u32 = 5;
+    /// Switch the control law: `args[0]` a [`super::law_code`] (the controller).
+    pub const LAW: u32 = 6;
 
     /// The command-line name of a kind.
     pub fn name(kind: u32) -> &'static str {
         match kind {
             ESTOP => "estop",
             RESET => "reset",
+            PAUSE => "pause",
+            RESUME => "resume",
+            MOVE_TO => "move-to",
+            LAW => "law",
             _ => "unknown",
         }
     }
+}
+
+/// Codes of a `law` request's `args[0]`.
+pub mod law_code {
+    /// The next law in the cycle fsmc → smc-two-dead-zones → pd → fsmc.
+    pub const NEXT: f64 = 0.0;
+    /// The fuzzy sliding-mode controller.
+    pub const FSMC: f64 = 1.0;
+    /// Sliding-mode control with two dead zones.
+    pub const SMC_TWO_DEAD_ZONES: f64 = 2.0;
+    /// The PD baseline.
+    pub const PD: f64 = 3.0;
 }
 
 /// Codes of [`OperatorAnswer::verdict`].
