@@ -14,6 +14,42 @@ use crate::{Elbow, Profile, TimeScaling};
 pub struct ArmConfig {
     /// Link lengths L1, L2 in metres, base joint to elbow and elbow to tip (Table 2: 0.35, 0.30).
     pub link_lengths_m: [f64; 2],
+    /// `[[min, max], [min, max]]` for θ1 and θ2 in rad: a live move (`scara ctl move-to`) that
+    /// would leave them is refused. None (the default): no limits beyond the workspace.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint_limits_rad: Option<[[f64; 2]; 2]>,
+    /// The tip's speed limit for live moves, m/s (default [`DEFAULT_MAX_TIP_SPEED_M_S`]).
+    #[serde(default = "default_max_tip_speed")]
+    pub max_tip_speed_m_s: f64,
+    /// The tip's acceleration limit for live moves, m/s² (default [`DEFAULT_MAX_TIP_ACCEL_M_S2`]).
+    #[serde(default = "default_max_tip_accel")]
+    pub max_tip_accel_m_s2: f64,
+}
+
+/// Default of [`ArmConfig::max_tip_speed_m_s`]: a little above the paper's line (0.28 m/s peak).
+pub const DEFAULT_MAX_TIP_SPEED_M_S: f64 = 0.3;
+
+/// Default of [`ArmConfig::max_tip_accel_m_s2`]: about twice the paper's line's peak.
+pub const DEFAULT_MAX_TIP_ACCEL_M_S2: f64 = 1.0;
+
+fn default_max_tip_speed() -> f64 {
+    DEFAULT_MAX_TIP_SPEED_M_S
+}
+
+fn default_max_tip_accel() -> f64 {
+    DEFAULT_MAX_TIP_ACCEL_M_S2
+}
+
+impl ArmConfig {
+    /// The paper's arm geometry with `link_lengths_m` and the defaults of the other keys.
+    pub fn with_links(link_lengths_m: [f64; 2]) -> Self {
+        Self {
+            link_lengths_m,
+            joint_limits_rad: None,
+            max_tip_speed_m_s: DEFAULT_MAX_TIP_SPEED_M_S,
+            max_tip_accel_m_s2: DEFAULT_MAX_TIP_ACCEL_M_S2,
+        }
+    }
 }
 
 /// Shortest and longest link accepted (m): a SCARA link is centimetres to about a metre.
@@ -27,10 +63,24 @@ pub const MAX_XY_M: f64 = 10.0;
 pub const MAX_RUN_S: f64 = 600.0;
 
 impl ArmConfig {
-    /// Each link in [`LINK_LENGTH_RANGE_M`].
+    /// Each link in [`LINK_LENGTH_RANGE_M`]; ordered joint limits within
+    /// ±[`crate::MAX_JOINT_LIMIT_RAD`]; positive tip limits (at most the job's typo guards).
     pub fn validate(&self) -> Result<(), InvalidKey> {
         let [lo, hi] = LINK_LENGTH_RANGE_M;
-        each_in_range("link_lengths_m", &self.link_lengths_m, lo, hi)
+        each_in_range("link_lengths_m", &self.link_lengths_m, lo, hi)?;
+        if let Some(limits) = &self.joint_limits_rad {
+            crate::job_config::validate_joint_limits("joint_limits_rad", limits)?;
+        }
+        positive_at_most(
+            "max_tip_speed_m_s",
+            self.max_tip_speed_m_s,
+            crate::MAX_SPEED_LIMIT_M_S,
+        )?;
+        positive_at_most(
+            "max_tip_accel_m_s2",
+            self.max_tip_accel_m_s2,
+            crate::MAX_ACCEL_LIMIT_M_S2,
+        )
     }
 }
 
@@ -208,9 +258,7 @@ mod tests {
             ([0.35, -0.3], "link_lengths_m[1]"),
             ([f64::NAN, 0.3], "link_lengths_m[0]"),
         ] {
-            let arm = ArmConfig {
-                link_lengths_m: links,
-            };
+            let arm = ArmConfig::with_links(links);
             assert_eq!(arm.validate().expect_err("bad links").key, key);
             assert_eq!(
                 crate::ScaraKinematics::new(&arm)

@@ -114,6 +114,23 @@ impl SegmentConfig {
     }
 }
 
+/// `key` = `[[min, max], [min, max]]`: each within ±[`MAX_JOINT_LIMIT_RAD`], min < max.
+/// The error names `key[axis]`.
+pub(crate) fn validate_joint_limits(key: &str, limits: &[[f64; 2]; 2]) -> Result<(), InvalidKey> {
+    for (axis, [min, max]) in limits.iter().enumerate() {
+        let key = format!("{key}[{axis}]");
+        let range = [*min, *max];
+        each_in_range(&key, &range, -MAX_JOINT_LIMIT_RAD, MAX_JOINT_LIMIT_RAD)?;
+        if min >= max {
+            return Err(InvalidKey::new(
+                key,
+                format!("must be [min, max] with min < max (got [{min}, {max}])"),
+            ));
+        }
+    }
+    Ok(())
+}
+
 impl JobConfig {
     /// The job's own numbers: finite points, positive limits, blend radius in
     /// [0, [`MAX_BLEND_RADIUS_M`]], ordered joint limits, 1 to [`MAX_SEGMENTS`] segments.
@@ -129,17 +146,7 @@ impl JobConfig {
             MAX_BLEND_RADIUS_M,
         )?;
         if let Some(limits) = &self.joint_limits_rad {
-            for (axis, [min, max]) in limits.iter().enumerate() {
-                let key = format!("joint_limits_rad[{axis}]");
-                let range = [*min, *max];
-                each_in_range(&key, &range, -MAX_JOINT_LIMIT_RAD, MAX_JOINT_LIMIT_RAD)?;
-                if min >= max {
-                    return Err(InvalidKey::new(
-                        key,
-                        format!("must be [min, max] with min < max (got [{min}, {max}])"),
-                    ));
-                }
-            }
+            validate_joint_limits("joint_limits_rad", limits)?;
         }
         count_in_range("segment", self.segments.len(), 1, MAX_SEGMENTS)?;
         for (i, segment) in self.segments.iter().enumerate() {

@@ -13,6 +13,9 @@
 //! under tip speed and acceleration limits; [`JobPlan`] evaluates it at any time and
 //! [`JobPathPlan`] precomputes one sample per tick.
 //!
+//! [`LivePlanner`] is the reference tick by tick as an operator changes it while it streams:
+//! pause and resume on the path (re-timed, continuous), and straight moves from where it rests.
+//!
 //! A pure core: it must never depend on IPC, the clock, threads, files or the network, nor on any
 //! other crate of the stack but `config-rules`. Time comes in as a number (`t_s`, a tick index).
 
@@ -26,6 +29,9 @@ mod job_samples;
 mod job_timing;
 mod kinematics;
 mod line_path;
+mod live;
+mod live_move;
+mod live_refusal;
 mod plan;
 mod reference;
 mod schedule;
@@ -35,7 +41,10 @@ mod workspace;
 #[cfg(test)]
 mod test_support;
 
-pub use config::{ArmConfig, DEFAULT_ACCEL_FRACTION, PlannerConfig};
+pub use config::{
+    ArmConfig, DEFAULT_ACCEL_FRACTION, DEFAULT_MAX_TIP_ACCEL_M_S2, DEFAULT_MAX_TIP_SPEED_M_S,
+    PlannerConfig,
+};
 pub use error::PlanError;
 pub use job_config::{
     JobConfig, MAX_ACCEL_LIMIT_M_S2, MAX_BLEND_RADIUS_M, MAX_JOINT_LIMIT_RAD, MAX_SEGMENTS,
@@ -46,6 +55,9 @@ pub use job_plan::{JOINT_LIMIT_STEP_M, JobPlan, JobState, TipState};
 pub use job_samples::JobPathPlan;
 pub use kinematics::{Elbow, MIN_ABS_SIN_Q2, ScaraKinematics};
 pub use line_path::{LinePlan, reference_at};
+pub use live::{LiveLimits, LivePlanner};
+pub use live_move::{MIN_MOVE_S, MoveRequest};
+pub use live_refusal::{Phase, Refusal};
 pub use plan::{ContinuousPathPlan, MAX_SAMPLES};
 pub use reference::JointReference;
 pub use schedule::RunSchedule;

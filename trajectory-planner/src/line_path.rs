@@ -44,6 +44,46 @@ impl LinePlan {
         ))
     }
 
+    /// A line from the arm's pose `start_q_rad` (at rest, as unwrapped as it is) to
+    /// `end_xy_m`, timed by `scaling`: a live move from where the reference stands. Checks that
+    /// the segment is reachable and clear of the singularity, and that the pose is on the
+    /// `elbow` branch.
+    pub fn from_pose(
+        kin: &ScaraKinematics,
+        start_q_rad: Vector2<f64>,
+        end_xy_m: Vector2<f64>,
+        scaling: TimeScaling,
+        elbow: Elbow,
+    ) -> Result<Self, PlanError> {
+        let start_xy_m = kin.forward(start_q_rad);
+        check_segment(kin, start_xy_m, end_xy_m)?;
+        if start_q_rad[1] * elbow.sign() <= 0.0 {
+            return Err(PlanError::ThroughSingularity {
+                key: "start_xy_m",
+                xy_m: start_xy_m.into(),
+                radius_m: start_xy_m.norm(),
+                abs_sin_q2: start_q_rad[1].sin().abs(),
+                min_abs_sin_q2: crate::MIN_ABS_SIN_Q2,
+                min_radius_m: kin.min_reach_m(),
+                max_radius_m: kin.max_reach_m(),
+            });
+        }
+        let duration_s = scaling.move_s();
+        Ok(Self::anchored(
+            *kin,
+            [start_xy_m, end_xy_m],
+            scaling,
+            duration_s,
+            elbow,
+            start_q_rad,
+        ))
+    }
+
+    /// θd at the fraction `f` in [0, 1] of the way along the line (not of the time).
+    pub fn q_at_fraction(&self, f: f64) -> Vector2<f64> {
+        self.q_at(self.start_xy_m.lerp(&self.end_xy_m, f))
+    }
+
     fn anchored(
         kin: ScaraKinematics,
         [start_xy_m, end_xy_m]: [Vector2<f64>; 2],

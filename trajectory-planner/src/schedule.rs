@@ -67,6 +67,32 @@ impl RunSchedule {
         self.forward.initial_q_rad()
     }
 
+    /// The tick from which the run is at rest for good: the end of the last leg's move.
+    pub fn rest_from_tick(&self) -> u64 {
+        let leg_ticks = self.forward.len().saturating_sub(1) as u64;
+        (self.legs - 1) * leg_ticks + self.forward.move_end_tick()
+    }
+
+    /// The reference at `t_s` seconds from tick 0, between ticks too: the legs' continuous
+    /// plans, evaluated without precomputation (what a re-timed run follows). At a tick's time
+    /// it is [`Self::sample`] up to rounding. Allocates nothing.
+    pub fn reference_at(&self, t_s: f64) -> JointReference {
+        let leg_s = self.forward.len().saturating_sub(1) as f64 * self.period_s();
+        if leg_s <= 0.0 || t_s.is_nan() || t_s <= 0.0 {
+            return self.sample(if t_s > 0.0 { u64::MAX } else { 0 });
+        }
+        let leg = (t_s / leg_s).floor();
+        if leg >= self.legs as f64 {
+            return self.sample(u64::MAX);
+        }
+        let local_s = t_s - leg * leg_s;
+        if (leg as u64).is_multiple_of(2) {
+            self.forward.line().reference_at(local_s)
+        } else {
+            self.backward.line().reference_at(local_s)
+        }
+    }
+
     /// The reference at `tick`: past the last leg (or the run), the final sample at rest.
     /// Allocates nothing.
     pub fn sample(&self, tick: u64) -> JointReference {

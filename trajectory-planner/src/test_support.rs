@@ -4,10 +4,7 @@ use crate::{ArmConfig, DEFAULT_ACCEL_FRACTION, Elbow, PlannerConfig, Profile, Sc
 
 /// Table 2 links, 0.35 m and 0.30 m.
 pub fn paper_arm() -> ScaraKinematics {
-    ScaraKinematics::new(&ArmConfig {
-        link_lengths_m: [0.35, 0.30],
-    })
-    .expect("the paper's links are valid")
+    ScaraKinematics::new(&ArmConfig::with_links([0.35, 0.30])).expect("the paper's links are valid")
 }
 
 /// Fig. 5: (0.4, 0.15) m to (0.4, −0.15) m, quintic over 2 s, run of 3 s, elbow q2 > 0.

@@ -12,10 +12,7 @@ const MAX_ACCEL_M_S2: f64 = 1.5;
 const SLACK: f64 = 1e-9;
 
 fn paper_arm() -> ScaraKinematics {
-    ScaraKinematics::new(&ArmConfig {
-        link_lengths_m: [0.35, 0.30],
-    })
-    .expect("the paper's links are valid")
+    ScaraKinematics::new(&ArmConfig::with_links([0.35, 0.30])).expect("the paper's links are valid")
 }
 
 fn line(x: f64, y: f64) -> SegmentConfig {
