@@ -19,6 +19,7 @@ pub(crate) fn bridge_bench(a: &BridgeOptions) -> anyhow::Result<ExitCode> {
         monitor: launch::MonitorMode::Off,
         record: None,
         out: None,
+        idle: false,
     };
     let (bridge_cfg, sim_cfg) = configs(a)?;
     let sim = run(sim_cfg, &options)?;

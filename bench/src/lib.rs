@@ -111,6 +111,7 @@ pub fn realtime(a: &RealtimeOptions) -> anyhow::Result<ExitCode> {
             monitor: launch::MonitorMode::Headless,
             record: None,
             out: None,
+            idle: false,
         },
     )?;
     let s = &outcome.summary;

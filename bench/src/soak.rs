@@ -133,6 +133,7 @@ pub fn run(a: &SoakOptions) -> anyhow::Result<ExitCode> {
             monitor: MonitorMode::Headless,
             record: None,
             out: None,
+            idle: false,
         },
     );
     stop.store(true, Ordering::Relaxed);

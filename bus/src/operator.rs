@@ -47,6 +47,8 @@ pub mod request_kind {
     pub const MOVE_TO: u32 = 5;
     /// Switch the control law: `args[0]` a [`super::law_code`] (the controller).
     pub const LAW: u32 = 6;
+    /// `pause` when moving, `resume` when paused (the terminal UI's space bar; the planner).
+    pub const PAUSE_OR_RESUME: u32 = 7;
 
     /// The command-line name of a kind.
     pub fn name(kind: u32) -> &'static str {
@@ -57,6 +59,7 @@ pub mod request_kind {
             RESUME => "resume",
             MOVE_TO => "move-to",
             LAW => "law",
+            PAUSE_OR_RESUME => "pause/resume",
             _ => "unknown",
         }
     }
@@ -163,6 +166,24 @@ impl OperatorAnswer {
         a
     }
 
+    /// The same with `reason` formatted in place, cut at [`REASON_BYTES`] on a character
+    /// boundary: no allocation, so a loop can say why with numbers in it.
+    pub fn formatted(
+        role: Role,
+        request: &OperatorRequest,
+        accepted: bool,
+        reason: core::fmt::Arguments<'_>,
+    ) -> Self {
+        let mut a = Self::new(role, request, accepted, "");
+        let mut w = ReasonWriter {
+            buf: &mut a.reason,
+            len: 0,
+        };
+        // A reason longer than the field is cut, which is no error.
+        let _ = core::fmt::write(&mut w, reason);
+        a
+    }
+
     /// Whether it was accepted.
     pub fn accepted(&self) -> bool {
         self.verdict == verdict::ACCEPTED
@@ -176,6 +197,28 @@ impl OperatorAnswer {
             .position(|b| *b == 0)
             .unwrap_or(REASON_BYTES);
         core::str::from_utf8(&self.reason[..end]).unwrap_or("(not UTF-8)")
+    }
+}
+
+/// Writes into an answer's reason field, keeping whole characters, dropping what does not fit.
+struct ReasonWriter<'a> {
+    buf: &'a mut [u8; REASON_BYTES],
+    len: usize,
+}
+
+impl core::fmt::Write for ReasonWriter<'_> {
+    fn write_str(&mut self, s: &str) -> core::fmt::Result {
+        let room = REASON_BYTES - self.len;
+        let mut n = s.len().min(room);
+        while !s.is_char_boundary(n) {
+            n -= 1;
+        }
+        self.buf[self.len..self.len + n].copy_from_slice(&s.as_bytes()[..n]);
+        self.len += n;
+        if n < s.len() {
+            return Err(core::fmt::Error);
+        }
+        Ok(())
     }
 }
 
@@ -320,5 +363,38 @@ impl OperatorClient {
             std::thread::sleep(Duration::from_micros(500));
         }
         Err(AskError::NoAnswer(timeout))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_formatted_reason_is_written_in_place_and_cut_on_a_character_boundary() {
+        let request = OperatorRequest {
+            kind: request_kind::MOVE_TO,
+            seq: 7,
+            ..OperatorRequest::default()
+        };
+        let a = OperatorAnswer::formatted(
+            Role::Planner,
+            &request,
+            false,
+            format_args!("θ{} = {:.3} rad", 1, 1.23456),
+        );
+        assert_eq!(a.reason_text(), "θ1 = 1.235 rad");
+        assert_eq!(
+            (a.seq, a.kind, a.accepted()),
+            (7, request_kind::MOVE_TO, false)
+        );
+        // 95 ASCII bytes, then a 2-byte θ that does not fit: cut before it.
+        let long = OperatorAnswer::formatted(
+            Role::Planner,
+            &request,
+            true,
+            format_args!("{}θ", "x".repeat(95)),
+        );
+        assert_eq!(long.reason_text(), "x".repeat(95));
     }
 }

@@ -65,6 +65,8 @@ pub struct LaunchOptions {
     /// `--out DIR`: the run's `trace.csv` and `loop.csv` are written there as it goes; the rest
     /// by [`write_run`] at the end.
     pub out: Option<std::path::PathBuf>,
+    /// Hold the start and wait for the operator's requests until stopped (realtime only).
+    pub idle: bool,
 }
 
 /// How a launch ended, with everything recorded.
@@ -103,6 +105,12 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
     // Held to the end of the run: the set runs only on services it created itself.
     let _services = take_the_system(&bus, &cfg)?;
     let kin = ScaraKinematics::new(&cfg.arm).map_err(|e| e.within("arm"))?;
+    if options.idle && cfg.runtime.mode != Mode::Realtime {
+        anyhow::bail!(
+            "--idle needs the realtime mode (runtime.mode = \"realtime\" or --mode realtime): \
+             a lockstep set waiting for requests would spin"
+        );
+    }
     let length = run_length(&cfg, options);
     let schedule = run_plan::schedule(&cfg, length)?;
     let mut recorder = Recorder::new(&bus, kin, &recorder_setup(&cfg, options))?;
@@ -139,7 +147,8 @@ pub fn launch(loaded: LoadedConfig, options: &LaunchOptions) -> anyhow::Result<L
     let summary = summarise(&RunEnd {
         cfg: &cfg,
         loaded: &loaded,
-        ticks_planned: schedule.ticks(),
+        // An idle run has no length: 0.
+        ticks_planned: if length.idle { 0 } else { schedule.ticks() },
         recorder: &recorder,
         peers: &peers,
         first_running: &first_running,
@@ -355,6 +364,7 @@ fn run_length(cfg: &SystemConfig, options: &LaunchOptions) -> RunLength {
         ticks: options
             .duration_s
             .map(|d| (d / cfg.system.tick_period_s).round() as u64 + 1),
+        idle: options.idle,
     }
 }
 
@@ -431,6 +441,9 @@ fn spawn_set(
     }
     if let Some(t) = length.ticks {
         planner_args.extend(["--ticks".to_owned(), t.to_string()]);
+    }
+    if length.idle {
+        planner_args.push("--idle".to_owned());
     }
     let mut set = Vec::new();
     for (role, args) in [

@@ -273,12 +273,15 @@ impl LaunchSummary {
     fn render_outcome(&self, o: &mut String) {
         let _ = writeln!(
             o,
-            "scara launch: system {}, {}, law {}, {} of {} ticks, {}",
+            "scara launch: system {}, {}, law {}, {}, {}",
             self.system,
             self.mode,
             self.law,
-            self.ticks,
-            self.ticks_planned,
+            if self.ticks_planned == 0 {
+                format!("{} ticks (idle)", self.ticks)
+            } else {
+                format!("{} of {} ticks", self.ticks, self.ticks_planned)
+            },
             self.outcome.name()
         );
         if let Some(f) = &self.fault {

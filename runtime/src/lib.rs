@@ -23,6 +23,7 @@ pub mod monitor;
 pub mod operator_desk;
 pub mod pairing;
 pub mod planner;
+pub mod planner_desk;
 pub mod plant;
 pub mod plant_loop;
 pub mod plant_side;

@@ -1,6 +1,9 @@
 //! The planner process: builds the whole run's schedule when it starts (the plan once, or back
 //! and forth), then streams tick-stamped references ahead of the plant, paced by the plant's own
-//! ticks so that it is never the clock.
+//! ticks so that it is never the clock. The references come from the live planner
+//! ([`trajectory_planner::LivePlanner`]): the schedule, bit for bit, until an operator's
+//! `pause`, `resume` or `move-to` ([`super::planner_desk`]) changes it; an idle run
+//! ([`RunLength::idle`]) holds the start until one does.
 
 use std::path::Path;
 
@@ -9,8 +12,10 @@ use bus::messages::{
     HEALTH_COUNTERS, JointState, LAYOUT_VERSION, LifeState, PlantStatus, Reference, Role,
     planner_counters as pc,
 };
-use trajectory_planner::RunSchedule;
+use bus::operator::OperatorServer;
+use trajectory_planner::{LiveLimits, LivePlanner, ScaraKinematics};
 
+use super::planner_desk;
 use super::runner::{Ctx, Process, Runner, Step};
 
 pub use super::run_plan::{RunLength, schedule};
@@ -20,15 +25,22 @@ pub fn run(config: Option<&Path>, length: RunLength) -> anyhow::Result<()> {
     let mut runner = Runner::join(Role::Planner, config)?;
     let cfg = runner.joined.loaded.config.clone();
     let states = runner.joined.bus.subscriber::<JointState>(64)?;
+    let run_ticks = if length.idle {
+        u64::MAX
+    } else {
+        schedule(&cfg, length)?.ticks()
+    };
     let mut process = PlannerProcess {
-        schedule: schedule(&cfg, length)?,
+        live: live_planner(&cfg, length, run_ticks)?,
+        run_ticks,
         lead: u64::from(cfg.runtime.reference_lead_ticks),
         references: runner.joined.bus.publisher::<Reference>()?,
+        operator: OperatorServer::new(&runner.joined.bus)?,
         counters: [0; HEALTH_COUNTERS],
         next: 0,
         plant_tick: 0,
     };
-    runner.joined.health.set_run_ticks(process.schedule.ticks());
+    runner.joined.health.set_run_ticks(run_ticks);
     runner.ready(&cfg.runtime.planner)?;
     // The controller's reference subscriber must exist before the first reference is sent.
     if runner.wait_for_peer(Role::Controller, LifeState::Ready)? {
@@ -44,11 +56,36 @@ pub fn run(config: Option<&Path>, length: RunLength) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The live planner of `cfg`'s run: its schedule, or (idle) holding its start.
+fn live_planner(
+    cfg: &system_config::SystemConfig,
+    length: RunLength,
+    run_ticks: u64,
+) -> anyhow::Result<LivePlanner> {
+    let s = schedule(cfg, length)?;
+    let kin = ScaraKinematics::new(&cfg.arm).map_err(|e| e.within("arm"))?;
+    let limits = LiveLimits {
+        max_tip_speed_m_s: cfg.arm.max_tip_speed_m_s,
+        max_tip_accel_m_s2: cfg.arm.max_tip_accel_m_s2,
+        joint_limits_rad: cfg.arm.joint_limits_rad,
+        deceleration_rad_s2: cfg.controller.hold_deceleration_rad_s2,
+    };
+    let start = s.sample(0);
+    let live = LivePlanner::new(s, kin, cfg.planner.elbow, limits, run_ticks);
+    Ok(if length.idle {
+        live.holding(start)
+    } else {
+        live
+    })
+}
+
 /// The planner's step: the plant's ticks in, the references up to `lead` ahead of them out.
 struct PlannerProcess {
-    schedule: RunSchedule,
+    live: LivePlanner,
+    run_ticks: u64,
     lead: u64,
     references: bus::Publisher<Reference>,
+    operator: OperatorServer,
     counters: [u64; HEALTH_COUNTERS],
     /// The next tick to send a reference for.
     next: u64,
@@ -59,10 +96,11 @@ struct PlannerProcess {
 impl PlannerProcess {
     /// Sends the references up to tick `last` (at most the schedule's last), one notify for all.
     fn publish_up_to(&mut self, last: u64) -> Result<(), bus::PortError> {
-        let last = last.min(self.schedule.ticks().saturating_sub(1));
+        let last = last.min(self.run_ticks.saturating_sub(1));
         let mut sent = false;
         while self.next <= last {
-            let r = self.schedule.sample(self.next);
+            debug_assert_eq!(self.live.tick(), self.next);
+            let r = self.live.next_reference();
             self.references.send_quietly(Reference {
                 layout_version: LAYOUT_VERSION,
                 flags: 0,
@@ -97,6 +135,8 @@ impl Process for PlannerProcess {
         while let Some(s) = states.receive()? {
             any = true;
             self.plant_tick = self.plant_tick.max(s.tick);
+            let estopped = s.status_flags().contains(PlantStatus::ESTOPPED);
+            planner_desk::estop_seen(&mut self.live, estopped, s.q_rad);
             if s.status_flags().contains(PlantStatus::FINAL) {
                 // A planner that lagged more than the lead (descheduled, in lockstep) sees the
                 // final sample in the same batch as the ones it missed: the controller still
@@ -105,6 +145,7 @@ impl Process for PlannerProcess {
                 break;
             }
         }
+        planner_desk::serve(&self.operator, &mut self.live)?;
         self.publish_up_to(self.plant_tick + self.lead)?;
         let tick = self.plant_tick;
         Ok(match (final_sample, any) {

@@ -11,6 +11,9 @@ pub struct RunLength {
     pub cycles: Option<u32>,
     /// Exactly this many ticks (cut, or held at the end).
     pub ticks: Option<u64>,
+    /// Hold the start and wait for the operator's requests until stopped (`scara launch
+    /// --idle`): no run length.
+    pub idle: bool,
 }
 
 /// The run's schedule for `cfg` and `length`.

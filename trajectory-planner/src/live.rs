@@ -195,6 +195,14 @@ impl LivePlanner {
         }
     }
 
+    /// [`Self::resume`] when paused or pausing, else [`Self::pause`].
+    pub fn pause_or_resume(&mut self) -> Result<Phase, Refusal> {
+        match self.phase() {
+            Phase::Paused | Phase::Pausing => self.resume(),
+            _ => self.pause(),
+        }
+    }
+
     /// A straight line from the reference at rest to `request`'s target, from the next tick.
     /// Returns the tick at which it ends.
     pub fn move_to(&mut self, request: &MoveRequest) -> Result<u64, Refusal> {

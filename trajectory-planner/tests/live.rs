@@ -247,3 +247,25 @@ fn while_e_stopped_it_holds_the_measured_pose_and_refuses_moves() {
     );
     p.move_to(&move_to(0.3, 0.2)).expect("from the held pose");
 }
+
+#[test]
+fn pause_or_resume_toggles_by_what_the_arm_is_doing() {
+    let mut p = planner(10_000);
+    take(&mut p, 500);
+    assert_eq!(p.pause_or_resume(), Ok(Phase::Pausing));
+    take(&mut p, 10);
+    assert_eq!(
+        p.pause_or_resume(),
+        Ok(Phase::Resuming),
+        "while slowing down: back up"
+    );
+    assert_eq!(p.pause_or_resume(), Ok(Phase::Pausing));
+    take(&mut p, 2000);
+    assert_eq!(p.phase(), Phase::Paused);
+    assert_eq!(p.pause_or_resume(), Ok(Phase::Resuming));
+    take(&mut p, 4000);
+    assert_eq!(
+        p.pause_or_resume(),
+        Err(Refusal::NothingToPause(Phase::AtRest))
+    );
+}

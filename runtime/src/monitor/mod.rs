@@ -227,23 +227,51 @@ impl PlantView {
     }
 }
 
-/// `q` quits the monitor; Ctrl-C stops the set (the launcher, if it started us) and quits.
-/// What a key asks for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// What a key asks for: `q` quits the monitor; Ctrl-C stops the set (the launcher, if it
+/// started us) and quits; `e` e-stop, `r` reset, space pause/resume, `l` the next law, `m` a
+/// `move-to` typed at a prompt.
+#[derive(Debug, Clone, Copy, PartialEq)]
 enum Key {
     /// End the monitor, for this reason.
     Quit(&'static str),
-    /// Send the set this operator request (`bus::operator::request_kind`).
+    /// Send the set this operator request (`bus::operator::request_kind`), no arguments.
     Request(u32),
+    /// Send a `move-to` to x, y (m).
+    MoveTo([f64; 2]),
+    /// The `move-to` prompt could not be read: say why.
+    BadPrompt(&'static str),
 }
 
-fn keys() -> anyhow::Result<Option<Key>> {
+/// The keys that arrived. `prompt` is the `move-to` line being typed (`m` opens it, Enter sends
+/// it, Esc drops it); while it is open, keys go to it.
+fn keys(prompt: &mut Option<String>) -> anyhow::Result<Option<Key>> {
+    use bus::operator::request_kind;
     use ratatui::crossterm::event::{self, Event, KeyCode, KeyEventKind, KeyModifiers};
     while event::poll(Duration::ZERO)? {
         if let Event::Key(k) = event::read()?
             && k.kind == KeyEventKind::Press
         {
+            if let Some(line) = prompt.as_mut() {
+                match k.code {
+                    KeyCode::Char(c) if c.is_ascii_digit() || " .-+eE".contains(c) => line.push(c),
+                    KeyCode::Backspace => {
+                        line.pop();
+                    }
+                    KeyCode::Esc => *prompt = None,
+                    KeyCode::Enter => {
+                        let key = parse_move_to(line);
+                        *prompt = None;
+                        return Ok(Some(key));
+                    }
+                    _ => {}
+                }
+                continue;
+            }
             match k.code {
+                KeyCode::Char(' ') => return Ok(Some(Key::Request(request_kind::PAUSE_OR_RESUME))),
+                // `law` with args[0] = law_code::NEXT: the next law in the cycle.
+                KeyCode::Char('l') => return Ok(Some(Key::Request(request_kind::LAW))),
+                KeyCode::Char('m') => *prompt = Some(String::new()),
                 KeyCode::Char('q') | KeyCode::Esc => return Ok(Some(Key::Quit("q"))),
                 KeyCode::Char('e') => {
                     return Ok(Some(Key::Request(bus::operator::request_kind::ESTOP)));
@@ -266,6 +294,18 @@ fn keys() -> anyhow::Result<Option<Key>> {
         }
     }
     Ok(None)
+}
+
+/// "x y" in metres, as typed at the `move-to` prompt.
+fn parse_move_to(line: &str) -> Key {
+    let words: Vec<&str> = line.split_whitespace().collect();
+    match words.as_slice() {
+        [x, y] => match (x.parse(), y.parse()) {
+            (Ok(x), Ok(y)) => Key::MoveTo([x, y]),
+            _ => Key::BadPrompt("move-to: x and y must be numbers of metres, e.g. 0.3 0.2"),
+        },
+        _ => Key::BadPrompt("move-to: type x and y in metres, e.g. 0.3 0.2"),
+    }
 }
 
 /// Headless, or standard error not a terminal: log to standard error. Terminal UI on the
@@ -297,6 +337,18 @@ mod tests {
     use super::*;
     use bus::messages::plant_status;
     use system_config::PlantKind;
+
+    #[test]
+    fn the_move_to_prompt_takes_two_numbers_of_metres() {
+        assert_eq!(parse_move_to(" 0.3  -0.2 "), Key::MoveTo([0.3, -0.2]));
+        assert_eq!(parse_move_to("3e-1 0"), Key::MoveTo([0.3, 0.0]));
+        for bad in ["", "0.3", "0.3 0.2 0.1", "0.3 -"] {
+            assert!(
+                matches!(parse_move_to(bad), Key::BadPrompt(_)),
+                "{bad:?} is no target"
+            );
+        }
+    }
 
     #[test]
     fn the_status_bits_are_read_each_to_its_field() {

@@ -6,7 +6,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use bus::messages::{Health, LAYOUT_VERSION, LifeState, LinkStatus, Reference, Role};
-use bus::operator::OperatorClient;
+use bus::operator::{OperatorClient, request_kind};
 use bus::{Bus, StopFlag, Subscriber};
 use monitor::{LiveMonitor, TickTiming};
 use trajectory_planner::ScaraKinematics;
@@ -136,6 +136,8 @@ pub(super) struct Session<'o> {
     /// The terminal UI's client on the operator service (its `e` and `r` keys).
     operator: Option<OperatorClient>,
     quit_reason: Option<&'static str>,
+    /// The `move-to` line being typed, while its prompt is open.
+    prompt: Option<String>,
 }
 
 impl<'o> Session<'o> {
@@ -210,6 +212,7 @@ impl<'o> Session<'o> {
             terminal,
             operator,
             quit_reason: None,
+            prompt: None,
             cfg,
         })
     }
@@ -352,12 +355,12 @@ impl<'o> Session<'o> {
 
     /// A key's operator request (`e`, `r`): sent, and its answer (or why none came) logged and
     /// shown in the alarm panel.
-    fn ask(&mut self, kind: u32) {
+    fn ask(&mut self, kind: u32, args: [f64; 4]) {
         let Some(client) = self.operator.as_mut() else {
             return;
         };
-        let name = bus::operator::request_kind::name(kind);
-        let line = match client.ask(kind, [0.0; 4], KEY_ANSWER_WAIT) {
+        let name = request_kind::name(kind);
+        let line = match client.ask(kind, args, KEY_ANSWER_WAIT) {
             Ok(a) => format!(
                 "{name}: {} at tick {}: {}",
                 if a.accepted() { "accepted" } else { "refused" },
@@ -410,12 +413,17 @@ impl<'o> Session<'o> {
                         status: self.phase.label(),
                         plant: &self.plant.line,
                         plant_fault: self.plant.fault,
+                        prompt: self.prompt.as_deref(),
                     };
                     term.draw(|f| ui::draw(f, &screen))?;
                 }
-                match super::keys()? {
+                match super::keys(&mut self.prompt)? {
                     Some(super::Key::Quit(reason)) => self.quit_reason = Some(reason),
-                    Some(super::Key::Request(kind)) => self.ask(kind),
+                    Some(super::Key::Request(kind)) => self.ask(kind, [0.0; 4]),
+                    Some(super::Key::MoveTo([x, y])) => {
+                        self.ask(request_kind::MOVE_TO, [x, y, f64::NAN, f64::NAN]);
+                    }
+                    Some(super::Key::BadPrompt(why)) => self.alarm_log.push(why.to_owned()),
                     None => {}
                 }
             }

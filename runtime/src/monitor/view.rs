@@ -57,4 +57,6 @@ pub struct Screen<'a> {
     pub plant: &'a str,
     /// Whether the plant side has a fault latched (drawn in red).
     pub plant_fault: bool,
+    /// The `move-to` line being typed, while its prompt is open.
+    pub prompt: Option<&'a str>,
 }

@@ -41,6 +41,10 @@ pub struct LaunchArgs {
     /// Have the monitor record every channel to an MCAP file.
     #[arg(long, value_name = "FILE", conflicts_with = "no_monitor")]
     record: Option<PathBuf>,
+    /// Bring the set up holding its start, waiting for `scara ctl` requests, until SIGTERM or
+    /// Ctrl-C (realtime only).
+    #[arg(long, conflicts_with_all = ["duration", "cycles"])]
+    idle: bool,
 }
 
 fn parse_mode(s: &str) -> Result<bus::Mode, String> {
@@ -75,6 +79,7 @@ pub fn launch(a: &LaunchArgs) -> anyhow::Result<ExitCode> {
             },
             record: a.record.clone(),
             out: a.out.clone(),
+            idle: a.idle,
         },
     )?;
     if let Some(dir) = &a.out {

@@ -28,6 +28,9 @@ pub struct PlannerArgs {
     /// Run exactly this many ticks (holding at the end of the path); at least 1.
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     ticks: Option<u64>,
+    /// Hold the start and wait for the operator's requests until stopped.
+    #[arg(long, conflicts_with_all = ["cycles", "ticks"])]
+    idle: bool,
 }
 
 fn supervised() {
@@ -43,6 +46,7 @@ pub fn planner(a: &PlannerArgs) -> anyhow::Result<ExitCode> {
         RunLength {
             cycles: a.cycles,
             ticks: a.ticks,
+            idle: a.idle,
         },
     )?;
     Ok(ExitCode::SUCCESS)

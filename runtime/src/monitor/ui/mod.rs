@@ -16,7 +16,7 @@
 //! │ and run; misses; lost;      │┌ alarms ──────────────────────────────────────────────────┐
 //! │ latency histogram           ││ kinds ×count, latest log lines                           │
 //! └─────────────────────────────┘└──────────────────────────────────────────────────────────┘
-//!  q quit monitor · Ctrl-C stop the set · e e-stop · r reset
+//!  q quit · Ctrl-C stop · e e-stop · r reset · space pause/resume · m move-to · l law
 //! ```
 //!
 //! Below 100×32 the layout is compact: fewer series per axis, the process table drops columns,
@@ -164,7 +164,10 @@ fn progress_line(screen: &Screen, width: u16) -> Line<'static> {
     let last = totals
         .last_tick
         .map_or_else(|| "–".to_owned(), |t| t.to_string());
-    if screen.run_ticks > 0 {
+    if screen.run_ticks == u64::MAX {
+        // An idle set (`scara launch --idle`): no end to show progress towards.
+        second.push(Span::styled(format!("{last} (idle)"), Style::new().bold()));
+    } else if screen.run_ticks > 0 {
         second.push(Span::styled(
             format!("{last} / {}", screen.run_ticks),
             Style::new().bold(),
@@ -212,15 +215,35 @@ fn progress_line(screen: &Screen, width: u16) -> Line<'static> {
 /// The keys (handled by the caller) and the monitor's own settings.
 fn draw_footer(frame: &mut Frame, area: Rect, screen: &Screen) {
     let cfg = screen.live.config();
+    let key = |k: &'static str| Span::styled(k, Style::new().fg(Color::Cyan).bold());
+    if let Some(line) = screen.prompt {
+        let prompt = Line::from(vec![
+            Span::styled(" move-to x y (m): ", Style::new().bold()),
+            Span::raw(format!("{line}▏")),
+            Span::raw("  "),
+            key("Enter"),
+            Span::raw(" send · "),
+            key("Esc"),
+            Span::raw(" cancel"),
+        ]);
+        frame.render_widget(Paragraph::new(prompt), area);
+        return;
+    }
     let keys = Line::from(vec![
-        Span::styled(" q", Style::new().fg(Color::Cyan).bold()),
-        Span::raw(" quit monitor · "),
-        Span::styled("Ctrl-C", Style::new().fg(Color::Cyan).bold()),
-        Span::raw(" stop the set · "),
-        Span::styled("e", Style::new().fg(Color::Cyan).bold()),
+        key(" q"),
+        Span::raw(" quit · "),
+        key("Ctrl-C"),
+        Span::raw(" stop · "),
+        key("e"),
         Span::raw(" e-stop · "),
-        Span::styled("r", Style::new().fg(Color::Cyan).bold()),
-        Span::raw(" reset"),
+        key("r"),
+        Span::raw(" reset · "),
+        key("space"),
+        Span::raw(" pause/resume · "),
+        key("m"),
+        Span::raw(" move-to · "),
+        key("l"),
+        Span::raw(" law"),
     ]);
     let settings = Span::styled(
         format!(
@@ -397,6 +420,7 @@ mod tests {
             dropped: 7,
             recording: Some("out/run.mcap"),
             alarm_log: &log,
+            prompt: None,
             status: "running",
             plant: "plant: bridge, drive enabled · link lost 3",
             plant_fault: false,
@@ -721,6 +745,7 @@ mod tests {
             dropped: 0,
             recording: None,
             alarm_log: &[],
+            prompt: None,
             status: "running",
             plant: "plant: bridge, drive enabled · link lost 3",
             plant_fault: false,
