@@ -14,6 +14,7 @@ use std::process::ExitCode;
 use system_config::{self as config, Overrides};
 
 pub mod bridge_bench;
+mod flood;
 pub mod offline_bench;
 pub mod soak;
 pub mod steps;
@@ -64,6 +65,29 @@ pub struct RealtimeOptions {
     pub max_misses_per_floor_overrun: f64,
     /// Print the summary as JSON too.
     pub json: bool,
+}
+
+/// Options of `scara bench flood`.
+#[derive(Debug, Clone)]
+pub struct FloodOptions {
+    /// Pairs of runs (quiet, flooded; the order alternates).
+    pub pairs: usize,
+    /// Back-and-forth cycles of the path per run (one cycle: 6 s).
+    pub cycles: u32,
+    /// Rogue clients flooding the operator service.
+    pub clients: usize,
+    /// Configuration file (default: the embedded paper fuzzy-SMC configuration).
+    pub config: Option<PathBuf>,
+    /// Exit non-zero when the flooded p50 is above this many times the quiet one (median of
+    /// the pairs).
+    pub max_p50_ratio: f64,
+    /// Print the figures as JSON too.
+    pub json: bool,
+}
+
+/// `scara bench flood`.
+pub fn flood(a: &FloodOptions) -> anyhow::Result<ExitCode> {
+    flood::flood_bench(a)
 }
 
 /// Options of `scara bench offline`.

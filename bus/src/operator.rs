@@ -29,6 +29,9 @@ pub const MAX_CLIENTS: usize = 8;
 pub const MAX_ACTIVE_REQUESTS_PER_CLIENT: usize = 4;
 /// Most answers queued for one request (one per server).
 pub const MAX_RESPONSE_BUFFER: usize = MAX_SERVERS;
+/// Most requests one [`OperatorServer::take`] takes: a flood costs a loop at most this many
+/// per tick; the rest wait for the next ticks.
+pub const MAX_TAKEN_PER_CALL: usize = 4;
 /// Bytes of an answer's reason text.
 pub const REASON_BYTES: usize = 96;
 
@@ -275,7 +278,10 @@ impl OperatorServer {
         &self,
         mut decide: impl FnMut(&OperatorRequest) -> Option<OperatorAnswer>,
     ) -> Result<(), PortError> {
-        while let Some(active) = self.server.receive().map_err(|_| PortError::Receive)? {
+        for _ in 0..MAX_TAKEN_PER_CALL {
+            let Some(active) = self.server.receive().map_err(|_| PortError::Receive)? else {
+                break;
+            };
             let request = *active.payload();
             if request.layout_version != LAYOUT_VERSION {
                 continue;
@@ -325,6 +331,21 @@ impl OperatorClient {
             name,
             seq: 0,
         })
+    }
+
+    /// Sends a request of `kind` with `args` and drops it without waiting for an answer (what
+    /// a rogue or careless client does; `scara bench flood` measures it). Returns whether the
+    /// service took it (a client with too many requests under way is refused by iceoryx2).
+    pub fn send_and_forget(&mut self, kind: u32, args: [f64; 4]) -> bool {
+        self.seq += 1;
+        let request = OperatorRequest {
+            layout_version: LAYOUT_VERSION,
+            kind,
+            seq: self.seq,
+            t_sent_ns: crate::clock::monotonic_ns(),
+            args,
+        };
+        self.client.send_copy(request).is_ok()
     }
 
     /// Sends a request of `kind` with `args` and waits up to `timeout` for the first answer.

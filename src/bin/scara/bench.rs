@@ -1,6 +1,6 @@
 //! `scara bench`: its flags, parsed into the option structs of the `bench` crate, which runs
 //! the benchmarks (the offline composition and the controller step, the process set in realtime,
-//! through the hardware bridge, and over a long run).
+//! through the hardware bridge, over a long run, and under a flood of operator requests).
 
 use std::process::ExitCode;
 
@@ -22,6 +22,9 @@ pub enum BenchCommand {
     /// A long run of the set (with the monitor): every process's memory and the loop's latency per
     /// interval; fails when a process's memory grows after the warm-up.
     Soak(SoakArgs),
+    /// Pairs of realtime runs, quiet and with rogue clients flooding the operator service: the
+    /// loop's latency flooded over quiet.
+    Flood(FloodArgs),
 }
 
 /// Arguments of `scara bench soak`.
@@ -88,6 +91,47 @@ pub struct RealtimeArgs {
     json: bool,
 }
 
+/// Arguments of `scara bench flood`.
+#[derive(Args)]
+pub struct FloodArgs {
+    /// Pairs of runs, quiet and flooded (the order alternates).
+    #[arg(long, default_value_t = 4,
+          value_parser = clap::builder::TypedValueParser::map(
+              clap::value_parser!(u64).range(1..=1000), |n| n as usize))]
+    pairs: usize,
+    /// Back-and-forth cycles of the path per run (one cycle: 6 s).
+    #[arg(long, default_value_t = 1,
+          value_parser = clap::value_parser!(u32).range(1..=1000))]
+    cycles: u32,
+    /// Rogue clients (the operator service takes at most 8).
+    #[arg(long, default_value_t = 2,
+          value_parser = clap::builder::TypedValueParser::map(
+              clap::value_parser!(u64).range(1..=6), |n| n as usize))]
+    clients: usize,
+    /// Configuration file (default: the embedded paper fuzzy-SMC configuration).
+    #[arg(long)]
+    config: Option<std::path::PathBuf>,
+    /// Exit non-zero when the flooded run's p50 exceeds this many times the quiet one's.
+    #[arg(long, default_value_t = 1.25, value_parser = positive_ratio)]
+    max_p50_ratio: f64,
+    /// Print the figures as JSON too.
+    #[arg(long)]
+    json: bool,
+}
+
+impl From<&FloodArgs> for bench::FloodOptions {
+    fn from(a: &FloodArgs) -> Self {
+        Self {
+            pairs: a.pairs,
+            cycles: a.cycles,
+            clients: a.clients,
+            config: a.config.clone(),
+            max_p50_ratio: a.max_p50_ratio,
+            json: a.json,
+        }
+    }
+}
+
 /// Arguments of `scara bench offline`.
 #[derive(Args)]
 pub struct OfflineArgs {
@@ -134,6 +178,7 @@ pub fn run(cmd: &BenchCommand) -> anyhow::Result<ExitCode> {
         BenchCommand::Realtime(a) => bench::realtime(&a.into()),
         BenchCommand::Bridge(a) => bench::bridge(&a.into()),
         BenchCommand::Soak(a) => bench::soak::run(&a.into()),
+        BenchCommand::Flood(a) => bench::flood(&a.into()),
     }
 }
 
