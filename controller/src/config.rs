@@ -48,6 +48,31 @@ impl Law {
     pub fn is_sliding(self) -> bool {
         matches!(self, Law::Fsmc | Law::SmcTwoDeadZones)
     }
+
+    /// The stable wire code (1 `fsmc`, 2 `smc-two-dead-zones`, 3 `pd`; 0 is no law): the
+    /// command's `law` byte and the `law` request's argument (`docs/messages.md`). Never
+    /// renumber.
+    pub fn code(self) -> u8 {
+        match self {
+            Law::Fsmc => 1,
+            Law::SmcTwoDeadZones => 2,
+            Law::Pd => 3,
+        }
+    }
+
+    /// The law of a wire code; `None` for a code no law has.
+    pub fn from_code(code: u8) -> Option<Self> {
+        Self::ALL.into_iter().find(|l| l.code() == code)
+    }
+
+    /// The next law of the operator's cycle fsmc → smc-two-dead-zones → pd → fsmc.
+    pub fn next(self) -> Self {
+        match self {
+            Law::Fsmc => Law::SmcTwoDeadZones,
+            Law::SmcTwoDeadZones => Law::Pd,
+            Law::Pd => Law::Fsmc,
+        }
+    }
 }
 
 impl std::fmt::Display for Law {

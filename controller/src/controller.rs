@@ -11,6 +11,7 @@ use crate::fsmc::FuzzyDeadZone;
 use crate::fuzzy::FuzzyEngine;
 use crate::hierarchy::Hierarchy;
 use crate::joint::{JointReference, JointState};
+use crate::law_switch::{LawSwitch, StepHistory, SwitchRefused, Transfer};
 use crate::pd::PdLaw;
 use crate::region::Region;
 use crate::switching_gains::SwitchingGains;
@@ -31,6 +32,11 @@ pub struct ControlOutput {
     pub d: Vector2<f64>,
     /// The part of the law each axis used this tick.
     pub region: [Region; 2],
+    /// The law that ran this tick.
+    pub law: Law,
+    /// Whether a bumpless transfer to `law` shaped `u_v` this tick ([`crate::law_switch`]):
+    /// `u_v` is then the old output walking to the law's own.
+    pub transfer: bool,
 }
 
 /// The sliding-mode parameters of one axis (Eqs. 4 and 11).
@@ -111,6 +117,12 @@ pub struct Controller {
     fuzzy: FuzzyEngine,
     /// `s` of the previous tick; `None` right after construction or `reset`.
     s_previous: Option<Vector2<f64>>,
+    /// The last outputs' changes, for the step bound of a switch ([`crate::law_switch`]).
+    history: StepHistory,
+    /// A switch taken since the last step: its transfer starts at the next one.
+    switch_pending: bool,
+    /// The bumpless transfer under way, if any.
+    transfer: Option<Transfer>,
 }
 
 impl Controller {
@@ -146,6 +158,9 @@ impl Controller {
             hierarchy: Hierarchy::new(&cfg.hierarchy),
             fuzzy,
             s_previous: None,
+            history: StepHistory::default(),
+            switch_pending: false,
+            transfer: None,
         })
     }
 
@@ -198,6 +213,7 @@ impl Controller {
             u_v[i] = u.clamp(-self.u_limit_v, self.u_limit_v);
             region[i] = r_i;
         }
+        let u_v = self.hand_over(u_v);
         // s_(k−1) follows every tick, in or out of the fuzzy dead zone.
         self.s_previous = Some(s);
         self.estimator.record_command(u_v);
@@ -207,7 +223,56 @@ impl Controller {
             s,
             d: Vector2::new(axes[0].d, axes[1].d),
             region,
+            law: self.law,
+            transfer: self.transfer.is_some(),
         }
+    }
+
+    /// The output for the law's own `u_v`: `u_v` itself, unless a switch's bumpless transfer
+    /// shapes it (T1 of [`crate::law_switch`]); the history takes what goes out.
+    fn hand_over(&mut self, u_v: Vector2<f64>) -> Vector2<f64> {
+        let out = if std::mem::take(&mut self.switch_pending)
+            && let Some(u_previous_v) = self.history.last_u_v()
+        {
+            let (transfer, out) = Transfer::start(
+                self.law,
+                u_previous_v,
+                u_v,
+                self.history.largest_step_v(),
+                self.u_limit_v,
+            );
+            self.transfer = transfer;
+            out
+        } else if let Some(t) = self.transfer.as_mut() {
+            let out = t.apply(u_v, self.u_limit_v);
+            if !t.active() {
+                self.transfer = None;
+            }
+            out
+        } else {
+            u_v
+        };
+        self.history.push(out);
+        out
+    }
+
+    /// Switches to `to` from the next [`step`](Self::step) on, bumpless: that step's output
+    /// moves from the last output towards the new law's by at most the largest change of the
+    /// last 100 outputs, and so on until it has caught up ([`crate::law_switch`]). A switch
+    /// while a transfer is under way starts a new one from the output as it is. Refused, with
+    /// nothing changed, when `to` is the law running. Allocates nothing.
+    pub fn switch_law(&mut self, to: Law) -> Result<LawSwitch, SwitchRefused> {
+        if to == self.law {
+            return Err(SwitchRefused::AlreadyRunning(to));
+        }
+        let from = std::mem::replace(&mut self.law, to);
+        self.switch_pending = true;
+        Ok(LawSwitch { from, to })
+    }
+
+    /// The bumpless transfer under way, if any (as of the last step).
+    pub fn transfer(&self) -> Option<&Transfer> {
+        self.transfer.as_ref()
     }
 
     /// The per-sample change of `s` the fuzzy input takes (`ṡ_f = K2 Δs`): under estimator
@@ -233,12 +298,16 @@ impl Controller {
         }
     }
 
-    /// Back to the state right after construction: axis 2 proportional, no previous `s`, the
-    /// estimator unstarted.
+    /// Back to the state right after construction (the law as last switched): axis 2
+    /// proportional, no previous `s`, the estimator unstarted, no output history or transfer.
     pub fn reset(&mut self) {
         self.hierarchy.reset();
         self.s_previous = None;
         self.estimator.reset();
+        // No last output to be bumpless from: the law runs alone from the next step.
+        self.history.clear();
+        self.switch_pending = false;
+        self.transfer = None;
     }
 
     /// The estimator this controller runs.

@@ -14,6 +14,11 @@
 //!   change ([`fsmc`]).
 //! - **`pd`**: PD plus inverse-model feed-forward on the identified linear model ([`pd`]).
 //!
+//! All three are built from the same section at construction, so the law can be switched on the
+//! running arm ([`Controller::switch_law`]) without allocation, bumpless: the new law's output is
+//! reached from the old one's last by a transfer whose steps are bounded by the largest change of
+//! the 100 outputs before ([`law_switch`]).
+//!
 //! Both sliding laws run the hybrid hierarchy of Section 2.1 ([`hierarchy`]): axis 1 slides from
 //! the start, axis 2 runs proportional control until axis 1 nears its switching line.
 //! [`existence`] evaluates the sliding-mode existence conditions (Eqs. 5-9) for a configuration.
@@ -39,6 +44,7 @@ pub mod fsmc;
 pub mod fuzzy;
 pub mod hierarchy;
 pub mod joint;
+pub mod law_switch;
 pub mod pd;
 pub mod reference_feed;
 pub mod region;
@@ -53,6 +59,7 @@ pub use controller::{ControlOutput, Controller};
 pub use estimator::{Estimate, Estimator, EstimatorConfig, EstimatorKind};
 pub use fuzzy::{FuzzyEngine, RuleBaseConfig};
 pub use joint::{JointReference, JointState};
+pub use law_switch::{LawSwitch, SwitchRefused, Transfer};
 pub use reference_feed::{Planned, ReferenceFeed, ReferenceSource};
 pub use region::Region;
 

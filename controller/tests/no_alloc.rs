@@ -224,3 +224,26 @@ fn the_counter_sees_allocations() {
     });
     assert!(n >= 1);
 }
+
+#[test]
+fn switching_the_law_between_steps_allocates_nothing() {
+    let ticks = ticks();
+    let mut controller = Controller::new(&paper_config(Law::Fsmc), 0.001).expect("valid config");
+    let mut outputs = Vec::with_capacity(4 * ticks.len());
+    let n = allocations_during(|| {
+        for round in 0..4 {
+            for (k, (r, x)) in ticks.iter().enumerate() {
+                if k % 5 == round {
+                    let _ = controller.switch_law(controller.law().next());
+                    let _ = controller.switch_law(controller.law());
+                }
+                outputs.push(controller.step(r, x));
+            }
+        }
+    });
+    assert_eq!(n, 0, "switch_law and the transfers allocated {n} times");
+    assert!(outputs.iter().any(|o| o.transfer), "a transfer ran");
+    for law in Law::ALL {
+        assert!(outputs.iter().any(|o| o.law == law), "{law} never ran");
+    }
+}
