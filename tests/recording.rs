@@ -93,7 +93,8 @@ fn messages_of(trace: &Trace, repeat: usize) -> Messages {
             qdd_ref_rad_s2: r.qdd_ref_rad_s2,
             xy_ref_m: r.xy_ref_m,
             region: r.region,
-            reserved: [0; 6],
+            law: 1,
+            reserved: [0; 5],
         });
         applied = r.u_v;
         if k % 100 == 0 && k > 0 {
@@ -310,6 +311,7 @@ const FIELDS: [(&str, &str, &[&str]); 5] = [
             "qdd_ref_rad_s2",
             "xy_ref_m",
             "region",
+            "law",
             "reserved",
         ],
     ),

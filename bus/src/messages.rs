@@ -235,8 +235,11 @@ pub struct Command {
     pub xy_ref_m: [f64; 2],
     /// Law region per axis (`controller::Region` codes).
     pub region: [u8; 2],
+    /// The control law that ran: 1 fsmc, 2 smc-two-dead-zones, 3 pd (`controller::Law` codes,
+    /// as a `law` request's argument); 0 none (a zero-volt answer to an invalid state).
+    pub law: u8,
     /// Padding, 0.
-    pub reserved: [u8; 6],
+    pub reserved: [u8; 5],
 }
 
 /// Bits of [`Command::flags`].
@@ -245,6 +248,9 @@ pub mod command_flags {
     pub const REFERENCE_HELD: u32 = 1 << 0;
     /// The joint state was not finite: the command is zero volts.
     pub const STATE_INVALID: u32 = 1 << 1;
+    /// A law switch's bumpless transfer shaped `u_v`: the old law's last output walking to the
+    /// new law's (`law`) own.
+    pub const LAW_TRANSFER: u32 = 1 << 2;
 }
 
 bitflags::bitflags! {
@@ -255,6 +261,8 @@ bitflags::bitflags! {
         const REFERENCE_HELD = command_flags::REFERENCE_HELD;
         /// [`command_flags::STATE_INVALID`].
         const STATE_INVALID = command_flags::STATE_INVALID;
+        /// [`command_flags::LAW_TRANSFER`].
+        const LAW_TRANSFER = command_flags::LAW_TRANSFER;
     }
 }
 
@@ -562,6 +570,8 @@ pub mod controller_counters {
     /// References rejected: another layout version (its tick unreadable too), or a tick outside
     /// the controller's window — in the past, or so far ahead it would take a due one's place.
     pub const REFERENCES_BAD_TICK: usize = 7;
+    /// Law switches taken (`scara ctl law`).
+    pub const LAW_SWITCHES: usize = 8;
 }
 
 /// Indices into [`Health::counters`] for the planner.

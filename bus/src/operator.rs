@@ -3,7 +3,7 @@
 //! server of the service, and the process that owns the request's kind answers it with an
 //! [`OperatorAnswer`] (accepted, or refused with the reason); the others leave it alone. The
 //! plant side owns `estop` and `reset` (it applies the voltage, so the e-stop takes effect there
-//! at once). Layouts and settings: `docs/messages.md`.
+//! at once); the controller owns `law`. Layouts and settings: `docs/messages.md`.
 //!
 //! A server takes requests without blocking ([`OperatorServer::take`]): a real-time loop polls it
 //! once per tick. A client waits for its answer ([`OperatorClient::ask`]): never in a loop.
@@ -110,7 +110,8 @@ pub struct OperatorAnswer {
     pub role: u32,
     /// The request's `seq`.
     pub seq: u64,
-    /// The tick the request took effect at (the e-stop: the first tick at zero volts).
+    /// The tick the request took effect at (the e-stop: the first tick at zero volts; a law
+    /// switch: the tick of the first command it shapes).
     pub tick: u64,
     /// When the server took the request.
     pub t_arrived_ns: u64,

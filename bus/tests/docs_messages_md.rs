@@ -106,6 +106,7 @@ fn tick_layouts() -> Vec<Layout> {
             qdd_ref_rad_s2,
             xy_ref_m,
             region,
+            law,
             reserved,
         }),
     ]
@@ -394,7 +395,7 @@ fn every_size_offset_and_type_in_docs_messages_md_is_the_types() {
     let messages = parse_page(&page).unwrap();
     assert_eq!(messages.len(), 8, "message sections found: {messages:?}");
     let rows: usize = messages.iter().map(|m| m.rows.len()).sum();
-    assert_eq!(rows, 8 + 8 + 16 + 16 + 17 + 4 + 5 + 9, "field rows found");
+    assert_eq!(rows, 8 + 8 + 17 + 16 + 17 + 4 + 5 + 9, "field rows found");
     let version = format!(
         "`layout_version` (now **{}**)",
         bus::messages::LAYOUT_VERSION

@@ -142,7 +142,7 @@ macro_rules! array_field {
     )*};
 }
 
-array_field!(f64; 2, u8; 2, u8; 6, u64; bus::messages::HEALTH_COUNTERS);
+array_field!(f64; 2, u8; 2, u8; 5, u64; bus::messages::HEALTH_COUNTERS);
 
 /// A bus message in its JSON form; its JSON Schema is derived from the type (`schemars`).
 pub(crate) trait JsonMessage: Sized + schemars::JsonSchema {
@@ -232,7 +232,8 @@ json_message!(Command {
     qdd_ref_rad_s2: [f64; 2],
     xy_ref_m: [f64; 2],
     region: [u8; 2],
-    reserved: [u8; 6],
+    law: u8,
+    reserved: [u8; 5],
 });
 
 json_message!(Health {
@@ -276,9 +277,27 @@ json_message!(LinkStatus {
 
 /// Decodes one message's JSON bytes.
 pub(crate) fn decode<M: JsonMessage>(bytes: &[u8]) -> Result<M, String> {
-    let object: Map<String, Value> =
+    let mut object: Map<String, Value> =
         serde_json::from_slice(bytes).map_err(|e| format!("not a JSON object: {e}"))?;
+    if M::STRUCT == "Command" {
+        upgrade_command(&mut object);
+    }
     M::decode(&object)
+}
+
+/// A command recorded before it had its `law` byte: that byte was the first of its six
+/// `reserved` ones (0, "no law named"), the same wire layout; read as such.
+fn upgrade_command(object: &mut Map<String, Value>) {
+    if object.contains_key("law") {
+        return;
+    }
+    let Some(Value::Array(reserved)) = object.get_mut("reserved") else {
+        return;
+    };
+    if reserved.len() == 6 {
+        let law = reserved.remove(0);
+        object.insert("law".to_owned(), law);
+    }
 }
 
 #[cfg(test)]
@@ -327,6 +346,7 @@ mod tests {
             u_v: [f64::NAN, f64::INFINITY],
             e_rad: [f64::NEG_INFINITY, 1.0],
             region: [3, 255],
+            law: 2,
             ..Command::default()
         };
         let mut buf = Vec::new();
@@ -341,12 +361,30 @@ mod tests {
         assert_eq!(back.u_v[1], f64::INFINITY);
         assert_eq!(back.e_rad, [f64::NEG_INFINITY, 1.0]);
         assert_eq!(back.region, [3, 255]);
+        assert_eq!(back.law, 2);
         let h = Health {
             core: -1,
             counters: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, u64::MAX],
             ..Health::default()
         };
         assert_eq!(round_trip(&h), h);
+    }
+
+    #[test]
+    fn a_command_recorded_before_its_law_byte_reads_with_law_0() {
+        let mut buf = Vec::new();
+        Command {
+            tick: 7,
+            ..Command::default()
+        }
+        .encode(&mut buf);
+        let old = String::from_utf8(buf).expect("UTF-8").replace(
+            r#""law":0,"reserved":[0,0,0,0,0]"#,
+            r#""reserved":[0,0,0,0,0,0]"#,
+        );
+        assert!(old.contains(r#""reserved":[0,0,0,0,0,0]"#), "{old}");
+        let back = decode::<Command>(old.as_bytes()).expect("the old layout reads");
+        assert_eq!((back.tick, back.law), (7, 0));
     }
 
     #[test]

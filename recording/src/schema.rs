@@ -30,7 +30,7 @@ macro_rules! named {
 const PLANT_STATUS: &[Named] =
     named!(plant_status: HOLDING, FAULT, FINAL, NOT_ENABLED, STOPPED, ESTOPPED);
 /// The bits of [`messages::command_flags`].
-const COMMAND_FLAGS: &[Named] = named!(command_flags: REFERENCE_HELD, STATE_INVALID);
+const COMMAND_FLAGS: &[Named] = named!(command_flags: REFERENCE_HELD, STATE_INVALID, LAW_TRANSFER);
 /// The indices of [`messages::plant_counters`].
 const PLANT_COUNTERS: &[Named] = named!(plant_counters:
     DEADLINE_MISSES,
@@ -54,6 +54,7 @@ const CONTROLLER_COUNTERS: &[Named] = named!(controller_counters:
     COMMANDS,
     REFERENCES_NOT_FINITE,
     REFERENCES_BAD_TICK,
+    LAW_SWITCHES,
 );
 /// The indices of [`messages::planner_counters`].
 const PLANNER_COUNTERS: &[Named] = named!(planner_counters: REFERENCES);

@@ -1,7 +1,8 @@
 //! The controller process: wakes on each joint state, takes the reference for that tick (or holds
 //! the last position when the planner's references have stopped), runs the control law, and sends
 //! the command. In lockstep it waits for the reference instead of holding, so the run stays
-//! deterministic.
+//! deterministic. After the command is sent it serves the operator's `law` requests
+//! ([`super::law_desk`]): the switch shapes the next command on, bumpless.
 
 use std::path::Path;
 use std::time::Duration;
@@ -17,6 +18,8 @@ use controller::{
 };
 use nalgebra::Vector2;
 
+use super::law_desk::{self, LawDesk};
+use super::loop_log::LoopLog;
 use super::runner::{Ctx, Process, Runner, Step};
 
 /// The reference as it travels, with its tip position.
@@ -74,6 +77,9 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
             .then(|| Duration::from_secs_f64(cfg.runtime.lockstep_timeout_s)),
         counters: [0; HEALTH_COUNTERS],
         last_tick: None,
+        operator: bus::operator::OperatorServer::new(bus)?,
+        estopped: false,
+        transfer_since: None,
     };
     runner.ready(&cfg.runtime.controller)?;
     runner.run(&states, &mut process)?;
@@ -88,6 +94,11 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
         counters[cc::REFERENCES_NOT_FINITE],
         counters[cc::REFERENCES_BAD_TICK]
     );
+    tracing::info!(
+        "controller: {} law switches; {} runs at the end",
+        counters[cc::LAW_SWITCHES],
+        process.law.law()
+    );
     Ok(())
 }
 
@@ -101,6 +112,12 @@ struct ControllerProcess {
     lockstep: Option<Duration>,
     counters: [u64; HEALTH_COUNTERS],
     last_tick: Option<u64>,
+    /// The operator service's server: the controller owns `law`.
+    operator: bus::operator::OperatorServer,
+    /// Whether the newest joint state said `ESTOPPED`.
+    estopped: bool,
+    /// The tick the bumpless transfer under way began at.
+    transfer_since: Option<u64>,
 }
 
 impl Process for ControllerProcess {
@@ -138,6 +155,13 @@ impl Process for ControllerProcess {
         );
         self.commands.send(command)?;
         self.counters[cc::COMMANDS] += 1;
+        if command.command_flags().contains(CommandFlags::LAW_TRANSFER)
+            != self.transfer_since.is_some()
+        {
+            self.note_transfer(&command, ctx.log());
+        }
+        self.estopped = state.status_flags().contains(PlantStatus::ESTOPPED);
+        self.serve_operator(state.tick, ctx.log())?;
         Ok(if state.status_flags().contains(PlantStatus::FINAL) {
             Step::Last { tick: state.tick }
         } else {
@@ -151,6 +175,39 @@ impl Process for ControllerProcess {
 }
 
 impl ControllerProcess {
+    /// The operator's `law` requests, after tick `k`'s command is out.
+    fn serve_operator(&mut self, k: u64, log: &mut LoopLog) -> Result<(), PortError> {
+        let mut switches = self.counters[cc::LAW_SWITCHES];
+        law_desk::serve(
+            &self.operator,
+            LawDesk {
+                law: &mut self.law,
+                estopped: self.estopped,
+                tick: k,
+                log,
+                switches: &mut switches,
+            },
+        )?;
+        if switches != self.counters[cc::LAW_SWITCHES] {
+            // A new transfer (if any) is logged from its own start.
+            self.transfer_since = None;
+        }
+        self.counters[cc::LAW_SWITCHES] = switches;
+        Ok(())
+    }
+
+    /// A transfer began or ended with `command`: the loop log says so.
+    fn note_transfer(&mut self, command: &Command, log: &mut LoopLog) {
+        law_desk::note_transfer(
+            command.command_flags().contains(CommandFlags::LAW_TRANSFER),
+            command.law,
+            &self.law,
+            command.tick,
+            &mut self.transfer_since,
+            log,
+        );
+    }
+
     /// Lockstep is deterministic: the reference for tick `k` always comes; wait for it (up to
     /// `timeout`), alive meanwhile: waiting is not hanging.
     fn wait_for_reference(
@@ -298,6 +355,10 @@ fn answer(
     command.s = arr(out.s);
     command.d = arr(out.d);
     command.region = [out.region[0].code(), out.region[1].code()];
+    command.law = out.law.code();
+    if out.transfer {
+        command.flags |= CommandFlags::LAW_TRANSFER.bits();
+    }
     command.t_sent_ns = monotonic_ns();
     command
 }

@@ -17,6 +17,7 @@ pub mod due_command;
 pub mod emulator;
 pub mod health;
 
+pub mod law_desk;
 pub mod loop_log;
 pub mod memory;
 pub mod monitor;

@@ -8,6 +8,7 @@
 use std::thread::JoinHandle;
 use std::time::Duration;
 
+use controller::Law;
 use hardware_bridge::BridgeFault;
 
 /// What a loop has to say.
@@ -65,6 +66,48 @@ pub enum LoopEvent {
         /// The request's number.
         seq: u64,
     },
+    /// An operator's law switch (`scara ctl law`) was taken.
+    LawSwitched {
+        /// The tick of the first command the new law shapes.
+        tick: u64,
+        /// The request's number.
+        seq: u64,
+        /// The law that ran.
+        from: Law,
+        /// The law that runs.
+        to: Law,
+    },
+    /// An operator's law switch was refused.
+    LawRefused {
+        /// The tick of the last command sent.
+        tick: u64,
+        /// The request's number.
+        seq: u64,
+        /// Why (the answer's text).
+        reason: &'static str,
+    },
+    /// A law switch's bumpless transfer began: the output walks from the old law's last.
+    LawTransferStarted {
+        /// The switch tick.
+        tick: u64,
+        /// The law handed over to.
+        law: Law,
+        /// The largest |Δu| of the 100 outputs before, per axis (V).
+        bound_v: [f64; 2],
+        /// The rate the offset walks to zero at (V per tick).
+        rate_v: [f64; 2],
+        /// The offset still to walk after the switch tick (V).
+        offset_v: [f64; 2],
+    },
+    /// A law switch's bumpless transfer ended: the new law's output alone from this tick.
+    LawTransferDone {
+        /// The first tick of the new law alone.
+        tick: u64,
+        /// The law.
+        law: Law,
+        /// Ticks the transfer shaped.
+        ticks: u64,
+    },
 }
 
 impl LoopEvent {
@@ -99,6 +142,37 @@ impl LoopEvent {
                     "operator: e-stop released by a reset (request {seq}) at tick {tick}"
                 );
             }
+            Self::LawSwitched {
+                tick,
+                seq,
+                from,
+                to,
+            } => tracing::warn!(
+                "controller: law switched from {from} to {to} (request {seq}) from tick {tick}, bumpless"
+            ),
+            Self::LawRefused { tick, seq, reason } => {
+                tracing::warn!(
+                    "controller: law switch refused (request {seq}) at tick {tick}: {reason}"
+                );
+            }
+            Self::LawTransferStarted {
+                tick,
+                law,
+                bound_v,
+                rate_v,
+                offset_v,
+            } => tracing::info!(
+                "controller: bumpless transfer to {law} at tick {tick}: step bound [{:.6}, {:.6}] V (the largest of the 100 ticks before), rate [{:.6}, {:.6}] V/tick, offset left [{:.6}, {:.6}] V",
+                bound_v[0],
+                bound_v[1],
+                rate_v[0],
+                rate_v[1],
+                offset_v[0],
+                offset_v[1]
+            ),
+            Self::LawTransferDone { tick, law, ticks } => tracing::info!(
+                "controller: bumpless transfer to {law} done at tick {tick} after {ticks} ticks: {law} alone"
+            ),
         }
     }
 }

@@ -77,6 +77,8 @@ struct WindowLine<'a> {
     r#type: &'static str,
     t_s: f64,
     tick: Option<u64>,
+    /// The law the newest command names.
+    law: &'a str,
     window_ticks: usize,
     axes: [AxisLine; 2],
     latency_us: Percentiles,
@@ -139,6 +141,7 @@ fn processes(rows: &[ProcessRow]) -> Vec<ProcessLine<'_>> {
 pub fn json_line(
     live: &LiveMonitor,
     t_s: f64,
+    law: &str,
     rows: &[ProcessRow],
     dropped: u64,
     plant: &super::PlantView,
@@ -148,6 +151,7 @@ pub fn json_line(
         r#type: "window",
         t_s,
         tick: live.totals().last_tick,
+        law,
         window_ticks: w.ticks,
         axes: [0, 1].map(|i| AxisLine {
             metrics: w.axes[i].metrics,

@@ -135,6 +135,9 @@ pub(super) struct Session<'o> {
     terminal: Option<ratatui::DefaultTerminal>,
     /// The terminal UI's client on the operator service (its `e` and `r` keys).
     operator: Option<OperatorClient>,
+    /// The law the newest command names (`scara ctl law` switches it); the configuration's
+    /// until a command names one.
+    law: controller::Law,
     quit_reason: Option<&'static str>,
 }
 
@@ -210,6 +213,7 @@ impl<'o> Session<'o> {
             terminal,
             operator,
             quit_reason: None,
+            law: cfg.controller.law,
             cfg,
         })
     }
@@ -262,6 +266,9 @@ impl<'o> Session<'o> {
         for p in paired.drain(..) {
             let status = StatusSeen::read(p.state.status);
             if let Some(c) = &p.command {
+                if let Some(law) = controller::Law::from_code(c.law) {
+                    self.law = law;
+                }
                 let record = recording::record(&p.state, c, self.period_s, &self.kin);
                 let timing = TickTiming {
                     t_deadline_ns: p.state.t_deadline_ns,
@@ -398,7 +405,7 @@ impl<'o> Session<'o> {
                 if let Some(term) = self.terminal.as_mut() {
                     let screen = Screen {
                         system: &self.cfg.system.name,
-                        law: self.cfg.controller.law.name(),
+                        law: self.law.name(),
                         mode: self.cfg.runtime.mode.name(),
                         live: &self.live,
                         processes: &rows,
@@ -426,9 +433,14 @@ impl<'o> Session<'o> {
                 if self.live.totals().ticks > 0 {
                     let t_s = self.elapsed_s();
                     let line = match self.display {
-                        Display::Json => {
-                            headless::json_line(&self.live, t_s, &rows, dropped, &self.plant)
-                        }
+                        Display::Json => headless::json_line(
+                            &self.live,
+                            t_s,
+                            self.law.name(),
+                            &rows,
+                            dropped,
+                            &self.plant,
+                        ),
                         _ => format!(
                             "{}  | {}",
                             headless::text_line(&self.live, t_s),
