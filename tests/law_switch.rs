@@ -210,3 +210,55 @@ fn a_law_switch_while_moving_is_bumpless_and_the_chattering_follows_the_law() {
         );
     }
 }
+
+/// The offline composition with the same core (`scara simulate --switch-law`): the README's
+/// picture. Deterministic: the trace before the switch is the unswitched run's, bit for bit; the
+/// step at the switch is within the bound; the transfer ends, and the high-pass RMS of u over the
+/// 0.5 s after the transfer is the SMC's, against the fuzzy-SMC's over the same ticks unswitched.
+#[test]
+fn offline_the_switch_is_bumpless_and_the_trace_before_it_unchanged() {
+    use scara::offline::{self, LawSwitchAt};
+    let loaded = scara::config::load(&common::config("fsmc.toml"), &Default::default()).unwrap();
+    let k0 = 1000;
+    let to = controller::Law::SmcTwoDeadZones;
+    let plain = offline::simulate(&loaded.config).unwrap().trace.records;
+    let switched = offline::simulate_switching(&loaded.config, &[LawSwitchAt { tick: k0, to }])
+        .unwrap()
+        .trace
+        .records;
+    let k0 = k0 as usize;
+    for k in 0..k0 {
+        assert_eq!(switched[k].u_v, plain[k].u_v, "tick {k}, before the switch");
+    }
+    for i in 0..2 {
+        let bound = (k0 - 100..k0)
+            .map(|k| (switched[k].u_v[i] - switched[k - 1].u_v[i]).abs())
+            .fold(0.0, f64::max);
+        let step = (switched[k0].u_v[i] - switched[k0 - 1].u_v[i]).abs();
+        println!(
+            "offline, axis {}: step {step:.3e} V at the switch, bound {bound:.3e} V",
+            i + 1
+        );
+        assert!(step <= bound, "axis {}: {step} > {bound}", i + 1);
+    }
+    // The figures of the 500 ticks from 1.1 s (past any transfer: at most 1000 ticks at 1 kHz,
+    // and this one, at the SMC's, far shorter) against the unswitched run's.
+    let hp = monitor::HighPass::new(&loaded.config.metrics, 0.001).unwrap();
+    let hp_rms_mv = |records: &[monitor::TickRecord], i: usize| {
+        let u: Vec<f64> = records[1100..1600].iter().map(|r| r.u_v[i]).collect();
+        hp.zero_phase_rms(&u) * 1e3
+    };
+    for i in 0..2 {
+        let (a, b) = (hp_rms_mv(&plain, i), hp_rms_mv(&switched, i));
+        println!(
+            "offline, axis {}: HP RMS u 1.1-1.6 s: fsmc {a:.3} mV, switched to the SMC {b:.3} mV",
+            i + 1
+        );
+        assert!(b >= 5.0 * a, "axis {}: {b} vs {a}", i + 1);
+    }
+    // Refused: the law running, and a tick beyond the run.
+    let refused =
+        |tick, to| offline::simulate_switching(&loaded.config, &[LawSwitchAt { tick, to }]);
+    assert!(refused(10, controller::Law::Fsmc).is_err());
+    assert!(refused(1_000_000, controller::Law::Pd).is_err());
+}

@@ -15,7 +15,10 @@ pub mod open_loop;
 
 use nalgebra::Vector2;
 
-use controller::{ControlOutput, Controller, JointReference as ControllerReference, JointState};
+use controller::{
+    ControlOutput, Controller, JointReference as ControllerReference, JointState, Law,
+    SwitchRefused,
+};
 use monitor::{RunMetrics, TickRecord, Trace};
 use plant_sim::{JointMeasurement, ScaraPlant};
 use system_config::SystemConfig;
@@ -27,6 +30,24 @@ pub enum SimulateError {
     /// A configuration value is unusable (the loader normally catches this first).
     #[error("{0}")]
     Invalid(#[from] config_rules::InvalidKey),
+    /// A law switch that cannot be made.
+    #[error("law switch at tick {tick}: {problem}")]
+    LawSwitch {
+        /// The switch's tick.
+        tick: u64,
+        /// Why not.
+        problem: String,
+    },
+}
+
+/// A law switch of an offline run: from the step of `tick` on, `to` runs, bumpless
+/// ([`Controller::switch_law`]), as `scara ctl law` switches it on the running set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LawSwitchAt {
+    /// The tick of the first command the new law shapes.
+    pub tick: u64,
+    /// The law.
+    pub to: Law,
 }
 
 /// The cores of one run, built from a configuration.
@@ -67,12 +88,34 @@ impl OfflineSet {
     }
 
     /// Runs the whole plan and returns the per-tick trace.
-    pub fn run(mut self) -> Trace {
+    pub fn run(self) -> Trace {
+        self.run_switching(&[])
+            .expect("a run without law switches has none to refuse")
+    }
+
+    /// Runs the whole plan with the law switched at each of `switches` (in tick order; each to
+    /// a law other than the one running then, within the run), and returns the per-tick trace.
+    pub fn run_switching(mut self, switches: &[LawSwitchAt]) -> Result<Trace, SimulateError> {
         let ticks = self.plan.len();
+        if let Some(late) = switches.iter().find(|s| s.tick >= ticks as u64) {
+            return Err(SimulateError::LawSwitch {
+                tick: late.tick,
+                problem: format!("the run's last tick is {}", ticks.saturating_sub(1)),
+            });
+        }
+        let mut pending = switches.iter().peekable();
         let mut records = Vec::with_capacity(ticks);
         // The command that reaches the plant at the next tick (one-tick transport delay).
         let mut in_flight_u_v = Vector2::zeros();
         for tick in 0..ticks as u64 {
+            while let Some(s) = pending.next_if(|s| s.tick <= tick) {
+                self.controller.switch_law(s.to).map_err(
+                    |SwitchRefused::AlreadyRunning(law)| SimulateError::LawSwitch {
+                        tick: s.tick,
+                        problem: format!("{law} runs already"),
+                    },
+                )?;
+            }
             let measurement = self.plant.measurement();
             let reference = self.plan.sample(tick);
             let out = self.controller.step(
@@ -90,11 +133,11 @@ impl OfflineSet {
             self.plant.advance(in_flight_u_v);
             in_flight_u_v = out.u_v;
         }
-        Trace {
+        Ok(Trace {
             period_s: self.plan.period_s(),
             move_end_tick: self.plan.move_end_tick(),
             records,
-        }
+        })
     }
 }
 
@@ -109,7 +152,15 @@ pub struct OfflineRun {
 
 /// Builds the cores, runs the plan, computes the metrics.
 pub fn simulate(cfg: &SystemConfig) -> Result<OfflineRun, SimulateError> {
-    let trace = OfflineSet::new(cfg)?.run();
+    simulate_switching(cfg, &[])
+}
+
+/// [`simulate`] with the law switched at each of `switches` ([`OfflineSet::run_switching`]).
+pub fn simulate_switching(
+    cfg: &SystemConfig,
+    switches: &[LawSwitchAt],
+) -> Result<OfflineRun, SimulateError> {
+    let trace = OfflineSet::new(cfg)?.run_switching(switches)?;
     let metrics = monitor::run_metrics(&trace, &cfg.metrics);
     Ok(OfflineRun { trace, metrics })
 }

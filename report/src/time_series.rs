@@ -87,6 +87,12 @@ pub fn draw(path: &Path, plot: &TimePlot, runs: &[RunOnDisk]) -> Result<(), Repo
             .iter()
             .filter_map(|r| r.trace.records.last().map(|x| x.t_s))
             .fold(0.0, f64::max);
+        // 0 for whole runs; where the first tick shown is, for a part of one.
+        let t_lo = runs
+            .iter()
+            .filter_map(|r| r.trace.records.first().map(|x| x.t_s))
+            .fold(f64::INFINITY, f64::min)
+            .clamp(0.0, t_max);
         let all = runs.iter().flat_map(|r| {
             r.trace.records.iter().flat_map(move |x| {
                 let v = (plot.value)(x, axis);
@@ -95,14 +101,14 @@ pub fn draw(path: &Path, plot: &TimePlot, runs: &[RunOnDisk]) -> Result<(), Repo
             })
         });
         let (y_lo, y_hi) = range(all);
-        let t_hi = t_max.max(1e-3);
+        let t_hi = t_max.max(t_lo + 1e-3);
         let (plot_area, legend_area) = panel.split_horizontally(1200);
         let mut chart = framed_chart(
             &plot_area,
             Frame {
                 caption: format!("{} — axis {}", plot.title, axis + 1),
                 caption_px: 22,
-                x: 0.0..t_hi,
+                x: t_lo..t_hi,
                 y: y_lo..y_hi,
                 x_desc: "t (s)",
                 y_desc: plot.y_label,

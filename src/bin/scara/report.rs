@@ -17,6 +17,12 @@ pub struct ReportArgs {
     /// Where to write the PNG plots.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
+    /// Plot from this time on (s): a close look at part of the run (a law switch, say).
+    #[arg(long, value_name = "S")]
+    from_s: Option<f64>,
+    /// Plot up to this time (s).
+    #[arg(long, value_name = "S")]
+    to_s: Option<f64>,
 }
 
 pub fn report(a: &ReportArgs) -> anyhow::Result<ExitCode> {
@@ -37,6 +43,18 @@ pub fn report(a: &ReportArgs) -> anyhow::Result<ExitCode> {
                 }
             }
         }
+    }
+    let (from_s, to_s) = (
+        a.from_s.unwrap_or(f64::NEG_INFINITY),
+        a.to_s.unwrap_or(f64::INFINITY),
+    );
+    if from_s.is_nan() || to_s.is_nan() || from_s >= to_s {
+        anyhow::bail!("--from-s must be before --to-s (got {from_s} and {to_s})");
+    }
+    for run in &mut runs {
+        run.trace
+            .records
+            .retain(|r| (from_s..=to_s).contains(&r.t_s));
     }
     for path in report::write_plots(&runs, &a.out)? {
         println!("wrote {}", path.display());

@@ -24,6 +24,25 @@ pub struct SimulateArgs {
     /// Print the metrics as one JSON object instead of a table.
     #[arg(long)]
     json: bool,
+    /// Switch the law at tick TICK to LAW (fsmc, smc-two-dead-zones or pd), bumpless, as `scara
+    /// ctl law` does on the running set; repeat for several switches.
+    #[arg(long, value_name = "TICK:LAW", value_parser = law_switch)]
+    switch_law: Vec<offline::LawSwitchAt>,
+}
+
+/// `TICK:LAW` of `--switch-law`.
+fn law_switch(s: &str) -> Result<offline::LawSwitchAt, String> {
+    let (tick, law) = s
+        .split_once(':')
+        .ok_or_else(|| format!("`{s}`: expected TICK:LAW, e.g. 2000:smc-two-dead-zones"))?;
+    let tick = tick
+        .parse()
+        .map_err(|_| format!("`{tick}` is not a tick (a whole number from 0)"))?;
+    let to = controller::Law::ALL
+        .into_iter()
+        .find(|l| l.name() == law)
+        .ok_or_else(|| format!("unknown law `{law}`: expected fsmc, smc-two-dead-zones or pd"))?;
+    Ok(offline::LawSwitchAt { tick, to })
 }
 
 /// Arguments of `scara compare`.
@@ -53,8 +72,13 @@ pub fn simulate(a: &SimulateArgs) -> anyhow::Result<ExitCode> {
     for w in &loaded.warnings {
         eprintln!("warning: {w}");
     }
-    let run = offline::simulate(&loaded.config)?;
-    let info = run_dir::RunInfo::new(&loaded, "simulate", &run.trace);
+    let mut switches = a.switch_law.clone();
+    switches.sort_by_key(|s| s.tick);
+    let run = offline::simulate_switching(&loaded.config, &switches)?;
+    let mut info = run_dir::RunInfo::new(&loaded, "simulate", &run.trace);
+    for s in &switches {
+        info.label.push_str(&format!(" -> {} @{}", s.to, s.tick));
+    }
     if let Some(dir) = &a.out {
         run_dir::write(dir, &loaded, &info, &run.trace, &run.metrics)
             .with_context(|| format!("writing the run to {}", dir.display()))?;
