@@ -101,12 +101,10 @@ fn the_step_at_the_switch_is_within_the_largest_of_the_100_ticks_before() {
             bumps_avoided += 1;
         }
     }
-    // Every switch but one steps beyond the bound without the transfer; the exception is
-    // fsmc <-> smc on this smooth path far from the dead zones, where the laws agree closely.
-    assert!(
-        bumps_avoided >= 4,
-        "only {bumps_avoided} of 6 switches had a bump to avoid"
-    );
+    println!("{bumps_avoided} of 6 switches would have stepped beyond the bound");
+    // The four switches away from the smooth laws (fsmc, pd) step beyond the bound without the
+    // transfer; the two away from the chattering SMC do not (its own ±M1 steps make it wide).
+    assert_eq!(bumps_avoided, 4, "switches with a bump to avoid");
 }
 
 #[test]
