@@ -3,9 +3,11 @@
 //! controller, naming the law and the tick; the recording (the monitor's MCAP) shows the step in
 //! u at that tick no larger, per axis, than the largest tick-to-tick change of the 100 ticks
 //! before, the fsmc's commands before it and the SMC's from it on; and the monitor's chattering
-//! figure (the window's high-pass RMS of u) of the first window wholly after the switch differs
-//! from the last one wholly before it, the way the two laws differ. The controller's loop
-//! allocates nothing while it serves the request.
+//! figure (the window's high-pass RMS of u) rises the way the two laws differ: in its live JSON
+//! lines from the last window wholly before the switch to the first wholly after it (on one axis
+//! at least: where those windows fall is the wall clock's), and, computed by the monitor's core
+//! over the recording, from the 1000 ticks before the switch to the 1000 from it on, on both
+//! axes. The controller's loop allocates nothing while it serves the request.
 #![allow(clippy::unwrap_used)] // tests: a failed unwrap is a failed test
 
 mod common;
@@ -171,7 +173,9 @@ fn a_law_switch_while_moving_is_bumpless_and_the_chattering_follows_the_law() {
         "the transfer ends: {transfer_ticks}"
     );
 
-    // The monitor's windows: the last full one wholly before the switch, the first wholly after.
+    // The monitor's live windows (its JSON lines, one a second): the last full one wholly before
+    // the switch names the fsmc, the first wholly after it the SMC, and its chattering figure
+    // has risen.
     let windows: Vec<&serde_json::Value> = lines
         .iter()
         .filter(|l| l["type"] == "window" && l["window_ticks"] == 1000)
@@ -188,25 +192,65 @@ fn a_law_switch_while_moving_is_bumpless_and_the_chattering_follows_the_law() {
         .expect("a full window after the switch");
     assert_eq!(pre["law"], "fsmc");
     assert_eq!(post["law"], "smc-two-dead-zones");
+    let hp = |w: &serde_json::Value, i: usize| w["axes"][i]["hp_rms_u_mv"].as_f64().unwrap();
     for i in 0..2 {
-        let hp = |w: &serde_json::Value| w["axes"][i]["hp_rms_u_mv"].as_f64().unwrap();
         println!(
-            "axis {}: monitor's high-pass RMS u: {:.4} mV (fsmc, ticks to {}) -> {:.4} mV (smc, ticks to {})",
+            "axis {}: monitor's live window: high-pass RMS u {:.4} mV (fsmc, ticks to {}) -> {:.4} mV (smc, ticks to {})",
             i + 1,
-            hp(pre),
+            hp(pre, i),
             last_tick(pre),
-            hp(post),
+            hp(post, i),
             last_tick(post)
+        );
+    }
+    // Where the live window falls is the wall clock's: the SMC's chattering on this path comes
+    // and goes with the state (one window here had 30 mV on axis 2, another late in the move
+    // 0.001 mV), so the live lines are held to a rise on one axis at least.
+    assert!(
+        (0..2).any(|i| hp(post, i) >= 5.0 * hp(pre, i)),
+        "no axis's chattering rose: {pre} -> {post}"
+    );
+    // The same figure by the monitor's own core over the recording, on windows placed by the
+    // switch: the 1000 ticks before it against the 1000 from it on, on both axes.
+    let recorded = scara::recording::read_recording(&file).unwrap().trace;
+    let cfg = scara::config::load(&cfg, &Default::default())
+        .unwrap()
+        .config;
+    let window = |from: u64| {
+        let mut live =
+            monitor::LiveMonitor::new(&cfg.monitor, &cfg.metrics, 0.001, recorded.move_end_tick);
+        for r in recorded
+            .records
+            .iter()
+            .filter(|r| (from..from + 1000).contains(&r.tick))
+        {
+            live.push(*r, monitor::TickTiming::default());
+        }
+        live.refresh();
+        let w = *live.window();
+        assert_eq!(
+            w.ticks, 1000,
+            "the window from {from} is whole in the recording"
+        );
+        w.axes.map(|a| a.metrics.unwrap().hp_rms_u_mv)
+    };
+    let (before_mv, after_mv) = (window(k0 - 1000), window(k0));
+    for i in 0..2 {
+        println!(
+            "axis {}: monitor's figure over the recording: {:.4} mV (the 1000 ticks before) -> {:.4} mV (the 1000 from the switch)",
+            i + 1,
+            before_mv[i],
+            after_mv[i]
         );
         // The two-dead-zone SMC chatters at least ten times more than the fuzzy-SMC on the
         // paper's arm (tests/monitor.rs, whole runs); a switch that did not reach the output
         // would leave the figure where it was.
         assert!(
-            hp(post) >= 5.0 * hp(pre),
+            after_mv[i] >= 5.0 * before_mv[i],
             "axis {}: {} mV after vs {} mV before",
             i + 1,
-            hp(post),
-            hp(pre)
+            after_mv[i],
+            before_mv[i]
         );
     }
 }
