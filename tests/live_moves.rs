@@ -198,7 +198,8 @@ fn ctl_pauses_resumes_and_moves_the_arm_with_a_continuous_reference() {
 }
 
 /// In a real terminal (tmux): space pauses the moving arm on its path and resumes it; `m`, a
-/// target typed at the prompt and Enter moves it there; the reference stays continuous.
+/// target typed at the prompt and Enter moves it there; `l` switches to the next law; the
+/// reference stays continuous.
 #[test]
 fn in_the_terminal_ui_space_pauses_and_resumes_and_m_moves_the_arm() {
     let _s = serial();
@@ -262,6 +263,13 @@ fn in_the_terminal_ui_space_pauses_and_resumes_and_m_moves_the_arm() {
         "moved to the typed target: {:?}",
         there.xy_m
     );
+    // `l`: the next law in the cycle, fsmc → smc-two-dead-zones.
+    tmux(&["send-keys", "-t", &session, "l"]);
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while !run_log(&system).contains("monitor: law:") && Instant::now() < deadline {
+        drain(&refs, &mut seen);
+        std::thread::sleep(Duration::from_millis(20));
+    }
     tmux(&["send-keys", "-t", &session, "C-c"]);
     let deadline = Instant::now() + Duration::from_secs(20);
     while Instant::now() < deadline
@@ -275,15 +283,22 @@ fn in_the_terminal_ui_space_pauses_and_resumes_and_m_moves_the_arm() {
     }
     drain(&refs, &mut seen);
     assert_continuous(&seen);
+    let log = run_log(&system);
+    assert!(log.contains("monitor: pause/resume: accepted"), "{log}");
+    assert!(log.contains("monitor: move-to: accepted"), "{log}");
+    assert!(log.contains("monitor: law: accepted"), "{log}");
+    assert!(log.contains("smc-two-dead-zones"), "{log}");
+}
+
+/// The run's log (the launcher's, while the terminal UI owns the screen), empty until it exists.
+fn run_log(system: &str) -> String {
     let prefix = format!("scara-launch-{system}-");
-    let log = std::fs::read_dir(std::env::temp_dir())
+    std::fs::read_dir(std::env::temp_dir())
         .unwrap()
         .filter_map(Result::ok)
         .find(|e| e.file_name().to_string_lossy().starts_with(&prefix))
-        .map(|e| std::fs::read_to_string(e.path()).unwrap())
-        .unwrap_or_else(|| panic!("no {prefix}* log"));
-    assert!(log.contains("monitor: pause/resume: accepted"), "{log}");
-    assert!(log.contains("monitor: move-to: accepted"), "{log}");
+        .and_then(|e| std::fs::read_to_string(e.path()).ok())
+        .unwrap_or_default()
 }
 
 /// Kills the tmux session when the test ends, however it ends.
