@@ -7,22 +7,41 @@
 //!
 //! A server takes requests without blocking ([`OperatorServer::take`]): a real-time loop polls it
 //! once per tick. A client waits for its answer ([`OperatorClient::ask`]): never in a loop.
+//!
+//! An answer goes to the asking client only, so every answer is also published, beside its
+//! request, as one [`OperatorLogEntry`] on `scara/<system>/operator_log` (publish/subscribe,
+//! polled: a recorder reads it), and written to the answering process's log (tracing) by a
+//! logging thread of the server: both from inside [`OperatorServer::take`], so every owner logs
+//! the same way without a line of its own. Neither allocates nor blocks in the loop: the entry
+//! is copied into shared memory (safe overflow: a full or absent reader changes nothing) and
+//! into a pre-allocated wait-free ring the logging thread drains. A request nobody owns gets no
+//! answer and no entry there; a recorder sees every request with an [`OperatorWatcher`], a
+//! server that never answers.
 
 use core::time::Duration;
+use std::sync::Arc;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::thread::JoinHandle;
 use std::time::Instant;
 
+use iceoryx2::port::backpressure_strategy::BackpressureStrategy;
 use iceoryx2::port::client::Client;
+use iceoryx2::port::publisher::Publisher as IoxPublisher;
 use iceoryx2::port::server::Server;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::request_response::PortFactory;
 
+use crate::clock::monotonic_ns;
 use crate::messages::{LAYOUT_VERSION, Role};
+use crate::services::{self, OnStream, Stream};
 use crate::{Bus, BusError, PortError};
 
 /// The suffix of the service's name after `scara/<system>/`.
 pub const OPERATOR_SERVICE: &str = "operator";
-/// Most servers: the plant side, the controller, the planner, and one more.
-pub const MAX_SERVERS: usize = 4;
+/// Most servers: the three owners (the plant side, the controller, the planner) and up to three
+/// recorders' [`OperatorWatcher`]s (a monitor with `--record`).
+pub const MAX_SERVERS: usize = 6;
 /// Most clients at once (operators' tools, the terminal UI).
 pub const MAX_CLIENTS: usize = 8;
 /// Most requests one client may have waiting for their answers.
@@ -74,8 +93,10 @@ pub mod law_code {
     pub const PD: f64 = 3.0;
 }
 
-/// Codes of [`OperatorAnswer::verdict`].
+/// Codes of [`OperatorAnswer::verdict`] and [`OperatorLogEntry::verdict`].
 pub mod verdict {
+    /// No answer: an [`super::OperatorLogEntry`] of a request as a recorder saw it.
+    pub const NONE: u32 = 0;
     /// Done, or under way.
     pub const ACCEPTED: u32 = 1;
     /// Not done: the reason says why.
@@ -170,13 +191,114 @@ impl OperatorAnswer {
 
     /// The reason text.
     pub fn reason_text(&self) -> &str {
-        let end = self
-            .reason
-            .iter()
-            .position(|b| *b == 0)
-            .unwrap_or(REASON_BYTES);
-        core::str::from_utf8(&self.reason[..end]).unwrap_or("(not UTF-8)")
+        reason_text(&self.reason)
     }
+}
+
+/// One request and its answer, as the answering server logs them on
+/// `scara/<system>/operator_log` (and a recorder's request alone, as it saw it: `verdict` 0).
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("scara::OperatorLogEntry")]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[repr(C)]
+pub struct OperatorLogEntry {
+    /// [`LAYOUT_VERSION`].
+    pub layout_version: u32,
+    /// The request's kind: [`request_kind`] code.
+    pub kind: u32,
+    /// The request's number (per client).
+    pub seq: u64,
+    /// When the client sent the request.
+    pub t_sent_ns: u64,
+    /// The request's arguments (see `kind`; NaN for an option not given, 0 when unused).
+    pub args: [f64; 4],
+    /// The process that answered: [`Role`] code (a recorder's entry: the monitor's).
+    pub role: u32,
+    /// The answer: [`verdict`] code (0: no answer, the request as a recorder saw it).
+    pub verdict: u32,
+    /// The tick the request took effect at (an e-stop: the first tick at zero volts; 0 without
+    /// an answer).
+    pub tick: u64,
+    /// When the server (or the recorder) took the request.
+    pub t_arrived_ns: u64,
+    /// When it was answered (0 without an answer).
+    pub t_answered_ns: u64,
+    /// What was done, or why not: UTF-8, padded with zero bytes (empty without an answer).
+    #[cfg_attr(feature = "schema", schemars(with = "String"))]
+    pub reason: [u8; REASON_BYTES],
+}
+
+impl Default for OperatorLogEntry {
+    fn default() -> Self {
+        Self::seen(&OperatorRequest::default(), Role::Monitor, 0)
+    }
+}
+
+impl OperatorLogEntry {
+    /// `request` and its `answer`.
+    pub fn answered(request: &OperatorRequest, answer: &OperatorAnswer) -> Self {
+        Self {
+            layout_version: LAYOUT_VERSION,
+            kind: request.kind,
+            seq: request.seq,
+            t_sent_ns: request.t_sent_ns,
+            args: request.args,
+            role: answer.role,
+            verdict: answer.verdict,
+            tick: answer.tick,
+            t_arrived_ns: answer.t_arrived_ns,
+            t_answered_ns: answer.t_answered_ns,
+            reason: answer.reason,
+        }
+    }
+
+    /// `request` as `role` saw it at `t_arrived_ns`, without an answer.
+    pub fn seen(request: &OperatorRequest, role: Role, t_arrived_ns: u64) -> Self {
+        Self {
+            layout_version: LAYOUT_VERSION,
+            kind: request.kind,
+            seq: request.seq,
+            t_sent_ns: request.t_sent_ns,
+            args: request.args,
+            role: role as u32,
+            verdict: verdict::NONE,
+            tick: 0,
+            t_arrived_ns,
+            t_answered_ns: 0,
+            reason: [0; REASON_BYTES],
+        }
+    }
+
+    /// Whether it carries an answer.
+    pub fn is_answer(&self) -> bool {
+        self.verdict != verdict::NONE
+    }
+
+    /// Whether it is `request`'s (same kind, number and sending time).
+    pub fn is_of(&self, request: &OperatorRequest) -> bool {
+        (self.kind, self.seq, self.t_sent_ns) == (request.kind, request.seq, request.t_sent_ns)
+    }
+
+    /// The reason text.
+    pub fn reason_text(&self) -> &str {
+        reason_text(&self.reason)
+    }
+
+    /// "accepted", "refused" or "no answer".
+    pub fn verdict_name(&self) -> &'static str {
+        match self.verdict {
+            verdict::ACCEPTED => "accepted",
+            verdict::REFUSED => "refused",
+            verdict::NONE => "no answer",
+            _ => "unknown verdict",
+        }
+    }
+}
+
+/// The text of a zero-padded reason.
+fn reason_text(reason: &[u8; REASON_BYTES]) -> &str {
+    let end = reason.iter().position(|b| *b == 0).unwrap_or(REASON_BYTES);
+    core::str::from_utf8(&reason[..end]).unwrap_or("(not UTF-8)")
 }
 
 type Factory = PortFactory<ipc::Service, OperatorRequest, (), OperatorAnswer, ()>;
@@ -205,14 +327,228 @@ fn open(bus: &Bus) -> Result<(Factory, String), BusError> {
     Ok((factory, name))
 }
 
-/// A process's server on the operator service.
+/// A process's server on the operator service. Each answer it sends is also logged: published
+/// on `scara/<system>/operator_log` and written to the process's log by the server's logging
+/// thread (see the module doc).
 pub struct OperatorServer {
+    _factory: Factory,
+    server: Server<ipc::Service, OperatorRequest, (), OperatorAnswer, ()>,
+    log: AnswerLog,
+}
+
+impl OperatorServer {
+    /// A server on `bus`'s operator service, with its publisher on the operator log and its
+    /// logging thread (which leaves real-time scheduling and core pinning at once, should the
+    /// caller hold them already).
+    pub fn new(bus: &Bus) -> Result<Self, BusError> {
+        let (factory, name) = open(bus)?;
+        let server = factory
+            .server_builder()
+            .create()
+            .map_err(|e| BusError::new(&name, format!("cannot create a server: {e:?}")))?;
+        Ok(Self {
+            _factory: factory,
+            server,
+            log: AnswerLog::new(bus)?,
+        })
+    }
+
+    /// Takes every request that arrived, without blocking: `decide` answers the ones this
+    /// process owns (`Some`) and leaves the others (`None`). A request of another layout
+    /// version is left alone. An answer whose `t_arrived_ns` or `t_answered_ns` `decide` left
+    /// at 0 gets the time the request was taken, or the time it is sent. Each answer goes to its
+    /// client, then to the operator log with its request (no allocation, never blocking).
+    pub fn take(
+        &self,
+        mut decide: impl FnMut(&OperatorRequest) -> Option<OperatorAnswer>,
+    ) -> Result<(), PortError> {
+        while let Some(active) = self.server.receive().map_err(|_| PortError::Receive)? {
+            let t_taken_ns = monotonic_ns();
+            let request = *active.payload();
+            if request.layout_version != LAYOUT_VERSION {
+                continue;
+            }
+            if let Some(mut answer) = decide(&request) {
+                if answer.t_arrived_ns == 0 {
+                    answer.t_arrived_ns = t_taken_ns;
+                }
+                if answer.t_answered_ns == 0 {
+                    answer.t_answered_ns = monotonic_ns();
+                }
+                // A client that has gone is no failure of the loop.
+                let _ = active.send_copy(answer);
+                self.log
+                    .record(&OperatorLogEntry::answered(&request, &answer));
+            }
+        }
+        Ok(())
+    }
+
+    /// Answers not published on the operator log (its publisher could not loan a sample) and
+    /// not written to the process's log (the logging thread's ring was full), so far.
+    pub fn unlogged(&self) -> (u64, u64) {
+        (
+            self.log.counts.unpublished.load(Ordering::Relaxed),
+            self.log.counts.dropped.load(Ordering::Relaxed),
+        )
+    }
+}
+
+/// Entries the logging thread of a server can have outstanding.
+pub const LOG_RING: usize = 64;
+
+/// What a server's log could not take.
+#[derive(Debug, Default)]
+struct LogCounts {
+    unpublished: AtomicU64,
+    dropped: AtomicU64,
+}
+
+/// A server's operator log: its publisher, and the ring to its logging thread.
+struct AnswerLog {
+    publisher: IoxPublisher<ipc::Service, OperatorLogEntry, ()>,
+    _stream: Stream<OperatorLogEntry>,
+    /// The loop's end of the ring: locked with `try_lock` only (it never waits), and never
+    /// contended (the server takes requests on one thread). `None` once the server is dropped.
+    ring: Mutex<Option<rtrb::Producer<OperatorLogEntry>>>,
+    counts: Arc<LogCounts>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl AnswerLog {
+    fn new(bus: &Bus) -> Result<Self, BusError> {
+        let spec = OperatorLogEntry::SPEC;
+        let name = services::service_name(bus.system(), &spec);
+        let stream = services::open::<OperatorLogEntry>(bus.node(), bus.system(), &spec)?;
+        let publisher = stream
+            .pubsub
+            .publisher_builder()
+            // Safe overflow already overwrites a full reader's oldest entry; this says it again
+            // for the case it would not: the entry is dropped, the loop never waits.
+            .backpressure_strategy(BackpressureStrategy::DiscardData)
+            .create()
+            .map_err(|e| BusError::new(&name, format!("cannot create a publisher: {e:?}")))?;
+        let (producer, consumer) = rtrb::RingBuffer::new(LOG_RING);
+        let counts = Arc::new(LogCounts::default());
+        let thread = {
+            let counts = Arc::clone(&counts);
+            std::thread::Builder::new()
+                .name("operator-log".to_owned())
+                .spawn(move || write_log(consumer, &counts))
+                .map_err(|e| {
+                    BusError::new(&name, format!("cannot start its logging thread: {e}"))
+                })?
+        };
+        Ok(Self {
+            publisher,
+            _stream: stream,
+            ring: Mutex::new(Some(producer)),
+            counts,
+            thread: Some(thread),
+        })
+    }
+
+    /// Publishes `entry` and hands it to the logging thread: no allocation, no waiting.
+    fn record(&self, entry: &OperatorLogEntry) {
+        let published = match self.publisher.loan_uninit() {
+            Ok(sample) => sample.write_payload(*entry).send().is_ok(),
+            Err(_) => false,
+        };
+        if !published {
+            self.counts.unpublished.fetch_add(1, Ordering::Relaxed);
+        }
+        let pushed = match self.ring.try_lock() {
+            Ok(mut ring) => ring.as_mut().is_some_and(|p| p.push(*entry).is_ok()),
+            Err(_) => false,
+        };
+        if !pushed {
+            self.counts.dropped.fetch_add(1, Ordering::Relaxed);
+        }
+        if let Some(t) = &self.thread {
+            t.thread().unpark();
+        }
+    }
+}
+
+impl Drop for AnswerLog {
+    fn drop(&mut self) {
+        // Closing the ring ends the thread once it has written what is left.
+        if let Ok(ring) = self.ring.get_mut() {
+            ring.take();
+        }
+        if let Some(t) = self.thread.take() {
+            t.thread().unpark();
+            let _ = t.join();
+        }
+    }
+}
+
+/// The logging thread of a server: one line per answer, until the ring is closed.
+fn write_log(mut consumer: rtrb::Consumer<OperatorLogEntry>, counts: &LogCounts) {
+    crate::realtime::leave_realtime();
+    loop {
+        while let Ok(e) = consumer.pop() {
+            log_entry(&e);
+        }
+        if consumer.is_abandoned() {
+            while let Ok(e) = consumer.pop() {
+                log_entry(&e);
+            }
+            break;
+        }
+        std::thread::park_timeout(Duration::from_millis(250));
+    }
+    let unpublished = counts.unpublished.load(Ordering::Relaxed);
+    let dropped = counts.dropped.load(Ordering::Relaxed);
+    if unpublished + dropped > 0 {
+        tracing::warn!(
+            "operator: {unpublished} answers not published on the operator log, {dropped} not written to this log (its ring was full)"
+        );
+    }
+}
+
+/// One request and its answer, as the log line of the process that answered.
+pub fn log_line(e: &OperatorLogEntry) -> String {
+    let name = request_kind::name(e.kind);
+    let args = match e.kind {
+        request_kind::MOVE_TO | request_kind::LAW => format!(" {:?}", e.args),
+        _ => String::new(),
+    };
+    let who = Role::from_code(e.role).map_or("?", Role::name);
+    if !e.is_answer() {
+        return format!(
+            "operator: {name}{args} (request {}): seen by the {who}, no answer",
+            e.seq
+        );
+    }
+    format!(
+        "operator: {name}{args} (request {}) {} by the {who} at tick {}: {} ({} us from sent to answered)",
+        e.seq,
+        e.verdict_name(),
+        e.tick,
+        e.reason_text(),
+        e.t_answered_ns.saturating_sub(e.t_sent_ns) / 1000
+    )
+}
+
+fn log_entry(e: &OperatorLogEntry) {
+    let line = log_line(e);
+    if e.verdict == verdict::ACCEPTED {
+        tracing::info!("{line}");
+    } else {
+        tracing::warn!("{line}");
+    }
+}
+
+/// A server that never answers: a recorder's view of every request of the set, those nobody
+/// owns included (iceoryx2 hands every request to every server). Not for a real-time loop.
+pub struct OperatorWatcher {
     _factory: Factory,
     server: Server<ipc::Service, OperatorRequest, (), OperatorAnswer, ()>,
 }
 
-impl OperatorServer {
-    /// A server on `bus`'s operator service.
+impl OperatorWatcher {
+    /// A watcher on `bus`'s operator service (one of its [`MAX_SERVERS`]).
     pub fn new(bus: &Bus) -> Result<Self, BusError> {
         let (factory, name) = open(bus)?;
         let server = factory
@@ -225,21 +561,13 @@ impl OperatorServer {
         })
     }
 
-    /// Takes every request that arrived, without blocking: `decide` answers the ones this
-    /// process owns (`Some`) and leaves the others (`None`). A request of another layout
-    /// version is left alone.
-    pub fn take(
-        &self,
-        mut decide: impl FnMut(&OperatorRequest) -> Option<OperatorAnswer>,
-    ) -> Result<(), PortError> {
+    /// Hands every request that arrived to `seen`, without answering it and without blocking.
+    /// A request of another layout version is left alone.
+    pub fn take(&self, mut seen: impl FnMut(&OperatorRequest)) -> Result<(), PortError> {
         while let Some(active) = self.server.receive().map_err(|_| PortError::Receive)? {
             let request = *active.payload();
-            if request.layout_version != LAYOUT_VERSION {
-                continue;
-            }
-            if let Some(answer) = decide(&request) {
-                // A client that has gone is no failure of the loop.
-                let _ = active.send_copy(answer);
+            if request.layout_version == LAYOUT_VERSION {
+                seen(&request);
             }
         }
         Ok(())
@@ -252,6 +580,7 @@ pub struct OperatorClient {
     client: Client<ipc::Service, OperatorRequest, (), OperatorAnswer, ()>,
     name: String,
     seq: u64,
+    last: Option<OperatorRequest>,
 }
 
 /// Why a request got no answer.
@@ -281,7 +610,13 @@ impl OperatorClient {
             client,
             name,
             seq: 0,
+            last: None,
         })
+    }
+
+    /// The last request sent (to tell its entry on the operator log from others').
+    pub fn last_sent(&self) -> Option<OperatorRequest> {
+        self.last
     }
 
     /// Sends a request of `kind` with `args` and waits up to `timeout` for the first answer.
@@ -299,6 +634,7 @@ impl OperatorClient {
             t_sent_ns: crate::clock::monotonic_ns(),
             args,
         };
+        self.last = Some(request);
         let pending = self
             .client
             .send_copy(request)

@@ -93,6 +93,23 @@ pub fn apply(req: &RealtimeRequest) -> (RealtimeReport, Vec<String>) {
     (current(), warnings)
 }
 
+/// Takes the calling thread out of real-time: SCHED_OTHER, and free to run on every core the
+/// machine has online. For a helper thread (a logger) that may have been started from a thread
+/// that went real-time already: it inherited its policy and its pinning. Best effort: lowering
+/// the policy and widening the affinity need no privilege, a failure leaves the thread as it was.
+pub fn leave_realtime() {
+    let param = libc::sched_param { sched_priority: 0 };
+    // SAFETY: `param` is a valid sched_param for the calling thread (pid 0).
+    // Unsafe because neither rustix nor nix wraps sched_setscheduler.
+    #[allow(unsafe_code)]
+    let _ = unsafe { libc::sched_setscheduler(0, libc::SCHED_OTHER, &param) };
+    let mut all = rustix::thread::CpuSet::new();
+    for core in 0..online_cores().min(rustix::thread::CpuSet::MAX_CPU) {
+        all.set(core);
+    }
+    let _ = rustix::thread::sched_setaffinity(None, &all);
+}
+
 /// Cores the machine has online (not just those this thread may use): the CPU list of
 /// `/sys/devices/system/cpu/online`, which is what glibc's `sysconf(_SC_NPROCESSORS_ONLN)` reads;
 /// where it cannot be read, the cores this thread may use.

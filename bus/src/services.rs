@@ -10,6 +10,7 @@ use iceoryx2::service::static_config::messaging_pattern::MessagingPattern as Pat
 
 use crate::BusError;
 use crate::messages::{Command, Control, Health, JointState, LinkStatus, Reference};
+use crate::operator::{MAX_SERVERS, OperatorLogEntry};
 
 /// Most nodes (processes and tools) on one set's services.
 pub const MAX_NODES: usize = 16;
@@ -61,6 +62,9 @@ pub const HEALTH: StreamSpec = StreamSpec::polled("health", 8);
 pub const LINK: StreamSpec = StreamSpec::polled("link", 1);
 /// Operators' requests (`scara reset`), read by the plant side.
 pub const CONTROL: StreamSpec = StreamSpec::polled("control", 4);
+/// Every answer of the operator service with its request (`bus::operator`): one publisher per
+/// server, read by recorders.
+pub const OPERATOR_LOG: StreamSpec = StreamSpec::polled("operator_log", MAX_SERVERS);
 
 /// The full service name of `spec` in system `system`.
 pub fn service_name(system: &str, spec: &StreamSpec) -> String {
@@ -157,6 +161,7 @@ pub struct SetServices {
     _health: Stream<Health>,
     _link: Stream<LinkStatus>,
     _control: Stream<Control>,
+    _operator_log: Stream<OperatorLogEntry>,
 }
 
 /// Creates every service of `system` with the set's settings. A service that already exists is
@@ -173,6 +178,7 @@ pub(crate) fn claim_all(node: &Node<ipc::Service>, system: &str) -> Result<SetSe
     inspect::<Health>(node, system)?;
     inspect::<LinkStatus>(node, system)?;
     inspect::<Control>(node, system)?;
+    inspect::<OperatorLogEntry>(node, system)?;
     Ok(SetServices {
         _joint_state: claim(node, system)?,
         _reference: claim(node, system)?,
@@ -180,6 +186,7 @@ pub(crate) fn claim_all(node: &Node<ipc::Service>, system: &str) -> Result<SetSe
         _health: claim(node, system)?,
         _link: claim(node, system)?,
         _control: claim(node, system)?,
+        _operator_log: claim(node, system)?,
     })
 }
 
@@ -561,4 +568,5 @@ on_stream!(
     Health => HEALTH,
     LinkStatus => LINK,
     Control => CONTROL,
+    OperatorLogEntry => OPERATOR_LOG,
 );

@@ -7,6 +7,7 @@
 use std::io::Write;
 
 use bus::messages::{Command, Health, JointState, LinkStatus, Reference};
+use bus::operator::{OperatorLogEntry, REASON_BYTES};
 use serde_json::{Map, Value};
 
 /// The JSON type of a scalar field.
@@ -31,6 +32,8 @@ pub(crate) enum Kind {
     Scalar(Scalar),
     /// `[T; n]`.
     Array(Scalar, usize),
+    /// UTF-8 text of at most `n` bytes, zero-padded on the bus (`[u8; n]`): a JSON string.
+    Text(usize),
 }
 
 impl Kind {
@@ -47,6 +50,7 @@ impl Kind {
             Kind::Scalar(Scalar::F64) => "a number".to_owned(),
             Kind::Scalar(s) => format!("an {}", scalar(s)),
             Kind::Array(s, n) => format!("an array of {n} × {}", scalar(s)),
+            Kind::Text(n) => format!("a string of at most {n} bytes"),
         }
     }
 }
@@ -118,7 +122,7 @@ macro_rules! array_field {
         impl Field for [$t; $n] {
             const KIND: Kind = match <$t as Field>::KIND {
                 Kind::Scalar(s) => Kind::Array(s, $n),
-                Kind::Array(..) => panic!("arrays of arrays are not message fields"),
+                Kind::Array(..) | Kind::Text(_) => panic!("arrays of arrays are not message fields"),
             };
             fn write(&self, out: &mut Vec<u8>) {
                 out.push(b'[');
@@ -142,7 +146,24 @@ macro_rules! array_field {
     )*};
 }
 
-array_field!(f64; 2, u8; 2, u8; 6, u64; bus::messages::HEALTH_COUNTERS);
+array_field!(f64; 2, f64; 4, u8; 2, u8; 6, u64; bus::messages::HEALTH_COUNTERS);
+
+/// A reason text: the JSON string of its bytes up to the first zero (bytes that are not UTF-8
+/// are replaced, as the bus's readers show them); read back zero-padded.
+impl Field for [u8; REASON_BYTES] {
+    const KIND: Kind = Kind::Text(REASON_BYTES);
+    fn write(&self, out: &mut Vec<u8>) {
+        let end = self.iter().position(|b| *b == 0).unwrap_or(REASON_BYTES);
+        let text = String::from_utf8_lossy(&self[..end]);
+        serde_json::to_writer(&mut *out, &text).expect(NO_FAIL);
+    }
+    fn read(v: &Value) -> Option<Self> {
+        let text = v.as_str()?.as_bytes();
+        let mut out = [0; REASON_BYTES];
+        out.get_mut(..text.len())?.copy_from_slice(text);
+        Some(out)
+    }
+}
 
 /// A bus message in its JSON form; its JSON Schema is derived from the type (`schemars`).
 pub(crate) trait JsonMessage: Sized + schemars::JsonSchema {
@@ -274,6 +295,20 @@ json_message!(LinkStatus {
     reserved: u32,
 });
 
+json_message!(OperatorLogEntry {
+    layout_version: u32,
+    kind: u32,
+    seq: u64,
+    t_sent_ns: u64,
+    args: [f64; 4],
+    role: u32,
+    verdict: u32,
+    tick: u64,
+    t_arrived_ns: u64,
+    t_answered_ns: u64,
+    reason: [u8; REASON_BYTES],
+});
+
 /// Decodes one message's JSON bytes.
 pub(crate) fn decode<M: JsonMessage>(bytes: &[u8]) -> Result<M, String> {
     let object: Map<String, Value> =
@@ -347,6 +382,54 @@ mod tests {
             ..Health::default()
         };
         assert_eq!(round_trip(&h), h);
+    }
+
+    #[test]
+    fn an_operator_entry_round_trips_with_its_reason_as_a_string() {
+        let request = bus::operator::OperatorRequest {
+            layout_version: 1,
+            kind: bus::operator::request_kind::MOVE_TO,
+            seq: 7,
+            t_sent_ns: 123,
+            args: [0.3, -0.1, f64::NAN, 0.5],
+        };
+        let answer = bus::operator::OperatorAnswer::new(
+            bus::messages::Role::Planner,
+            &request,
+            false,
+            "unreachable: \"x\" beyond the arm's reach — ½",
+        );
+        let m = OperatorLogEntry::answered(&request, &answer);
+        let mut buf = Vec::new();
+        m.encode(&mut buf);
+        let text = String::from_utf8(buf).expect("UTF-8");
+        assert!(
+            text.contains(r#""reason":"unreachable: \"x\" beyond the arm's reach — ½""#),
+            "{text}"
+        );
+        assert!(text.contains(r#""args":[0.3,-0.1,"NaN",0.5]"#), "{text}");
+        let back = round_trip(&m);
+        assert_eq!(back.reason, m.reason);
+        assert_eq!(back.reason_text(), answer.reason_text());
+        assert_eq!(
+            (back.kind, back.seq, back.verdict),
+            (m.kind, m.seq, m.verdict)
+        );
+        assert!(back.args[2].is_nan());
+        let reason = format!(
+            r#""reason":"{}""#,
+            answer.reason_text().replace('"', "\\\"")
+        );
+        assert!(text.contains(&reason), "{text}");
+        let long = text.replace(
+            &reason,
+            &format!(r#""reason":"{}""#, "x".repeat(REASON_BYTES + 1)),
+        );
+        let e = decode::<OperatorLogEntry>(long.as_bytes()).expect_err("too long");
+        assert!(
+            e.contains("`reason`") && e.contains("at most 96 bytes"),
+            "{e}"
+        );
     }
 
     #[test]

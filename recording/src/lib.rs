@@ -1,7 +1,7 @@
 //! Recordings: every channel of a running process set in one MCAP file, the format Foxglove and
 //! PlotJuggler open, and the way back from such a file to the per-tick trace `scara report` plots.
 //!
-//! A recording holds five channels, one per bus service, with message encoding `json` and a
+//! A recording holds six channels, one per bus service, with message encoding `json` and a
 //! `jsonschema` schema each (every field, its type, and its documentation with units, taken from
 //! the doc comments of `bus/src/messages.rs`):
 //!
@@ -12,12 +12,16 @@
 //! | `/scara/command` | `scara.Command` | `t_sent_ns` | `tick` |
 //! | `/scara/health` | `scara.Health` | `t_ns` | `seq` |
 //! | `/scara/link` | `scara.LinkStatus` | `t_ns` | `tick` |
+//! | `/scara/operator` | `scara.OperatorLogEntry` | `t_answered_ns` (a request alone: `t_sent_ns`) | `seq` |
 //!
 //! The link channel carries the hardware bridge's link status (10 Hz); with the simulated arm
-//! it is empty.
+//! it is empty. The operator channel carries every operator request the recorder saw (`verdict`
+//! 0, from its watcher on the operator service) and every answer with its request (from
+//! `scara/<system>/operator_log`), in the order the recorder took them: a request before its
+//! answer. [`read_operator_log`] reads them back.
 //!
 //! Times are the messages' own CLOCK_MONOTONIC stamps (ns); sequences are the low 32 bits of the
-//! tick. Floats are written in their shortest exact form, so they read back bit for bit; JSON has no
+//! tick (of the request's number on the operator channel). Floats are written in their shortest exact form, so they read back bit for bit; JSON has no
 //! literal for a non-finite number, so NaN and ±∞ are written as the strings `"NaN"`,
 //! `"Infinity"` and `"-Infinity"`. Chunks are zstd-compressed.
 //!
@@ -52,7 +56,7 @@ mod writer;
 
 use std::path::PathBuf;
 
-pub use reader::{is_recording, read_recording, read_stats};
+pub use reader::{is_recording, read_operator_log, read_recording, read_stats};
 pub use writer::{McapRecorder, check_target};
 
 #[cfg(doc)]
@@ -86,16 +90,19 @@ pub enum Channel {
     Health = 3,
     /// The hardware bridge's link status (`scara::LinkStatus`).
     Link = 4,
+    /// The operator's requests and their answers (`scara::OperatorLogEntry`).
+    Operator = 5,
 }
 
 impl Channel {
     /// Every channel, in this order.
-    pub const ALL: [Channel; 5] = [
+    pub const ALL: [Channel; 6] = [
         Channel::JointState,
         Channel::Reference,
         Channel::Command,
         Channel::Health,
         Channel::Link,
+        Channel::Operator,
     ];
 
     /// The MCAP topic.
@@ -106,6 +113,7 @@ impl Channel {
             Channel::Command => "/scara/command",
             Channel::Health => "/scara/health",
             Channel::Link => "/scara/link",
+            Channel::Operator => "/scara/operator",
         }
     }
 
@@ -117,6 +125,7 @@ impl Channel {
             Channel::Command => "command",
             Channel::Health => "health",
             Channel::Link => "link",
+            Channel::Operator => "operator",
         }
     }
 
@@ -143,7 +152,7 @@ pub struct ChannelStats {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct RecordingStats {
     /// Per channel, indexed as [`Channel::ALL`]; see [`RecordingStats::of`].
-    pub channels: [ChannelStats; 5],
+    pub channels: [ChannelStats; 6],
 }
 
 impl RecordingStats {

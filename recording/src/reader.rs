@@ -6,6 +6,7 @@ use std::io::Read;
 use std::path::Path;
 
 use bus::messages::{Command, JointState, LAYOUT_VERSION};
+use bus::operator::OperatorLogEntry;
 use mcap::read::{ChunkFlattener, Options};
 use mcap::records::Record;
 use monitor::{TickRecord, Trace};
@@ -65,6 +66,13 @@ pub fn read_recording(path: &Path) -> Result<RunOnDisk, RecordingError> {
         },
         info,
     })
+}
+
+/// The operator channel of a recording (`/scara/operator`): every request the recorder saw
+/// (`verdict` 0) and every answer with its request, in the order they were recorded. A recording
+/// made before the channel existed has none: an empty list.
+pub fn read_operator_log(path: &Path) -> Result<Vec<OperatorLogEntry>, RecordingError> {
+    Ok(Contents::read(path)?.operator)
 }
 
 /// The counts of the recording's [`RECORDING_METADATA`] record (found through the summary's
@@ -132,12 +140,13 @@ fn file_bytes(path: &Path) -> Result<Vec<u8>, RecordingError> {
 struct Contents {
     states: Vec<JointState>,
     commands: Vec<Command>,
+    operator: Vec<OperatorLogEntry>,
     metadata: HashMap<String, BTreeMap<String, String>>,
 }
 
 impl Contents {
-    /// Reads every record of the file, checking chunk CRCs, and decodes the joint states and
-    /// commands.
+    /// Reads every record of the file, checking chunk CRCs, and decodes the joint states,
+    /// commands and operator entries.
     fn read(path: &Path) -> Result<Self, RecordingError> {
         let bytes = file_bytes(path)?;
         let format = |problem: String| RecordingError::Format {
@@ -153,6 +162,7 @@ impl Contents {
         let mut contents = Contents {
             states: Vec::new(),
             commands: Vec::new(),
+            operator: Vec::new(),
             metadata: HashMap::new(),
         };
         let records = ChunkFlattener::new_with_options(&bytes, Options::ValidateChunkCrcs.into())
@@ -179,6 +189,9 @@ impl Contents {
                     Some(Channel::Command) => contents
                         .commands
                         .push(message::<Command>(&data, header.sequence).map_err(&format)?),
+                    Some(Channel::Operator) => contents.operator.push(
+                        message::<OperatorLogEntry>(&data, header.sequence).map_err(&format)?,
+                    ),
                     _ => {}
                 },
                 Record::Metadata(m) => {
@@ -227,6 +240,12 @@ impl LayoutVersion for JointState {
 }
 
 impl LayoutVersion for Command {
+    fn layout_version(&self) -> u32 {
+        self.layout_version
+    }
+}
+
+impl LayoutVersion for OperatorLogEntry {
     fn layout_version(&self) -> u32 {
         self.layout_version
     }

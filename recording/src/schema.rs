@@ -144,6 +144,21 @@ fn expansion(name: &str) -> Option<String> {
         "controller_counters" => indices(CONTROLLER_COUNTERS),
         "planner_counters" => indices(PLANNER_COUNTERS),
         "Role" => codes::<Role>(Role::ALL.into_iter().map(|r| (r as u32, format!("{r:?}")))),
+        "request_kind" => {
+            let kinds: Vec<String> = (1..)
+                .map_while(|k| {
+                    let name = bus::operator::request_kind::name(k);
+                    (name != "unknown").then(|| format!("{k} {name}"))
+                })
+                .collect();
+            kinds.join("; ")
+        }
+        "verdict" => {
+            use bus::operator::verdict::{ACCEPTED, NONE, REFUSED};
+            format!(
+                "{NONE} no answer (a request alone, as a recorder saw it); {ACCEPTED} accepted; {REFUSED} refused"
+            )
+        }
         "LifeState" => codes::<LifeState>(
             (0..)
                 .map_while(LifeState::from_code)
@@ -252,6 +267,7 @@ mod tests {
         match kind {
             Kind::Scalar(s) => (scalar(s), None),
             Kind::Array(s, n) => ("array", Some((scalar(s), n))),
+            Kind::Text(_) => ("string", None),
         }
     }
 
@@ -324,6 +340,21 @@ mod tests {
         schema_has_every_field_of_the_codec::<Command>();
         schema_has_every_field_of_the_codec::<Health>();
         schema_has_every_field_of_the_codec::<LinkStatus>();
+        schema_has_every_field_of_the_codec::<bus::operator::OperatorLogEntry>();
+    }
+
+    #[test]
+    fn the_operator_entrys_codes_are_spelled_out() {
+        let op = json_schema::<bus::operator::OperatorLogEntry>();
+        let kind = property(&op, "kind");
+        assert!(kind.contains("1 estop; 2 reset; 3 pause"), "{kind}");
+        assert!(kind.contains("5 move-to; 6 law"), "{kind}");
+        let verdict = property(&op, "verdict");
+        assert!(verdict.contains("0 no answer"), "{verdict}");
+        assert!(verdict.contains("1 accepted; 2 refused"), "{verdict}");
+        assert!(property(&op, "role").contains("3 Plant"));
+        assert!(property(&op, "t_answered_ns").contains("CLOCK_MONOTONIC, ns"));
+        assert!(!op.contains("[`"), "rustdoc markup left: {op}");
     }
 
     /// The `pub const` names of `pub mod $module` in `bus/src/messages.rs` (read by this test

@@ -6,6 +6,7 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use bus::messages::{Command, Health, JointState, LinkStatus, Reference};
+use bus::operator::OperatorLogEntry;
 use mcap::records::{MessageHeader, Metadata};
 
 use super::codec::JsonMessage;
@@ -25,13 +26,13 @@ use crate::run_dir::RunInfo;
 pub struct McapRecorder {
     path: PathBuf,
     writer: Option<mcap::Writer<BufWriter<File>>>,
-    channel_ids: [u16; 5],
+    channel_ids: [u16; 6],
     stats: RecordingStats,
     buffer: Vec<u8>,
 }
 
 impl McapRecorder {
-    /// Creates `path`; writes the schemas, the five channels and two metadata records:
+    /// Creates `path`; writes the schemas, the six channels and two metadata records:
     /// [`RUN_METADATA`] (the RunInfo, one entry per field, each value the field's JSON) and
     /// [`CONFIG_METADATA`] (the effective TOML under [`CONFIG_KEY`]).
     ///
@@ -98,6 +99,17 @@ impl McapRecorder {
     /// Records the bridge's link status: log time `t_ns`, sequence `tick`.
     pub fn link(&mut self, m: &LinkStatus) -> Result<(), RecordingError> {
         self.write(Channel::Link, m, m.t_ns, m.tick)
+    }
+
+    /// Records an operator's request and its answer, or a request alone (`verdict` 0): log time
+    /// `t_answered_ns` (a request alone: `t_sent_ns`), sequence the request's `seq`.
+    pub fn operator(&mut self, m: &OperatorLogEntry) -> Result<(), RecordingError> {
+        let time = if m.is_answer() {
+            m.t_answered_ns
+        } else {
+            m.t_sent_ns
+        };
+        self.write(Channel::Operator, m, time, m.seq)
     }
 
     /// Counts, per channel, messages the recorder knows it missed (the monitor tells it; gaps in
@@ -196,8 +208,8 @@ fn write_options() -> mcap::WriteOptions {
 fn add_channels(
     writer: &mut mcap::Writer<BufWriter<File>>,
     path: &Path,
-) -> Result<[u16; 5], RecordingError> {
-    let mut channel_ids = [0; 5];
+) -> Result<[u16; 6], RecordingError> {
+    let mut channel_ids = [0; 6];
     for channel in Channel::ALL {
         let (name, struct_name, schema) = match channel {
             Channel::JointState => described::<JointState>(),
@@ -205,6 +217,7 @@ fn add_channels(
             Channel::Command => described::<Command>(),
             Channel::Health => described::<Health>(),
             Channel::Link => described::<LinkStatus>(),
+            Channel::Operator => described::<OperatorLogEntry>(),
         };
         let doing = format!("adding channel {}", channel.topic());
         let schema_id = writer

@@ -6,7 +6,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use bus::messages::{Health, LAYOUT_VERSION, LifeState, LinkStatus, Reference, Role};
-use bus::operator::OperatorClient;
+use bus::operator::{OperatorClient, OperatorLogEntry, OperatorWatcher};
 use bus::{Bus, StopFlag, Subscriber};
 use monitor::{LiveMonitor, TickTiming};
 use trajectory_planner::ScaraKinematics;
@@ -86,15 +86,34 @@ struct Inputs {
     health: Subscriber<Health>,
     references: Subscriber<Reference>,
     links: Subscriber<LinkStatus>,
+    /// Every answer of the operator service with its request.
+    operator_log: Subscriber<OperatorLogEntry>,
+    /// Recording: every request of the operator service, those nobody answers included.
+    watcher: Option<OperatorWatcher>,
     streams: TickStreams,
 }
 
 impl Inputs {
-    fn subscribe(bus: &Bus) -> anyhow::Result<Self> {
+    fn subscribe(bus: &Bus, recording: bool) -> anyhow::Result<Self> {
+        let watcher = if recording {
+            // All the service's servers taken (other recorders): the answers are still
+            // recorded, the requests nobody answers are not.
+            OperatorWatcher::new(bus)
+                .map_err(|e| {
+                    tracing::warn!(
+                        "monitor: {e}: the recording will hold the operator's answered requests only"
+                    );
+                })
+                .ok()
+        } else {
+            None
+        };
         Ok(Self {
             health: bus.subscriber::<Health>(256)?,
             references: bus.subscriber::<Reference>(bus::services::MAX_BUFFER)?,
             links: bus.subscriber::<LinkStatus>(64)?,
+            operator_log: bus.subscriber::<OperatorLogEntry>(256)?,
+            watcher,
             streams: TickStreams::new(bus, bus::services::MAX_BUFFER)?,
         })
     }
@@ -148,7 +167,7 @@ impl<'o> Session<'o> {
         configuration: impl FnOnce() -> anyhow::Result<LoadedConfig>,
     ) -> anyhow::Result<Self> {
         let bus = Bus::join(system, Role::Monitor.name())?;
-        let inputs = Inputs::subscribe(&bus)?;
+        let inputs = Inputs::subscribe(&bus, o.record.is_some())?;
         let mut health = HealthReporter::new(
             bus.publisher::<Health>()?,
             Role::Monitor,
@@ -291,8 +310,11 @@ impl<'o> Session<'o> {
         Ok(())
     }
 
-    /// References, heartbeats and link status: recorded; heartbeats and links kept for the view.
+    /// References, heartbeats, link status and the operator's requests and answers: recorded;
+    /// heartbeats and links kept for the view, answers to others' requests shown in the alarm
+    /// panel.
     fn take_side_streams(&mut self) -> anyhow::Result<()> {
+        self.take_operator()?;
         while let Some(r) = self.inputs.references.receive()? {
             if r.layout_version == LAYOUT_VERSION {
                 self.recording.write(|rec| rec.reference(&r));
@@ -312,6 +334,43 @@ impl<'o> Session<'o> {
             if l.layout_version == LAYOUT_VERSION {
                 self.recording.write(|rec| rec.link(&l));
                 self.link = Some(l);
+            }
+        }
+        Ok(())
+    }
+
+    /// The operator's requests (the watcher's, when recording) and then the answers: in this
+    /// order a request is recorded before its answer (iceoryx2 hands a request to every server
+    /// when it is sent, before any can answer it).
+    fn take_operator(&mut self) -> anyhow::Result<()> {
+        if let Some(watcher) = &self.inputs.watcher {
+            let recording = &mut self.recording;
+            watcher.take(|request| {
+                let seen =
+                    OperatorLogEntry::seen(request, Role::Monitor, bus::clock::monotonic_ns());
+                recording.write(|rec| rec.operator(&seen));
+            })?;
+        }
+        while let Some(e) = self.inputs.operator_log.receive()? {
+            if e.layout_version != LAYOUT_VERSION {
+                continue;
+            }
+            self.recording.write(|rec| rec.operator(&e));
+            // The terminal UI's own requests have their line from its keys already.
+            let own = self
+                .operator
+                .as_ref()
+                .and_then(OperatorClient::last_sent)
+                .is_some_and(|r| e.is_of(&r));
+            if e.is_answer() && !own {
+                let who = Role::from_code(e.role).map_or("?", Role::name);
+                self.alarm_log.push(format!(
+                    "{}: {} by the {who} at tick {}: {}",
+                    bus::operator::request_kind::name(e.kind),
+                    e.verdict_name(),
+                    e.tick,
+                    e.reason_text()
+                ));
             }
         }
         Ok(())
@@ -513,11 +572,12 @@ fn finish_recording(mut r: McapRecorder, counts: &StreamCounts) -> anyhow::Resul
     r.note_missed(Channel::Command, counts.unanswered_states);
     let stats = r.finish()?;
     tracing::info!(
-        "monitor: recorded {} joint states, {} commands, {} references, {} heartbeats",
+        "monitor: recorded {} joint states, {} commands, {} references, {} heartbeats, {} operator requests and answers",
         stats.of(Channel::JointState).messages,
         stats.of(Channel::Command).messages,
         stats.of(Channel::Reference).messages,
-        stats.of(Channel::Health).messages
+        stats.of(Channel::Health).messages,
+        stats.of(Channel::Operator).messages
     );
     Ok(())
 }
