@@ -1,5 +1,5 @@
 //! MCAP recordings: the file as any MCAP reader sees it (the `mcap` crate's own reader, not ours):
-//! four JSON channels with JSON Schemas, the counts, consecutive sequences, the messages' stamps as
+//! six JSON channels with JSON Schemas, the counts, consecutive sequences, the messages' stamps as
 //! times, the metadata records; the trace read back equals, bit for bit, the one the same messages
 //! give through the launcher's `record`; a damaged file is an error naming it; `scara report` plots
 //! recordings and run directories side by side.
@@ -13,6 +13,7 @@ use bus::messages::{
     Command, HEALTH_COUNTERS, Health, JointState, LAYOUT_VERSION, LinkStatus, Reference,
     plant_status,
 };
+use bus::operator::{OperatorAnswer, OperatorLogEntry, OperatorRequest, request_kind};
 use monitor::{TickRecord, Trace};
 use scara::launch::record;
 use scara::recording::{self, Channel, McapRecorder, RecordingError};
@@ -39,6 +40,9 @@ struct Messages {
     commands: Vec<Command>,
     health: Vec<Health>,
     links: Vec<LinkStatus>,
+    /// The operator's requests and answers, each with the tick after whose joint state the
+    /// recorder takes it.
+    operator: Vec<(u64, OperatorLogEntry)>,
 }
 
 /// Uptime of the synthetic machine when the run starts: 5000 s, in ns.
@@ -136,7 +140,55 @@ fn messages_of(trace: &Trace, repeat: usize) -> Messages {
             }
         }
     }
+    m.operator = operator_entries(n as u64);
     m
+}
+
+/// An e-stop, a reset and an unknown request, as a recording monitor takes them: each request as
+/// its watcher saw it, then the answer with its request; the unknown one gets none.
+fn operator_entries(n: u64) -> Vec<(u64, OperatorLogEntry)> {
+    use bus::messages::Role;
+    let at = |tick: u64| T0_NS + tick * 1_000_000;
+    let mut out = Vec::new();
+    for (seq, (kind, tick, accepted, reason)) in [
+        (
+            request_kind::ESTOP,
+            n / 3,
+            true,
+            "e-stop latched: zero volts until `scara ctl reset`",
+        ),
+        (
+            request_kind::RESET,
+            n / 2,
+            false,
+            "nothing to reset: \"quoted\" — ½",
+        ),
+        (99, 2 * n / 3, false, ""),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let request = OperatorRequest {
+            layout_version: LAYOUT_VERSION,
+            kind,
+            seq: seq as u64 + 1,
+            t_sent_ns: at(tick) - 300_123,
+            args: [0.0, f64::NAN, 0.5, 0.0],
+        };
+        out.push((
+            tick,
+            OperatorLogEntry::seen(&request, Role::Monitor, at(tick) - 200_000),
+        ));
+        if kind == 99 {
+            continue;
+        }
+        let mut answer = OperatorAnswer::new(Role::Plant, &request, accepted, reason);
+        answer.tick = tick;
+        answer.t_arrived_ns = at(tick) - 2_000;
+        answer.t_answered_ns = at(tick) + 1_000;
+        out.push((tick, OperatorLogEntry::answered(&request, &answer)));
+    }
+    out
 }
 
 /// The trace the launcher builds from these messages: each state with its command, by `record`.
@@ -201,6 +253,7 @@ fn write(
     let mut rec = McapRecorder::create(path, info, config).unwrap();
     let mut health = m.health.iter().peekable();
     let mut links = m.links.iter().peekable();
+    let mut operator = m.operator.iter().peekable();
     for (k, (s, c)) in m.states.iter().zip(&m.commands).enumerate() {
         if k + 100 < m.references.len() || k == 0 {
             for r in &m.references[if k == 0 { 0..101 } else { k + 100..k + 101 }] {
@@ -214,6 +267,9 @@ fn write(
         }
         while let Some(l) = links.next_if(|l| l.tick <= s.tick) {
             rec.link(l).unwrap();
+        }
+        while let Some((_, e)) = operator.next_if(|(tick, _)| *tick <= s.tick) {
+            rec.operator(e).unwrap();
         }
     }
     for &(channel, n) in missed {
@@ -262,7 +318,7 @@ fn fixture() -> Fixture {
     }
 }
 
-const FIELDS: [(&str, &str, &[&str]); 5] = [
+const FIELDS: [(&str, &str, &[&str]); 6] = [
     (
         "/scara/joint_state",
         "scara.JointState",
@@ -358,10 +414,27 @@ const FIELDS: [(&str, &str, &[&str]); 5] = [
             "reserved",
         ],
     ),
+    (
+        "/scara/operator",
+        "scara.OperatorLogEntry",
+        &[
+            "layout_version",
+            "kind",
+            "seq",
+            "t_sent_ns",
+            "args",
+            "role",
+            "verdict",
+            "tick",
+            "t_arrived_ns",
+            "t_answered_ns",
+            "reason",
+        ],
+    ),
 ];
 
 #[test]
-fn the_mcap_crate_reads_five_json_channels_with_schemas_counts_sequences_and_metadata() {
+fn the_mcap_crate_reads_six_json_channels_with_schemas_counts_sequences_and_metadata() {
     let f = fixture();
     let bytes = std::fs::read(&f.path).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
@@ -381,6 +454,7 @@ fn the_mcap_crate_reads_five_json_channels_with_schemas_counts_sequences_and_met
         ("/scara/command", 3001),
         ("/scara/health", 31 * 3),
         ("/scara/link", 30),
+        ("/scara/operator", 5),
     ]);
     for (topic, schema_name, fields) in FIELDS {
         let c = summary
@@ -501,6 +575,22 @@ fn the_mcap_crate_reads_five_json_channels_with_schemas_counts_sequences_and_met
         assert_eq!(v["received"].as_u64(), Some(sent.received));
         assert_eq!(v["state_to_publish_p99_ns"], 81_234);
     }
+    // The operator channel: sequence = the request's number, log time = when it was answered
+    // (a request alone: when it was sent), the reason a JSON string.
+    let ops = &per_topic["/scara/operator"];
+    assert_eq!(ops.len(), f.messages.operator.len());
+    for ((seq, log, _, v), (_, sent)) in ops.iter().zip(&f.messages.operator) {
+        assert_eq!(u64::from(*seq), sent.seq);
+        let stamp = if sent.is_answer() {
+            "t_answered_ns"
+        } else {
+            "t_sent_ns"
+        };
+        assert_eq!(Some(*log), v[stamp].as_u64(), "{v}");
+        assert_eq!(v["reason"].as_str(), Some(sent.reason_text()), "{v}");
+        assert_eq!(v["verdict"].as_u64(), Some(u64::from(sent.verdict)));
+        assert_eq!(v["args"][1], "NaN");
+    }
 
     // Metadata: the run, the configuration, the counts.
     let metadata: BTreeMap<String, BTreeMap<String, String>> = summary
@@ -533,6 +623,32 @@ fn the_mcap_crate_reads_five_json_channels_with_schemas_counts_sequences_and_met
     assert_eq!(counts["health.messages"], "93");
     assert_eq!(counts["health.missed"], "1");
     assert_eq!(counts["reference.missed"], "0");
+    assert_eq!(counts["operator.messages"], "5");
+    assert_eq!(counts["operator.missed"], "0");
+}
+
+#[test]
+fn read_operator_log_gives_back_every_request_and_answer_in_order() {
+    let f = fixture();
+    let got = recording::read_operator_log(&f.path).unwrap();
+    let want: Vec<OperatorLogEntry> = f.messages.operator.iter().map(|(_, e)| *e).collect();
+    assert_eq!(got.len(), want.len());
+    for (g, w) in got.iter().zip(&want) {
+        // Field for field (NaN arguments by their bits).
+        assert_eq!(g.args.map(f64::to_bits), w.args.map(f64::to_bits));
+        let (mut g, mut w) = (*g, *w);
+        (g.args, w.args) = ([0.0; 4], [0.0; 4]);
+        assert_eq!(g, w);
+    }
+    assert_eq!(got[3].reason_text(), "nothing to reset: \"quoted\" — ½");
+    // A recording of the trace channels only (as before the operator channel) has none.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("no-operator.mcap");
+    let mut rec = McapRecorder::create(&path, &f.info, &f.config).unwrap();
+    rec.joint_state(&f.messages.states[0]).unwrap();
+    rec.command(&f.messages.commands[0]).unwrap();
+    rec.finish().unwrap();
+    assert!(recording::read_operator_log(&path).unwrap().is_empty());
 }
 
 #[test]

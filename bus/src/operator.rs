@@ -658,3 +658,85 @@ impl OperatorClient {
         Err(AskError::NoAnswer(timeout))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn request(kind: u32, seq: u64) -> OperatorRequest {
+        OperatorRequest {
+            layout_version: LAYOUT_VERSION,
+            kind,
+            seq,
+            t_sent_ns: 1_000_000,
+            args: [0.3, 0.1, f64::NAN, f64::NAN],
+        }
+    }
+
+    #[test]
+    fn the_log_line_says_the_request_the_verdict_the_tick_and_the_reason() {
+        let r = request(request_kind::ESTOP, 3);
+        let mut a = OperatorAnswer::new(Role::Plant, &r, true, "e-stop latched");
+        a.tick = 42;
+        a.t_answered_ns = 1_250_000;
+        assert_eq!(
+            log_line(&OperatorLogEntry::answered(&r, &a)),
+            "operator: estop (request 3) accepted by the plant at tick 42: e-stop latched (250 us from sent to answered)"
+        );
+        let r = request(request_kind::MOVE_TO, 4);
+        let a = OperatorAnswer::new(Role::Planner, &r, false, "out of reach");
+        let line = log_line(&OperatorLogEntry::answered(&r, &a));
+        assert!(
+            line.starts_with(
+                "operator: move-to [0.3, 0.1, NaN, NaN] (request 4) refused by the planner at tick 0: out of reach"
+            ),
+            "{line}"
+        );
+        let seen = OperatorLogEntry::seen(&request(request_kind::PAUSE, 5), Role::Monitor, 9);
+        assert_eq!(
+            log_line(&seen),
+            "operator: pause (request 5): seen by the monitor, no answer"
+        );
+        assert!(!seen.is_answer() && seen.reason_text().is_empty());
+    }
+
+    #[test]
+    fn the_layouts_are_pinned_for_layout_version_1() {
+        use core::mem::{align_of, offset_of, size_of};
+        assert_eq!(LAYOUT_VERSION, 1);
+        assert_eq!(
+            (size_of::<OperatorRequest>(), align_of::<OperatorRequest>()),
+            (56, 8)
+        );
+        assert_eq!(
+            (size_of::<OperatorAnswer>(), align_of::<OperatorAnswer>()),
+            (144, 8)
+        );
+        assert_eq!(
+            (
+                size_of::<OperatorLogEntry>(),
+                align_of::<OperatorLogEntry>()
+            ),
+            (184, 8)
+        );
+        assert_eq!(offset_of!(OperatorLogEntry, role), 56);
+        assert_eq!(offset_of!(OperatorLogEntry, reason), 88);
+    }
+
+    #[test]
+    fn an_entry_is_its_request_and_its_answer() {
+        let r = request(request_kind::LAW, 9);
+        let mut a = OperatorAnswer::new(Role::Controller, &r, true, "law pd");
+        (a.tick, a.t_arrived_ns, a.t_answered_ns) = (7, 11, 12);
+        let e = OperatorLogEntry::answered(&r, &a);
+        assert_eq!((e.kind, e.seq, e.t_sent_ns), (r.kind, r.seq, r.t_sent_ns));
+        assert_eq!(e.args.map(f64::to_bits), r.args.map(f64::to_bits));
+        assert_eq!(
+            (e.role, e.verdict, e.tick),
+            (Role::Controller as u32, verdict::ACCEPTED, 7)
+        );
+        assert_eq!((e.t_arrived_ns, e.t_answered_ns), (11, 12));
+        assert_eq!(e.reason, a.reason);
+        assert!(e.is_answer() && e.is_of(&r));
+    }
+}

@@ -13,7 +13,7 @@ use std::mem::{align_of, offset_of, size_of};
 use std::path::Path;
 
 use bus::messages::{Command, Control, Health, JointState, LinkStatus, Reference};
-use bus::operator::{OperatorAnswer, OperatorRequest};
+use bus::operator::{OperatorAnswer, OperatorLogEntry, OperatorRequest};
 
 /// One field as the type has it: name, offset, size and type (`u32`, `[f64; 2]`, ...).
 #[derive(Debug, PartialEq)]
@@ -111,7 +111,7 @@ fn tick_layouts() -> Vec<Layout> {
     ]
 }
 
-/// The status messages: health, link status, control.
+/// The status messages: health, link status, control, the operator's request, answer and log.
 fn status_layouts() -> Vec<Layout> {
     vec![
         layout!(Health {
@@ -173,6 +173,19 @@ fn status_layouts() -> Vec<Layout> {
             t_answered_ns,
             verdict,
             kind,
+            reason,
+        }),
+        layout!(OperatorLogEntry {
+            layout_version,
+            kind,
+            seq,
+            t_sent_ns,
+            args,
+            role,
+            verdict,
+            tick,
+            t_arrived_ns,
+            t_answered_ns,
             reason,
         }),
     ]
@@ -392,9 +405,13 @@ fn page() -> String {
 fn every_size_offset_and_type_in_docs_messages_md_is_the_types() {
     let page = page();
     let messages = parse_page(&page).unwrap();
-    assert_eq!(messages.len(), 8, "message sections found: {messages:?}");
+    assert_eq!(messages.len(), 9, "message sections found: {messages:?}");
     let rows: usize = messages.iter().map(|m| m.rows.len()).sum();
-    assert_eq!(rows, 8 + 8 + 16 + 16 + 17 + 4 + 5 + 9, "field rows found");
+    assert_eq!(
+        rows,
+        8 + 8 + 16 + 16 + 17 + 4 + 5 + 9 + 11,
+        "field rows found"
+    );
     let version = format!(
         "`layout_version` (now **{}**)",
         bus::messages::LAYOUT_VERSION
@@ -423,6 +440,11 @@ fn an_edit_of_the_page_alone_is_caught() {
             "| 112 | u64 | `fault_causes` |",
         ),
         ("| 16 | u64 | `t_sent_ns` |", "| 16 | u64 | `t_sent` |"),
+        ("| 56 | u32 | `role` |", "| 56 | u64 | `role` |"),
+        (
+            "## `scara::OperatorLogEntry` — 184 bytes",
+            "## `scara::OperatorLogEntry` — 176 bytes",
+        ),
         ("| 8 | u64 | `seq` | request number |\n", ""),
         (
             "| offset | type | field | meaning |",
