@@ -279,6 +279,11 @@ impl OperatorLogEntry {
         (self.kind, self.seq, self.t_sent_ns) == (request.kind, request.seq, request.t_sent_ns)
     }
 
+    /// Whether `other` is an entry of the same request (same kind, number and sending time).
+    pub fn same_request(&self, other: &Self) -> bool {
+        (self.kind, self.seq, self.t_sent_ns) == (other.kind, other.seq, other.t_sent_ns)
+    }
+
     /// The reason text.
     pub fn reason_text(&self) -> &str {
         reason_text(&self.reason)

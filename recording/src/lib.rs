@@ -15,10 +15,10 @@
 //! | `/scara/operator` | `scara.OperatorLogEntry` | `t_answered_ns` (a request alone: `t_sent_ns`) | `seq` |
 //!
 //! The link channel carries the hardware bridge's link status (10 Hz); with the simulated arm
-//! it is empty. The operator channel carries every operator request the recorder saw (`verdict`
-//! 0, from its watcher on the operator service) and every answer with its request (from
-//! `scara/<system>/operator_log`), in the order the recorder took them: a request before its
-//! answer. [`read_operator_log`] reads them back.
+//! it is empty. The operator channel carries every answer of the operator service with its
+//! request (from `scara/<system>/operator_log`), in the order the recorder took them, and every
+//! request nobody answered within 2 s of the recorder's watcher seeing it (alone: `verdict` 0).
+//! [`read_operator_log`] reads them back.
 //!
 //! Times are the messages' own CLOCK_MONOTONIC stamps (ns); sequences are the low 32 bits of the
 //! tick (of the request's number on the operator channel). Floats are written in their shortest exact form, so they read back bit for bit; JSON has no

@@ -101,7 +101,8 @@ impl McapRecorder {
         self.write(Channel::Link, m, m.t_ns, m.tick)
     }
 
-    /// Records an operator's request and its answer, or a request alone (`verdict` 0): log time
+    /// Records an operator's request and its answer, or a request nobody answered (`verdict` 0):
+    /// log time
     /// `t_answered_ns` (a request alone: `t_sent_ns`), sequence the request's `seq`.
     pub fn operator(&mut self, m: &OperatorLogEntry) -> Result<(), RecordingError> {
         let time = if m.is_answer() {

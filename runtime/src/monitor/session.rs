@@ -24,6 +24,11 @@ use system_config::{LoadedConfig, SystemConfig};
 const ALARM_LOG_LINES: usize = 8;
 /// How long a key's operator request waits for its answer (the screen is not redrawn meanwhile).
 const KEY_ANSWER_WAIT: Duration = Duration::from_millis(300);
+/// A request the watcher saw with no answer on the operator log this long after is recorded
+/// alone, as unanswered (`scara ctl` waits 2 s for its answer by default).
+const UNANSWERED_AFTER: Duration = Duration::from_secs(2);
+/// Most requests waiting for their answer; beyond, the oldest is recorded as unanswered at once.
+const MAX_UNANSWERED: usize = 256;
 
 /// Where the run stands, as the status line says it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -154,6 +159,8 @@ pub(super) struct Session<'o> {
     terminal: Option<ratatui::DefaultTerminal>,
     /// The terminal UI's client on the operator service (its `e` and `r` keys).
     operator: Option<OperatorClient>,
+    /// Requests the watcher saw, waiting for their answer on the operator log.
+    unanswered: Vec<OperatorLogEntry>,
     quit_reason: Option<&'static str>,
 }
 
@@ -228,6 +235,7 @@ impl<'o> Session<'o> {
             pacing,
             terminal,
             operator,
+            unanswered: Vec::with_capacity(MAX_UNANSWERED),
             quit_reason: None,
             cfg,
         })
@@ -339,16 +347,21 @@ impl<'o> Session<'o> {
         Ok(())
     }
 
-    /// The operator's requests (the watcher's, when recording) and then the answers: in this
-    /// order a request is recorded before its answer (iceoryx2 hands a request to every server
-    /// when it is sent, before any can answer it).
+    /// The operator's answers (each with its request) from the operator log: recorded as they
+    /// come. The requests the watcher sees (when recording) wait for their answer; one that has
+    /// none on the log [`UNANSWERED_AFTER`] after it was seen is recorded alone (`verdict` 0).
+    /// The watcher's own copy of an answered request is not recorded: the answer carries it,
+    /// and a short-lived client (`scara ctl`) may be gone, its request with it, before the
+    /// watcher is drained.
     fn take_operator(&mut self) -> anyhow::Result<()> {
         if let Some(watcher) = &self.inputs.watcher {
-            let recording = &mut self.recording;
+            let pending = &mut self.unanswered;
             watcher.take(|request| {
-                let seen =
-                    OperatorLogEntry::seen(request, Role::Monitor, bus::clock::monotonic_ns());
-                recording.write(|rec| rec.operator(&seen));
+                pending.push(OperatorLogEntry::seen(
+                    request,
+                    Role::Monitor,
+                    bus::clock::monotonic_ns(),
+                ));
             })?;
         }
         while let Some(e) = self.inputs.operator_log.receive()? {
@@ -356,13 +369,8 @@ impl<'o> Session<'o> {
                 continue;
             }
             self.recording.write(|rec| rec.operator(&e));
-            // The terminal UI's own requests have their line from its keys already.
-            let own = self
-                .operator
-                .as_ref()
-                .and_then(OperatorClient::last_sent)
-                .is_some_and(|r| e.is_of(&r));
-            if e.is_answer() && !own {
+            self.unanswered.retain(|seen| !seen.same_request(&e));
+            if e.is_answer() && !self.is_own(&e) {
                 let who = Role::from_code(e.role).map_or("?", Role::name);
                 self.alarm_log.push(format!(
                     "{}: {} by the {who} at tick {}: {}",
@@ -373,7 +381,41 @@ impl<'o> Session<'o> {
                 ));
             }
         }
+        let now = bus::clock::monotonic_ns();
+        let due = |seen: &OperatorLogEntry| {
+            now.saturating_sub(seen.t_arrived_ns) >= UNANSWERED_AFTER.as_nanos() as u64
+        };
+        let over = self.unanswered.len().saturating_sub(MAX_UNANSWERED);
+        let mut i = 0;
+        while i < self.unanswered.len() {
+            if i < over || due(&self.unanswered[i]) {
+                let seen = self.unanswered.remove(i);
+                self.record_unanswered(&seen);
+            } else {
+                i += 1;
+            }
+        }
         Ok(())
+    }
+
+    /// A request the terminal UI sent itself (its keys show their own lines).
+    fn is_own(&self, e: &OperatorLogEntry) -> bool {
+        self.operator
+            .as_ref()
+            .and_then(OperatorClient::last_sent)
+            .is_some_and(|r| e.is_of(&r))
+    }
+
+    /// Records a request nobody answered and says so in the alarm panel.
+    fn record_unanswered(&mut self, seen: &OperatorLogEntry) {
+        self.recording.write(|rec| rec.operator(seen));
+        if !self.is_own(seen) {
+            self.alarm_log.push(format!(
+                "{} (request {}): no answer",
+                bus::operator::request_kind::name(seen.kind),
+                seen.seq
+            ));
+        }
     }
 
     /// The plant side's fault state from the newest joint state: a log line when it changes.
@@ -549,6 +591,11 @@ impl<'o> Session<'o> {
         }
         if !self.between_runs && !self.o.no_final_table {
             self.print_final();
+        }
+        // The last answers, then the requests still without one: unanswered.
+        self.take_operator()?;
+        for seen in std::mem::take(&mut self.unanswered) {
+            self.record_unanswered(&seen);
         }
         if let Some(e) = self.recording.error.take() {
             self.health.set_state(LifeState::Finished)?;
