@@ -385,10 +385,12 @@ impl<'o> Session<'o> {
         let due = |seen: &OperatorLogEntry| {
             now.saturating_sub(seen.t_arrived_ns) >= UNANSWERED_AFTER.as_nanos() as u64
         };
-        let over = self.unanswered.len().saturating_sub(MAX_UNANSWERED);
+        // The oldest beyond the bound, then every one whose wait is over (oldest first).
+        let mut over = self.unanswered.len().saturating_sub(MAX_UNANSWERED);
         let mut i = 0;
         while i < self.unanswered.len() {
-            if i < over || due(&self.unanswered[i]) {
+            if over > 0 || due(&self.unanswered[i]) {
+                over = over.saturating_sub(1);
                 let seen = self.unanswered.remove(i);
                 self.record_unanswered(&seen);
             } else {
