@@ -3,37 +3,56 @@
 //! server of the service, and the process that owns the request's kind answers it with an
 //! [`OperatorAnswer`] (accepted, or refused with the reason); the others leave it alone. The
 //! plant side owns `estop` and `reset` (it applies the voltage, so the e-stop takes effect there
-//! at once); the controller owns `law`. Layouts and settings: `docs/messages.md`.
+//! at once). Layouts and settings: `docs/messages.md`.
 //!
 //! A server takes requests without blocking ([`OperatorServer::take`]): a real-time loop polls it
 //! once per tick. A client waits for its answer ([`OperatorClient::ask`]): never in a loop.
+//!
+//! An answer goes to the asking client only, so every answer is also published, beside its
+//! request, as one [`OperatorLogEntry`] on `scara/<system>/operator_log` (publish/subscribe,
+//! polled: a recorder reads it), and written to the answering process's log (tracing) by a
+//! logging thread of the server: both from inside [`OperatorServer::take`], so every owner logs
+//! the same way without a line of its own. Neither allocates nor blocks in the loop: the entry
+//! is copied into shared memory (safe overflow: a full or absent reader changes nothing) and
+//! into a pre-allocated wait-free ring the logging thread drains. A request nobody owns gets no
+//! answer and no entry there; a recorder sees every request with an [`OperatorWatcher`], a
+//! server that never answers.
 
 use core::time::Duration;
+use std::sync::Arc;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::thread::JoinHandle;
 use std::time::Instant;
 
+use iceoryx2::port::backpressure_strategy::BackpressureStrategy;
 use iceoryx2::port::client::Client;
+use iceoryx2::port::publisher::Publisher as IoxPublisher;
 use iceoryx2::port::server::Server;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::request_response::PortFactory;
 
+use crate::clock::monotonic_ns;
 use crate::messages::{LAYOUT_VERSION, Role};
+use crate::services::{self, OnStream, Stream};
 use crate::{Bus, BusError, PortError};
 
 /// The suffix of the service's name after `scara/<system>/`.
 pub const OPERATOR_SERVICE: &str = "operator";
-/// Most servers: the plant side, the controller, the planner, and one more.
-pub const MAX_SERVERS: usize = 4;
+/// Most servers: the three owners (the plant side, the controller, the planner) and up to three
+/// recorders' [`OperatorWatcher`]s (a monitor with `--record`).
+pub const MAX_SERVERS: usize = 6;
 /// Most clients at once (operators' tools, the terminal UI).
 pub const MAX_CLIENTS: usize = 8;
 /// Most requests one client may have waiting for their answers.
 pub const MAX_ACTIVE_REQUESTS_PER_CLIENT: usize = 4;
 /// Most answers queued for one request (one per server).
 pub const MAX_RESPONSE_BUFFER: usize = MAX_SERVERS;
+/// Bytes of an answer's reason text.
+pub const REASON_BYTES: usize = 96;
 /// Most requests one [`OperatorServer::take`] takes: a flood costs a loop at most this many
 /// per tick; the rest wait for the next ticks.
 pub const MAX_TAKEN_PER_CALL: usize = 4;
-/// Bytes of an answer's reason text.
-pub const REASON_BYTES: usize = 96;
 
 /// Codes of [`OperatorRequest::kind`].
 pub mod request_kind {
@@ -80,8 +99,10 @@ pub mod law_code {
     pub const PD: f64 = 3.0;
 }
 
-/// Codes of [`OperatorAnswer::verdict`].
+/// Codes of [`OperatorAnswer::verdict`] and [`OperatorLogEntry::verdict`].
 pub mod verdict {
+    /// No answer: an [`super::OperatorLogEntry`] of a request as a recorder saw it.
+    pub const NONE: u32 = 0;
     /// Done, or under way.
     pub const ACCEPTED: u32 = 1;
     /// Not done: the reason says why.
@@ -116,8 +137,7 @@ pub struct OperatorAnswer {
     pub role: u32,
     /// The request's `seq`.
     pub seq: u64,
-    /// The tick the request took effect at (the e-stop: the first tick at zero volts; a law
-    /// switch: the tick of the first command it shapes).
+    /// The tick the request took effect at (the e-stop: the first tick at zero volts).
     pub tick: u64,
     /// When the server took the request.
     pub t_arrived_ns: u64,
@@ -195,12 +215,7 @@ impl OperatorAnswer {
 
     /// The reason text.
     pub fn reason_text(&self) -> &str {
-        let end = self
-            .reason
-            .iter()
-            .position(|b| *b == 0)
-            .unwrap_or(REASON_BYTES);
-        core::str::from_utf8(&self.reason[..end]).unwrap_or("(not UTF-8)")
+        reason_text(&self.reason)
     }
 }
 
@@ -224,6 +239,117 @@ impl core::fmt::Write for ReasonWriter<'_> {
         }
         Ok(())
     }
+}
+
+/// One request and its answer, as the answering server logs them on
+/// `scara/<system>/operator_log` (and a recorder's request alone, as it saw it: `verdict` 0).
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("scara::OperatorLogEntry")]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[repr(C)]
+pub struct OperatorLogEntry {
+    /// [`LAYOUT_VERSION`].
+    pub layout_version: u32,
+    /// The request's kind: [`request_kind`] code.
+    pub kind: u32,
+    /// The request's number (per client).
+    pub seq: u64,
+    /// When the client sent the request.
+    pub t_sent_ns: u64,
+    /// The request's arguments (see `kind`; NaN for an option not given, 0 when unused).
+    pub args: [f64; 4],
+    /// The process that answered: [`Role`] code (a recorder's entry: the monitor's).
+    pub role: u32,
+    /// The answer: [`verdict`] code (0: no answer, the request as a recorder saw it).
+    pub verdict: u32,
+    /// The tick the request took effect at (an e-stop: the first tick at zero volts; 0 without
+    /// an answer).
+    pub tick: u64,
+    /// When the server (or the recorder) took the request.
+    pub t_arrived_ns: u64,
+    /// When it was answered (0 without an answer).
+    pub t_answered_ns: u64,
+    /// What was done, or why not: UTF-8, padded with zero bytes (empty without an answer).
+    #[cfg_attr(feature = "schema", schemars(with = "String"))]
+    pub reason: [u8; REASON_BYTES],
+}
+
+impl Default for OperatorLogEntry {
+    fn default() -> Self {
+        Self::seen(&OperatorRequest::default(), Role::Monitor, 0)
+    }
+}
+
+impl OperatorLogEntry {
+    /// `request` and its `answer`.
+    pub fn answered(request: &OperatorRequest, answer: &OperatorAnswer) -> Self {
+        Self {
+            layout_version: LAYOUT_VERSION,
+            kind: request.kind,
+            seq: request.seq,
+            t_sent_ns: request.t_sent_ns,
+            args: request.args,
+            role: answer.role,
+            verdict: answer.verdict,
+            tick: answer.tick,
+            t_arrived_ns: answer.t_arrived_ns,
+            t_answered_ns: answer.t_answered_ns,
+            reason: answer.reason,
+        }
+    }
+
+    /// `request` as `role` saw it at `t_arrived_ns`, without an answer.
+    pub fn seen(request: &OperatorRequest, role: Role, t_arrived_ns: u64) -> Self {
+        Self {
+            layout_version: LAYOUT_VERSION,
+            kind: request.kind,
+            seq: request.seq,
+            t_sent_ns: request.t_sent_ns,
+            args: request.args,
+            role: role as u32,
+            verdict: verdict::NONE,
+            tick: 0,
+            t_arrived_ns,
+            t_answered_ns: 0,
+            reason: [0; REASON_BYTES],
+        }
+    }
+
+    /// Whether it carries an answer.
+    pub fn is_answer(&self) -> bool {
+        self.verdict != verdict::NONE
+    }
+
+    /// Whether it is `request`'s (same kind, number and sending time).
+    pub fn is_of(&self, request: &OperatorRequest) -> bool {
+        (self.kind, self.seq, self.t_sent_ns) == (request.kind, request.seq, request.t_sent_ns)
+    }
+
+    /// Whether `other` is an entry of the same request (same kind, number and sending time).
+    pub fn same_request(&self, other: &Self) -> bool {
+        (self.kind, self.seq, self.t_sent_ns) == (other.kind, other.seq, other.t_sent_ns)
+    }
+
+    /// The reason text.
+    pub fn reason_text(&self) -> &str {
+        reason_text(&self.reason)
+    }
+
+    /// "accepted", "refused" or "no answer".
+    pub fn verdict_name(&self) -> &'static str {
+        match self.verdict {
+            verdict::ACCEPTED => "accepted",
+            verdict::REFUSED => "refused",
+            verdict::NONE => "no answer",
+            _ => "unknown verdict",
+        }
+    }
+}
+
+/// The text of a zero-padded reason.
+fn reason_text(reason: &[u8; REASON_BYTES]) -> &str {
+    let end = reason.iter().position(|b| *b == 0).unwrap_or(REASON_BYTES);
+    core::str::from_utf8(&reason[..end]).unwrap_or("(not UTF-8)")
 }
 
 type Factory = PortFactory<ipc::Service, OperatorRequest, (), OperatorAnswer, ()>;
@@ -252,14 +378,231 @@ fn open(bus: &Bus) -> Result<(Factory, String), BusError> {
     Ok((factory, name))
 }
 
-/// A process's server on the operator service.
+/// A process's server on the operator service. Each answer it sends is also logged: published
+/// on `scara/<system>/operator_log` and written to the process's log by the server's logging
+/// thread (see the module doc).
 pub struct OperatorServer {
+    _factory: Factory,
+    server: Server<ipc::Service, OperatorRequest, (), OperatorAnswer, ()>,
+    log: AnswerLog,
+}
+
+impl OperatorServer {
+    /// A server on `bus`'s operator service, with its publisher on the operator log and its
+    /// logging thread (which leaves real-time scheduling and core pinning at once, should the
+    /// caller hold them already).
+    pub fn new(bus: &Bus) -> Result<Self, BusError> {
+        let (factory, name) = open(bus)?;
+        let server = factory
+            .server_builder()
+            .create()
+            .map_err(|e| BusError::new(&name, format!("cannot create a server: {e:?}")))?;
+        Ok(Self {
+            _factory: factory,
+            server,
+            log: AnswerLog::new(bus)?,
+        })
+    }
+
+    /// Takes the requests that arrived, at most [`MAX_TAKEN_PER_CALL`], without blocking:
+    /// `decide` answers the ones this process owns (`Some`) and leaves the others (`None`). A
+    /// request of another layout version is left alone. An answer whose `t_arrived_ns` or `t_answered_ns` `decide` left
+    /// at 0 gets the time the request was taken, or the time it is sent. Each answer goes to its
+    /// client, then to the operator log with its request (no allocation, never blocking).
+    pub fn take(
+        &self,
+        mut decide: impl FnMut(&OperatorRequest) -> Option<OperatorAnswer>,
+    ) -> Result<(), PortError> {
+        for _ in 0..MAX_TAKEN_PER_CALL {
+            let Some(active) = self.server.receive().map_err(|_| PortError::Receive)? else {
+                break;
+            };
+            let t_taken_ns = monotonic_ns();
+            let request = *active.payload();
+            if request.layout_version != LAYOUT_VERSION {
+                continue;
+            }
+            if let Some(mut answer) = decide(&request) {
+                if answer.t_arrived_ns == 0 {
+                    answer.t_arrived_ns = t_taken_ns;
+                }
+                if answer.t_answered_ns == 0 {
+                    answer.t_answered_ns = monotonic_ns();
+                }
+                // A client that has gone is no failure of the loop.
+                let _ = active.send_copy(answer);
+                self.log
+                    .record(&OperatorLogEntry::answered(&request, &answer));
+            }
+        }
+        Ok(())
+    }
+
+    /// Answers not published on the operator log (its publisher could not loan a sample) and
+    /// not written to the process's log (the logging thread's ring was full), so far.
+    pub fn unlogged(&self) -> (u64, u64) {
+        (
+            self.log.counts.unpublished.load(Ordering::Relaxed),
+            self.log.counts.dropped.load(Ordering::Relaxed),
+        )
+    }
+}
+
+/// Entries the logging thread of a server can have outstanding.
+pub const LOG_RING: usize = 64;
+
+/// What a server's log could not take.
+#[derive(Debug, Default)]
+struct LogCounts {
+    unpublished: AtomicU64,
+    dropped: AtomicU64,
+}
+
+/// A server's operator log: its publisher, and the ring to its logging thread.
+struct AnswerLog {
+    publisher: IoxPublisher<ipc::Service, OperatorLogEntry, ()>,
+    _stream: Stream<OperatorLogEntry>,
+    /// The loop's end of the ring: locked with `try_lock` only (it never waits), and never
+    /// contended (the server takes requests on one thread). `None` once the server is dropped.
+    ring: Mutex<Option<rtrb::Producer<OperatorLogEntry>>>,
+    counts: Arc<LogCounts>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl AnswerLog {
+    fn new(bus: &Bus) -> Result<Self, BusError> {
+        let spec = OperatorLogEntry::SPEC;
+        let name = services::service_name(bus.system(), &spec);
+        let stream = services::open::<OperatorLogEntry>(bus.node(), bus.system(), &spec)?;
+        let publisher = stream
+            .pubsub
+            .publisher_builder()
+            // Safe overflow already overwrites a full reader's oldest entry; this says it again
+            // for the case it would not: the entry is dropped, the loop never waits.
+            .backpressure_strategy(BackpressureStrategy::DiscardData)
+            .create()
+            .map_err(|e| BusError::new(&name, format!("cannot create a publisher: {e:?}")))?;
+        let (producer, consumer) = rtrb::RingBuffer::new(LOG_RING);
+        let counts = Arc::new(LogCounts::default());
+        let thread = {
+            let counts = Arc::clone(&counts);
+            std::thread::Builder::new()
+                .name("operator-log".to_owned())
+                .spawn(move || write_log(consumer, &counts))
+                .map_err(|e| {
+                    BusError::new(&name, format!("cannot start its logging thread: {e}"))
+                })?
+        };
+        Ok(Self {
+            publisher,
+            _stream: stream,
+            ring: Mutex::new(Some(producer)),
+            counts,
+            thread: Some(thread),
+        })
+    }
+
+    /// Publishes `entry` and hands it to the logging thread: no allocation, no waiting.
+    fn record(&self, entry: &OperatorLogEntry) {
+        let published = match self.publisher.loan_uninit() {
+            Ok(sample) => sample.write_payload(*entry).send().is_ok(),
+            Err(_) => false,
+        };
+        if !published {
+            self.counts.unpublished.fetch_add(1, Ordering::Relaxed);
+        }
+        let pushed = match self.ring.try_lock() {
+            Ok(mut ring) => ring.as_mut().is_some_and(|p| p.push(*entry).is_ok()),
+            Err(_) => false,
+        };
+        if !pushed {
+            self.counts.dropped.fetch_add(1, Ordering::Relaxed);
+        }
+        if let Some(t) = &self.thread {
+            t.thread().unpark();
+        }
+    }
+}
+
+impl Drop for AnswerLog {
+    fn drop(&mut self) {
+        // Closing the ring ends the thread once it has written what is left.
+        if let Ok(ring) = self.ring.get_mut() {
+            ring.take();
+        }
+        if let Some(t) = self.thread.take() {
+            t.thread().unpark();
+            let _ = t.join();
+        }
+    }
+}
+
+/// The logging thread of a server: one line per answer, until the ring is closed.
+fn write_log(mut consumer: rtrb::Consumer<OperatorLogEntry>, counts: &LogCounts) {
+    crate::realtime::leave_realtime();
+    loop {
+        while let Ok(e) = consumer.pop() {
+            log_entry(&e);
+        }
+        if consumer.is_abandoned() {
+            while let Ok(e) = consumer.pop() {
+                log_entry(&e);
+            }
+            break;
+        }
+        std::thread::park_timeout(Duration::from_millis(250));
+    }
+    let unpublished = counts.unpublished.load(Ordering::Relaxed);
+    let dropped = counts.dropped.load(Ordering::Relaxed);
+    if unpublished + dropped > 0 {
+        tracing::warn!(
+            "operator: {unpublished} answers not published on the operator log, {dropped} not written to this log (its ring was full)"
+        );
+    }
+}
+
+/// One request and its answer, as the log line of the process that answered.
+pub fn log_line(e: &OperatorLogEntry) -> String {
+    let name = request_kind::name(e.kind);
+    let args = match e.kind {
+        request_kind::MOVE_TO | request_kind::LAW => format!(" {:?}", e.args),
+        _ => String::new(),
+    };
+    let who = Role::from_code(e.role).map_or("?", Role::name);
+    if !e.is_answer() {
+        return format!(
+            "operator: {name}{args} (request {}): seen by the {who}, no answer",
+            e.seq
+        );
+    }
+    format!(
+        "operator: {name}{args} (request {}) {} by the {who} at tick {}: {} ({} us from sent to answered)",
+        e.seq,
+        e.verdict_name(),
+        e.tick,
+        e.reason_text(),
+        e.t_answered_ns.saturating_sub(e.t_sent_ns) / 1000
+    )
+}
+
+fn log_entry(e: &OperatorLogEntry) {
+    let line = log_line(e);
+    if e.verdict == verdict::ACCEPTED {
+        tracing::info!("{line}");
+    } else {
+        tracing::warn!("{line}");
+    }
+}
+
+/// A server that never answers: a recorder's view of every request of the set, those nobody
+/// owns included (iceoryx2 hands every request to every server). Not for a real-time loop.
+pub struct OperatorWatcher {
     _factory: Factory,
     server: Server<ipc::Service, OperatorRequest, (), OperatorAnswer, ()>,
 }
 
-impl OperatorServer {
-    /// A server on `bus`'s operator service.
+impl OperatorWatcher {
+    /// A watcher on `bus`'s operator service (one of its [`MAX_SERVERS`]).
     pub fn new(bus: &Bus) -> Result<Self, BusError> {
         let (factory, name) = open(bus)?;
         let server = factory
@@ -272,24 +615,13 @@ impl OperatorServer {
         })
     }
 
-    /// Takes every request that arrived, without blocking: `decide` answers the ones this
-    /// process owns (`Some`) and leaves the others (`None`). A request of another layout
-    /// version is left alone.
-    pub fn take(
-        &self,
-        mut decide: impl FnMut(&OperatorRequest) -> Option<OperatorAnswer>,
-    ) -> Result<(), PortError> {
-        for _ in 0..MAX_TAKEN_PER_CALL {
-            let Some(active) = self.server.receive().map_err(|_| PortError::Receive)? else {
-                break;
-            };
+    /// Hands every request that arrived to `seen`, without answering it and without blocking.
+    /// A request of another layout version is left alone.
+    pub fn take(&self, mut seen: impl FnMut(&OperatorRequest)) -> Result<(), PortError> {
+        while let Some(active) = self.server.receive().map_err(|_| PortError::Receive)? {
             let request = *active.payload();
-            if request.layout_version != LAYOUT_VERSION {
-                continue;
-            }
-            if let Some(answer) = decide(&request) {
-                // A client that has gone is no failure of the loop.
-                let _ = active.send_copy(answer);
+            if request.layout_version == LAYOUT_VERSION {
+                seen(&request);
             }
         }
         Ok(())
@@ -302,6 +634,7 @@ pub struct OperatorClient {
     client: Client<ipc::Service, OperatorRequest, (), OperatorAnswer, ()>,
     name: String,
     seq: u64,
+    last: Option<OperatorRequest>,
 }
 
 /// Why a request got no answer.
@@ -331,7 +664,13 @@ impl OperatorClient {
             client,
             name,
             seq: 0,
+            last: None,
         })
+    }
+
+    /// The last request sent (to tell its entry on the operator log from others').
+    pub fn last_sent(&self) -> Option<OperatorRequest> {
+        self.last
     }
 
     /// Sends a request of `kind` with `args` and drops it without waiting for an answer (what
@@ -346,6 +685,7 @@ impl OperatorClient {
             t_sent_ns: crate::clock::monotonic_ns(),
             args,
         };
+        self.last = Some(request);
         self.client.send_copy(request).is_ok()
     }
 
@@ -364,6 +704,7 @@ impl OperatorClient {
             t_sent_ns: crate::clock::monotonic_ns(),
             args,
         };
+        self.last = Some(request);
         let pending = self
             .client
             .send_copy(request)
@@ -418,5 +759,82 @@ mod tests {
             format_args!("{}θ", "x".repeat(95)),
         );
         assert_eq!(long.reason_text(), "x".repeat(95));
+    }
+
+    fn request(kind: u32, seq: u64) -> OperatorRequest {
+        OperatorRequest {
+            layout_version: LAYOUT_VERSION,
+            kind,
+            seq,
+            t_sent_ns: 1_000_000,
+            args: [0.3, 0.1, f64::NAN, f64::NAN],
+        }
+    }
+
+    #[test]
+    fn the_log_line_says_the_request_the_verdict_the_tick_and_the_reason() {
+        let r = request(request_kind::ESTOP, 3);
+        let mut a = OperatorAnswer::new(Role::Plant, &r, true, "e-stop latched");
+        a.tick = 42;
+        a.t_answered_ns = 1_250_000;
+        assert_eq!(
+            log_line(&OperatorLogEntry::answered(&r, &a)),
+            "operator: estop (request 3) accepted by the plant at tick 42: e-stop latched (250 us from sent to answered)"
+        );
+        let r = request(request_kind::MOVE_TO, 4);
+        let a = OperatorAnswer::new(Role::Planner, &r, false, "out of reach");
+        let line = log_line(&OperatorLogEntry::answered(&r, &a));
+        assert!(
+            line.starts_with(
+                "operator: move-to [0.3, 0.1, NaN, NaN] (request 4) refused by the planner at tick 0: out of reach"
+            ),
+            "{line}"
+        );
+        let seen = OperatorLogEntry::seen(&request(request_kind::PAUSE, 5), Role::Monitor, 9);
+        assert_eq!(
+            log_line(&seen),
+            "operator: pause (request 5): seen by the monitor, no answer"
+        );
+        assert!(!seen.is_answer() && seen.reason_text().is_empty());
+    }
+
+    #[test]
+    fn the_layouts_are_pinned_for_layout_version_1() {
+        use core::mem::{align_of, offset_of, size_of};
+        assert_eq!(LAYOUT_VERSION, 1);
+        assert_eq!(
+            (size_of::<OperatorRequest>(), align_of::<OperatorRequest>()),
+            (56, 8)
+        );
+        assert_eq!(
+            (size_of::<OperatorAnswer>(), align_of::<OperatorAnswer>()),
+            (144, 8)
+        );
+        assert_eq!(
+            (
+                size_of::<OperatorLogEntry>(),
+                align_of::<OperatorLogEntry>()
+            ),
+            (184, 8)
+        );
+        assert_eq!(offset_of!(OperatorLogEntry, role), 56);
+        assert_eq!(offset_of!(OperatorLogEntry, reason), 88);
+    }
+
+    #[test]
+    fn an_entry_is_its_request_and_its_answer() {
+        let r = request(request_kind::LAW, 9);
+        let mut a = OperatorAnswer::new(Role::Controller, &r, true, "law pd");
+        (a.tick, a.t_arrived_ns, a.t_answered_ns) = (7, 11, 12);
+        let e = OperatorLogEntry::answered(&r, &a);
+        assert_eq!((e.kind, e.seq, e.t_sent_ns), (r.kind, r.seq, r.t_sent_ns));
+        assert_eq!(e.args.map(f64::to_bits), r.args.map(f64::to_bits));
+        assert_eq!(
+            (e.role, e.verdict, e.tick),
+            (Role::Controller as u32, verdict::ACCEPTED, 7)
+        );
+        assert_eq!((e.t_arrived_ns, e.t_answered_ns), (11, 12));
+        assert_eq!(e.reason, a.reason);
+        assert!(e.is_answer() && e.is_of(&r));
     }
 }

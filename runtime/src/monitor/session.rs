@@ -6,7 +6,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use bus::messages::{Health, LAYOUT_VERSION, LifeState, LinkStatus, Reference, Role};
-use bus::operator::{OperatorClient, request_kind};
+use bus::operator::{OperatorClient, OperatorLogEntry, OperatorWatcher, request_kind};
 use bus::{Bus, StopFlag, Subscriber};
 use monitor::{LiveMonitor, TickTiming};
 use trajectory_planner::ScaraKinematics;
@@ -24,6 +24,11 @@ use system_config::{LoadedConfig, SystemConfig};
 const ALARM_LOG_LINES: usize = 8;
 /// How long a key's operator request waits for its answer (the screen is not redrawn meanwhile).
 const KEY_ANSWER_WAIT: Duration = Duration::from_millis(300);
+/// A request the watcher saw with no answer on the operator log this long after is recorded
+/// alone, as unanswered (`scara ctl` waits 2 s for its answer by default).
+const UNANSWERED_AFTER: Duration = Duration::from_secs(2);
+/// Most requests waiting for their answer; beyond, the oldest is recorded as unanswered at once.
+const MAX_UNANSWERED: usize = 256;
 
 /// Where the run stands, as the status line says it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -86,15 +91,34 @@ struct Inputs {
     health: Subscriber<Health>,
     references: Subscriber<Reference>,
     links: Subscriber<LinkStatus>,
+    /// Every answer of the operator service with its request.
+    operator_log: Subscriber<OperatorLogEntry>,
+    /// Recording: every request of the operator service, those nobody answers included.
+    watcher: Option<OperatorWatcher>,
     streams: TickStreams,
 }
 
 impl Inputs {
-    fn subscribe(bus: &Bus) -> anyhow::Result<Self> {
+    fn subscribe(bus: &Bus, recording: bool) -> anyhow::Result<Self> {
+        let watcher = if recording {
+            // All the service's servers taken (other recorders): the answers are still
+            // recorded, the requests nobody answers are not.
+            OperatorWatcher::new(bus)
+                .map_err(|e| {
+                    tracing::warn!(
+                        "monitor: {e}: the recording will hold the operator's answered requests only"
+                    );
+                })
+                .ok()
+        } else {
+            None
+        };
         Ok(Self {
             health: bus.subscriber::<Health>(256)?,
             references: bus.subscriber::<Reference>(bus::services::MAX_BUFFER)?,
             links: bus.subscriber::<LinkStatus>(64)?,
+            operator_log: bus.subscriber::<OperatorLogEntry>(256)?,
+            watcher,
             streams: TickStreams::new(bus, bus::services::MAX_BUFFER)?,
         })
     }
@@ -138,6 +162,8 @@ pub(super) struct Session<'o> {
     /// The law the newest command names (`scara ctl law` switches it); the configuration's
     /// until a command names one.
     law: controller::Law,
+    /// Requests the watcher saw, waiting for their answer on the operator log.
+    unanswered: Vec<OperatorLogEntry>,
     quit_reason: Option<&'static str>,
     /// The `move-to` line being typed, while its prompt is open.
     prompt: Option<String>,
@@ -153,7 +179,7 @@ impl<'o> Session<'o> {
         configuration: impl FnOnce() -> anyhow::Result<LoadedConfig>,
     ) -> anyhow::Result<Self> {
         let bus = Bus::join(system, Role::Monitor.name())?;
-        let inputs = Inputs::subscribe(&bus)?;
+        let inputs = Inputs::subscribe(&bus, o.record.is_some())?;
         let mut health = HealthReporter::new(
             bus.publisher::<Health>()?,
             Role::Monitor,
@@ -214,6 +240,7 @@ impl<'o> Session<'o> {
             pacing,
             terminal,
             operator,
+            unanswered: Vec::with_capacity(MAX_UNANSWERED),
             quit_reason: None,
             prompt: None,
             law: cfg.controller.law,
@@ -301,8 +328,11 @@ impl<'o> Session<'o> {
         Ok(())
     }
 
-    /// References, heartbeats and link status: recorded; heartbeats and links kept for the view.
+    /// References, heartbeats, link status and the operator's requests and answers: recorded;
+    /// heartbeats and links kept for the view, answers to others' requests shown in the alarm
+    /// panel.
     fn take_side_streams(&mut self) -> anyhow::Result<()> {
+        self.take_operator()?;
         while let Some(r) = self.inputs.references.receive()? {
             if r.layout_version == LAYOUT_VERSION {
                 self.recording.write(|rec| rec.reference(&r));
@@ -325,6 +355,79 @@ impl<'o> Session<'o> {
             }
         }
         Ok(())
+    }
+
+    /// The operator's answers (each with its request) from the operator log: recorded as they
+    /// come. The requests the watcher sees (when recording) wait for their answer; one that has
+    /// none on the log [`UNANSWERED_AFTER`] after it was seen is recorded alone (`verdict` 0).
+    /// The watcher's own copy of an answered request is not recorded: the answer carries it,
+    /// and a short-lived client (`scara ctl`) may be gone, its request with it, before the
+    /// watcher is drained.
+    fn take_operator(&mut self) -> anyhow::Result<()> {
+        if let Some(watcher) = &self.inputs.watcher {
+            let pending = &mut self.unanswered;
+            watcher.take(|request| {
+                pending.push(OperatorLogEntry::seen(
+                    request,
+                    Role::Monitor,
+                    bus::clock::monotonic_ns(),
+                ));
+            })?;
+        }
+        while let Some(e) = self.inputs.operator_log.receive()? {
+            if e.layout_version != LAYOUT_VERSION {
+                continue;
+            }
+            self.recording.write(|rec| rec.operator(&e));
+            self.unanswered.retain(|seen| !seen.same_request(&e));
+            if e.is_answer() && !self.is_own(&e) {
+                let who = Role::from_code(e.role).map_or("?", Role::name);
+                self.alarm_log.push(format!(
+                    "{}: {} by the {who} at tick {}: {}",
+                    bus::operator::request_kind::name(e.kind),
+                    e.verdict_name(),
+                    e.tick,
+                    e.reason_text()
+                ));
+            }
+        }
+        let now = bus::clock::monotonic_ns();
+        let due = |seen: &OperatorLogEntry| {
+            now.saturating_sub(seen.t_arrived_ns) >= UNANSWERED_AFTER.as_nanos() as u64
+        };
+        // The oldest beyond the bound, then every one whose wait is over (oldest first).
+        let mut over = self.unanswered.len().saturating_sub(MAX_UNANSWERED);
+        let mut i = 0;
+        while i < self.unanswered.len() {
+            if over > 0 || due(&self.unanswered[i]) {
+                over = over.saturating_sub(1);
+                let seen = self.unanswered.remove(i);
+                self.record_unanswered(&seen);
+            } else {
+                i += 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// A request the terminal UI sent itself (its keys show their own lines).
+    fn is_own(&self, e: &OperatorLogEntry) -> bool {
+        self.operator
+            .as_ref()
+            .and_then(OperatorClient::last_sent)
+            .is_some_and(|r| e.is_of(&r))
+    }
+
+    /// Records a request nobody answered and says so in the alarm panel.
+    fn record_unanswered(&mut self, seen: &OperatorLogEntry) {
+        self.recording.write(|rec| rec.operator(seen));
+        if !self.is_own(seen) {
+            self.alarm_log.push(format!(
+                "{} (request {}): no answer",
+                bus::operator::request_kind::name(seen.kind),
+                seen.seq
+            ));
+        }
     }
 
     /// The plant side's fault state from the newest joint state: a log line when it changes.
@@ -511,6 +614,11 @@ impl<'o> Session<'o> {
         if !self.between_runs && !self.o.no_final_table {
             self.print_final();
         }
+        // The last answers, then the requests still without one: unanswered.
+        self.take_operator()?;
+        for seen in std::mem::take(&mut self.unanswered) {
+            self.record_unanswered(&seen);
+        }
         if let Some(e) = self.recording.error.take() {
             self.health.set_state(LifeState::Finished)?;
             anyhow::bail!("the recording failed: {e}");
@@ -533,11 +641,12 @@ fn finish_recording(mut r: McapRecorder, counts: &StreamCounts) -> anyhow::Resul
     r.note_missed(Channel::Command, counts.unanswered_states);
     let stats = r.finish()?;
     tracing::info!(
-        "monitor: recorded {} joint states, {} commands, {} references, {} heartbeats",
+        "monitor: recorded {} joint states, {} commands, {} references, {} heartbeats, {} operator requests and answers",
         stats.of(Channel::JointState).messages,
         stats.of(Channel::Command).messages,
         stats.of(Channel::Reference).messages,
-        stats.of(Channel::Health).messages
+        stats.of(Channel::Health).messages,
+        stats.of(Channel::Operator).messages
     );
     Ok(())
 }
