@@ -5,7 +5,8 @@
 //! - With no request it is the run's schedule, exactly ([`RunSchedule::sample`]).
 //! - `pause` re-times the motion it follows: the path's own time τ advances at a rate σ ≤ 1
 //!   that falls to 0, so the reference stays on the path and stops there. With m(τ) the motion,
-//!   θd = m(τ), θ̇d = σ m′(τ), θ̈d = σ² m″(τ) + σ̇ m′(τ); σ changes each tick by at most
+//!   θd = m(τ), θ̇d = σ m′(τ), θ̈d = σ² m″(τ) + σ̇ m′(τ) (stamped as the change to the next
+//!   tick's θ̇d over the tick, which it is to first order); σ changes each tick by at most
 //!   `deceleration · Δt / max|m′(τ)|`, so the change of θ̇d the pause adds stays within the
 //!   controller's hold deceleration (`[controller] hold_deceleration_rad_s2`, the one the
 //!   controlled stop uses). `resume` raises σ back to 1 the same way: position and velocity are
@@ -289,14 +290,16 @@ fn retimed_step(
     } else {
         (w.sigma - step).max(w.target)
     };
-    let sigma_d_per_s = (next_sigma - w.sigma) / period_s;
-    let r = JointReference {
-        q_rad: m.q_rad,
-        qd_rad_s: m.qd_rad_s * w.sigma,
-        qdd_rad_s2: m.qdd_rad_s2 * (w.sigma * w.sigma) + m.qd_rad_s * sigma_d_per_s,
-        xy_m: m.xy_m,
-    };
+    let qd_rad_s = m.qd_rad_s * w.sigma;
     w.tau_s += 0.5 * (w.sigma + next_sigma) * period_s;
     w.sigma = next_sigma;
-    r
+    // θ̈d as the change to the next tick's θ̇d: σ² m″ + σ̇ m′ to first order, and exact over the
+    // tick when σ changes much in one (a pause just after a move started).
+    let next_qd_rad_s = motion.at_s(schedule, w.tau_s).qd_rad_s * next_sigma;
+    JointReference {
+        q_rad: m.q_rad,
+        qd_rad_s,
+        qdd_rad_s2: (next_qd_rad_s - qd_rad_s) / period_s,
+        xy_m: m.xy_m,
+    }
 }

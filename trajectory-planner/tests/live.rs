@@ -269,3 +269,32 @@ fn pause_or_resume_toggles_by_what_the_arm_is_doing() {
         Err(Refusal::NothingToPause(Phase::AtRest))
     );
 }
+
+/// A pause at any instant of a move, even just after its start (where σ falls fast): every
+/// velocity step is the stamped acceleration over the tick (the plan's own phase switches aside,
+/// within 1e-5 rad/s), and the arm still stops and arrives.
+#[test]
+fn the_stamped_acceleration_is_the_velocity_step_for_a_pause_at_any_instant() {
+    let mut worst = (0.0f64, 0usize);
+    for pause_at in (0..700).step_by(7) {
+        let mut p = planner(100_000).holding(schedule().sample(0));
+        p.move_to(&move_to(0.25, -0.25)).expect("move");
+        let mut refs = take(&mut p, pause_at);
+        p.pause().ok();
+        refs.extend(take(&mut p, 1500));
+        assert_eq!(p.phase(), Phase::Paused, "pause at {pause_at}");
+        p.resume().expect("resume");
+        refs.extend(take(&mut p, 2500));
+        assert_eq!(p.phase(), Phase::AtRest, "pause at {pause_at}");
+        for w in refs.windows(2) {
+            for i in 0..2 {
+                let qdd = w[0].qdd_rad_s2[i].abs().max(w[1].qdd_rad_s2[i].abs());
+                let excess = (w[1].qd_rad_s[i] - w[0].qd_rad_s[i]).abs() - DT * qdd;
+                if excess > worst.0 {
+                    worst = (excess, pause_at);
+                }
+            }
+        }
+    }
+    assert!(worst.0 < 1e-5, "{worst:?}");
+}
