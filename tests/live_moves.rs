@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use bus::Bus;
 use bus::messages::Reference;
-use common::{hand_config, run, scara, serial, system, text};
+use common::{Tmux, hand_config, run, run_log, scara, serial, system, text};
 
 /// The tick period (s) of the shipped configurations.
 const DT: f64 = 1e-3;
@@ -130,7 +130,7 @@ fn ctl_pauses_resumes_and_moves_the_arm_with_a_continuous_reference() {
     let cfg = hand_config(dir.path(), &system, "");
     let bus = Bus::join(&system, "test-live").unwrap();
     let refs = bus.subscriber::<Reference>(4096).unwrap();
-    let launcher = launch(&cfg, &["--idle"]);
+    let mut launcher = SetGuard(Some(launch(&cfg, &["--idle"])));
     let mut seen = Vec::new();
     keep_until(&refs, &mut seen, |s| s.len() > 200);
     assert!(seen.len() > 200, "the idle set streams its hold");
@@ -186,6 +186,7 @@ fn ctl_pauses_resumes_and_moves_the_arm_with_a_continuous_reference() {
         assert!(!ok && line.contains(why), "{args:?}: {line}");
     }
     keep_until(&refs, &mut seen, at_rest_for(50));
+    let launcher = launcher.0.take().unwrap();
     common::kill(launcher.id(), libc::SIGTERM);
     let o = launcher.wait_with_output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -208,53 +209,34 @@ fn in_the_terminal_ui_space_pauses_and_resumes_and_m_moves_the_arm() {
     let cfg = hand_config(dir.path(), &system, "");
     let bus = Bus::join(&system, "test-live-tui").unwrap();
     let refs = bus.subscriber::<Reference>(4096).unwrap();
-    let session = format!("scara-{system}");
     let command = format!(
         "{} launch {} --duration 60",
         env!("CARGO_BIN_EXE_scara"),
         cfg.display()
     );
-    let tmux = |args: &[&str]| {
-        let o = std::process::Command::new("tmux")
-            .args(args)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "tmux {args:?}: {o:?}");
-    };
-    tmux(&[
-        "new-session",
-        "-d",
-        "-s",
-        &session,
-        "-x",
-        "120",
-        "-y",
-        "40",
-        &command,
-    ]);
-    let _gone = KillSession(session.clone());
+    let tmux = Tmux::start(&format!("scara-{system}"), &command);
     let mut seen = Vec::new();
     // The paper's line is under way (it moves from tick 0 to 2000).
     keep_until(&refs, &mut seen, |s| s.last().is_some_and(|r| r.tick > 400));
     assert!(!seen.is_empty(), "the set runs under tmux");
     let moving = |s: &[Reference]| s.last().is_some_and(|r| r.qd_rad_s != [0.0; 2]);
     assert!(moving(&seen), "moving when the key is pressed");
-    tmux(&["send-keys", "-t", &session, "Space"]);
+    tmux.keys(&["Space"]);
     keep_until(&refs, &mut seen, at_rest_for(100));
     let paused = *seen.last().unwrap();
     assert!(
         paused.tick < 2000 && paused.xy_m[1] > -0.149,
         "stopped on the path before its end: {paused:?}"
     );
-    tmux(&["send-keys", "-t", &session, "Space"]);
+    tmux.keys(&["Space"]);
     keep_until(&refs, &mut seen, moving);
     assert!(moving(&seen), "resumed");
     keep_until(&refs, &mut seen, at_rest_for(100));
     let end = *seen.last().unwrap();
     assert!((end.xy_m[0] - 0.4).abs() < 1e-9 && (end.xy_m[1] + 0.15).abs() < 1e-9);
-    tmux(&["send-keys", "-t", &session, "m"]);
-    tmux(&["send-keys", "-t", &session, "-l", "0.3 0.1"]);
-    tmux(&["send-keys", "-t", &session, "Enter"]);
+    tmux.keys(&["m"]);
+    tmux.keys(&["-l", "0.3 0.1"]);
+    tmux.keys(&["Enter"]);
     keep_until(&refs, &mut seen, moving);
     keep_until(&refs, &mut seen, at_rest_for(100));
     let there = *seen.last().unwrap();
@@ -264,23 +246,14 @@ fn in_the_terminal_ui_space_pauses_and_resumes_and_m_moves_the_arm() {
         there.xy_m
     );
     // `l`: the next law in the cycle, fsmc → smc-two-dead-zones.
-    tmux(&["send-keys", "-t", &session, "l"]);
+    tmux.keys(&["l"]);
     let deadline = Instant::now() + Duration::from_secs(10);
     while !run_log(&system).contains("monitor: law:") && Instant::now() < deadline {
         drain(&refs, &mut seen);
         std::thread::sleep(Duration::from_millis(20));
     }
-    tmux(&["send-keys", "-t", &session, "C-c"]);
-    let deadline = Instant::now() + Duration::from_secs(20);
-    while Instant::now() < deadline
-        && std::process::Command::new("tmux")
-            .args(["has-session", "-t", &session])
-            .status()
-            .unwrap()
-            .success()
-    {
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    tmux.keys(&["C-c"]);
+    tmux.wait_until_gone(Duration::from_secs(20));
     drain(&refs, &mut seen);
     assert_continuous(&seen);
     let log = run_log(&system);
@@ -290,24 +263,14 @@ fn in_the_terminal_ui_space_pauses_and_resumes_and_m_moves_the_arm() {
     assert!(log.contains("smc-two-dead-zones"), "{log}");
 }
 
-/// The run's log (the launcher's, while the terminal UI owns the screen), empty until it exists.
-fn run_log(system: &str) -> String {
-    let prefix = format!("scara-launch-{system}-");
-    std::fs::read_dir(std::env::temp_dir())
-        .unwrap()
-        .filter_map(Result::ok)
-        .find(|e| e.file_name().to_string_lossy().starts_with(&prefix))
-        .and_then(|e| std::fs::read_to_string(e.path()).ok())
-        .unwrap_or_default()
-}
+/// Stops an idle set (SIGTERM) if the test ends before it stopped it: an idle set runs until then.
+struct SetGuard(Option<Child>);
 
-/// Kills the tmux session when the test ends, however it ends.
-struct KillSession(String);
-
-impl Drop for KillSession {
+impl Drop for SetGuard {
     fn drop(&mut self) {
-        let _ = std::process::Command::new("tmux")
-            .args(["kill-session", "-t", &self.0])
-            .output();
+        if let Some(mut child) = self.0.take() {
+            common::kill(child.id(), libc::SIGTERM);
+            let _ = child.wait();
+        }
     }
 }

@@ -15,7 +15,10 @@ use bus::Bus;
 use bus::clock::monotonic_ns;
 use bus::messages::{JointState, PlantStatus};
 use bus::operator::{OperatorAnswer, OperatorClient, request_kind};
-use common::{STALL_TOLERANT, bridge_config_file, hand_config, json, run, scara, serial, system};
+use common::{
+    STALL_TOLERANT, Tmux, bridge_config_file, hand_config, json, run, run_log, scara, serial,
+    system,
+};
 
 /// E-stop trials per run.
 const TRIALS: usize = 100;
@@ -290,31 +293,12 @@ fn in_the_terminal_ui_e_estops_and_r_resets_the_running_set() {
     let cfg = hand_config(dir.path(), &system, "");
     let bus = Bus::join(&system, "test-keys").unwrap();
     let states = bus.subscriber::<JointState>(4096).unwrap();
-    let session = format!("scara-{system}");
     let command = format!(
         "{} launch {} --duration 60",
         env!("CARGO_BIN_EXE_scara"),
         cfg.display()
     );
-    let tmux = |args: &[&str]| {
-        let o = std::process::Command::new("tmux")
-            .args(args)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "tmux {args:?}: {o:?}");
-    };
-    tmux(&[
-        "new-session",
-        "-d",
-        "-s",
-        &session,
-        "-x",
-        "120",
-        "-y",
-        "40",
-        &command,
-    ]);
-    let _gone = KillSession(session.clone());
+    let tmux = Tmux::start(&format!("scara-{system}"), &command);
     let mut seen = Vec::new();
     let deadline = Instant::now() + Duration::from_secs(30);
     while seen.last().is_none_or(|s: &Seen| s.tick < 500) && Instant::now() < deadline {
@@ -324,7 +308,7 @@ fn in_the_terminal_ui_e_estops_and_r_resets_the_running_set() {
     // Each key until the joint states show it (a key pressed while the UI was busy is read at
     // its next frame).
     let press_until = |key: &str, estopped: bool, seen: &mut Vec<Seen>| {
-        tmux(&["send-keys", "-t", &session, key]);
+        tmux.keys(&[key]);
         let deadline = Instant::now() + Duration::from_secs(10);
         while seen.last().is_none_or(|s| s.estopped != estopped) && Instant::now() < deadline {
             keep_for(5, &states, seen);
@@ -344,39 +328,13 @@ fn in_the_terminal_ui_e_estops_and_r_resets_the_running_set() {
             .all(|s| s.estopped && s.zero_volts)
     );
     press_until("r", false, &mut seen);
-    tmux(&["send-keys", "-t", &session, "C-c"]);
-    let deadline = Instant::now() + Duration::from_secs(20);
-    while Instant::now() < deadline
-        && std::process::Command::new("tmux")
-            .args(["has-session", "-t", &session])
-            .status()
-            .unwrap()
-            .success()
-    {
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    tmux.keys(&["C-c"]);
+    tmux.wait_until_gone(Duration::from_secs(20));
     // The run's log (the launcher's while the UI owns the screen): the monitor's answers.
-    let prefix = format!("scara-launch-{system}-");
-    let log = std::fs::read_dir(std::env::temp_dir())
-        .unwrap()
-        .filter_map(Result::ok)
-        .find(|e| e.file_name().to_string_lossy().starts_with(&prefix))
-        .map(|e| std::fs::read_to_string(e.path()).unwrap())
-        .unwrap_or_else(|| panic!("no {prefix}* log"));
+    let log = run_log(&system);
     assert!(log.contains("monitor: estop: accepted at tick"), "{log}");
     assert!(log.contains("monitor: reset: accepted at tick"), "{log}");
     assert!(log.contains("e-stop released"), "{log}");
-}
-
-/// Kills the tmux session when the test ends, however it ends.
-struct KillSession(String);
-
-impl Drop for KillSession {
-    fn drop(&mut self) {
-        let _ = std::process::Command::new("tmux")
-            .args(["kill-session", "-t", &self.0])
-            .output();
-    }
 }
 
 /// The board's own emergency stop (`EMERGENCY_STOP`, `docs/device-protocol.md`) latches the

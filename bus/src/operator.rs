@@ -378,12 +378,24 @@ fn open(bus: &Bus) -> Result<(Factory, String), BusError> {
     Ok((factory, name))
 }
 
+type OperatorServerPort = Server<ipc::Service, OperatorRequest, (), OperatorAnswer, ()>;
+
+/// A server on `bus`'s operator service, with the service's factory that must outlive it.
+fn open_server(bus: &Bus) -> Result<(Factory, OperatorServerPort), BusError> {
+    let (factory, name) = open(bus)?;
+    let server = factory
+        .server_builder()
+        .create()
+        .map_err(|e| BusError::new(&name, format!("cannot create a server: {e:?}")))?;
+    Ok((factory, server))
+}
+
 /// A process's server on the operator service. Each answer it sends is also logged: published
 /// on `scara/<system>/operator_log` and written to the process's log by the server's logging
 /// thread (see the module doc).
 pub struct OperatorServer {
     _factory: Factory,
-    server: Server<ipc::Service, OperatorRequest, (), OperatorAnswer, ()>,
+    server: OperatorServerPort,
     log: AnswerLog,
 }
 
@@ -392,11 +404,7 @@ impl OperatorServer {
     /// logging thread (which leaves real-time scheduling and core pinning at once, should the
     /// caller hold them already).
     pub fn new(bus: &Bus) -> Result<Self, BusError> {
-        let (factory, name) = open(bus)?;
-        let server = factory
-            .server_builder()
-            .create()
-            .map_err(|e| BusError::new(&name, format!("cannot create a server: {e:?}")))?;
+        let (factory, server) = open_server(bus)?;
         Ok(Self {
             _factory: factory,
             server,
@@ -598,17 +606,13 @@ fn log_entry(e: &OperatorLogEntry) {
 /// owns included (iceoryx2 hands every request to every server). Not for a real-time loop.
 pub struct OperatorWatcher {
     _factory: Factory,
-    server: Server<ipc::Service, OperatorRequest, (), OperatorAnswer, ()>,
+    server: OperatorServerPort,
 }
 
 impl OperatorWatcher {
     /// A watcher on `bus`'s operator service (one of its [`MAX_SERVERS`]).
     pub fn new(bus: &Bus) -> Result<Self, BusError> {
-        let (factory, name) = open(bus)?;
-        let server = factory
-            .server_builder()
-            .create()
-            .map_err(|e| BusError::new(&name, format!("cannot create a server: {e:?}")))?;
+        let (factory, server) = open_server(bus)?;
         Ok(Self {
             _factory: factory,
             server,
@@ -673,10 +677,8 @@ impl OperatorClient {
         self.last
     }
 
-    /// Sends a request of `kind` with `args` and drops it without waiting for an answer (what
-    /// a rogue or careless client does; `scara bench flood` measures it). Returns whether the
-    /// service took it (a client with too many requests under way is refused by iceoryx2).
-    pub fn send_and_forget(&mut self, kind: u32, args: [f64; 4]) -> bool {
+    /// The next request of `kind` with `args`, numbered and stamped now (kept as the last sent).
+    fn next_request(&mut self, kind: u32, args: [f64; 4]) -> OperatorRequest {
         self.seq += 1;
         let request = OperatorRequest {
             layout_version: LAYOUT_VERSION,
@@ -686,6 +688,14 @@ impl OperatorClient {
             args,
         };
         self.last = Some(request);
+        request
+    }
+
+    /// Sends a request of `kind` with `args` and drops it without waiting for an answer (what
+    /// a rogue or careless client does; `scara bench flood` measures it). Returns whether the
+    /// service took it (a client with too many requests under way is refused by iceoryx2).
+    pub fn send_and_forget(&mut self, kind: u32, args: [f64; 4]) -> bool {
+        let request = self.next_request(kind, args);
         self.client.send_copy(request).is_ok()
     }
 
@@ -696,15 +706,7 @@ impl OperatorClient {
         args: [f64; 4],
         timeout: Duration,
     ) -> Result<OperatorAnswer, AskError> {
-        self.seq += 1;
-        let request = OperatorRequest {
-            layout_version: LAYOUT_VERSION,
-            kind,
-            seq: self.seq,
-            t_sent_ns: crate::clock::monotonic_ns(),
-            args,
-        };
-        self.last = Some(request);
+        let request = self.next_request(kind, args);
         let pending = self
             .client
             .send_copy(request)

@@ -247,3 +247,75 @@ pub fn run_on_the_emulator(cfg: &Path) -> (serde_json::Value, u64) {
     let held = live["commands"]["held"].as_u64().unwrap_or_default();
     (live, unanswered + held)
 }
+
+/// A tmux session (a real terminal, 120×40) running `command`; killed when dropped, however the
+/// test ends.
+pub struct Tmux(pub String);
+
+impl Tmux {
+    /// Starts `command` in a new detached session named `name`.
+    pub fn start(name: &str, command: &str) -> Self {
+        let session = Self(name.to_owned());
+        session.run(&[
+            "new-session",
+            "-d",
+            "-s",
+            name,
+            "-x",
+            "120",
+            "-y",
+            "40",
+            command,
+        ]);
+        session
+    }
+
+    /// `tmux send-keys -t <session> keys…` (tmux key names, or `-l` and literal text).
+    pub fn keys(&self, keys: &[&str]) {
+        let mut args = vec!["send-keys", "-t", &self.0];
+        args.extend_from_slice(keys);
+        self.run(&args);
+    }
+
+    /// Waits up to `timeout` for the session to end (its command exited).
+    pub fn wait_until_gone(&self, timeout: Duration) {
+        let deadline = Instant::now() + timeout;
+        while Instant::now() < deadline
+            && Command::new("tmux")
+                .args(["has-session", "-t", &self.0])
+                .status()
+                .is_ok_and(|s| s.success())
+        {
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
+    fn run(&self, args: &[&str]) {
+        let o = Command::new("tmux")
+            .args(args)
+            .output()
+            .expect("tmux runs (scripts/setup.sh installs it)");
+        assert!(o.status.success(), "tmux {args:?}: {o:?}");
+    }
+}
+
+impl Drop for Tmux {
+    fn drop(&mut self) {
+        let _ = Command::new("tmux")
+            .args(["kill-session", "-t", &self.0])
+            .output();
+    }
+}
+
+/// The log of `system`'s launch (`scara-launch-<system>-*` in the temporary directory: where the
+/// launcher logs while the terminal UI owns the screen); empty until it exists.
+pub fn run_log(system: &str) -> String {
+    let prefix = format!("scara-launch-{system}-");
+    std::fs::read_dir(std::env::temp_dir())
+        .into_iter()
+        .flatten()
+        .filter_map(Result::ok)
+        .find(|e| e.file_name().to_string_lossy().starts_with(&prefix))
+        .and_then(|e| std::fs::read_to_string(e.path()).ok())
+        .unwrap_or_default()
+}

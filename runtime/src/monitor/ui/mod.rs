@@ -16,7 +16,7 @@
 //! │ and run; misses; lost;      │┌ alarms ──────────────────────────────────────────────────┐
 //! │ latency histogram           ││ kinds ×count, latest log lines                           │
 //! └─────────────────────────────┘└──────────────────────────────────────────────────────────┘
-//!  q quit · Ctrl-C stop · e e-stop · r reset · space pause/resume · m move-to · l law
+//!  q quit monitor · Ctrl-C stop the set · e e-stop · r reset · space pause/resume · m move-to · l law
 //! ```
 //!
 //! Below 100×32 the layout is compact: fewer series per axis, the process table drops columns,
@@ -231,9 +231,9 @@ fn draw_footer(frame: &mut Frame, area: Rect, screen: &Screen) {
     }
     let keys = Line::from(vec![
         key(" q"),
-        Span::raw(" quit · "),
+        Span::raw(" quit monitor · "),
         key("Ctrl-C"),
-        Span::raw(" stop · "),
+        Span::raw(" stop the set · "),
         key("e"),
         Span::raw(" e-stop · "),
         key("r"),
@@ -602,6 +602,10 @@ mod tests {
         );
         assert!(
             all.contains("q quit monitor · Ctrl-C stop the set"),
+            "{all}"
+        );
+        assert!(
+            all.contains("e e-stop · r reset · space pause/resume · m move-to · l law"),
             "{all}"
         );
     }
