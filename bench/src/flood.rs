@@ -5,8 +5,9 @@
 //! a pair alternates. Every server of the service (plant side, controller, planner) gets every
 //! request, so each one's loop has to take them. The requests are ones that change nothing:
 //! `resume` with nothing paused, `reset` with nothing latched, a `law` with a code no law has,
-//! and a kind no process owns. Printed: the sample→command latency of each run, the flooded run's
-//! over the quiet run's per pair (p50, p99), their medians, and the requests sent.
+//! and a kind no process owns (`--unowned-only`: that kind alone, which nobody answers or
+//! logs). Printed: the sample→command latency of each run, the flooded run's over the quiet
+//! run's per pair (p50, p99), their medians, and the requests sent.
 
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -78,7 +79,7 @@ fn one_run(a: &FloodOptions, pair: usize, flood: bool) -> anyhow::Result<RunFigu
     let sent = Arc::new(AtomicU64::new(0));
     let flooders: Vec<JoinHandle<()>> = if flood {
         (0..a.clients)
-            .map(|c| spawn_flooder(&system, c, &stop, &sent))
+            .map(|c| spawn_flooder(&system, c, &stop, &sent, a.unowned_only))
             .collect::<anyhow::Result<_>>()?
     } else {
         Vec::new()
@@ -117,6 +118,7 @@ fn spawn_flooder(
     c: usize,
     stop: &Arc<AtomicBool>,
     sent: &Arc<AtomicU64>,
+    unowned_only: bool,
 ) -> anyhow::Result<JoinHandle<()>> {
     let (stop, sent, system) = (Arc::clone(stop), Arc::clone(sent), system.to_owned());
     let (ready_tx, ready_rx) = std::sync::mpsc::channel();
@@ -134,8 +136,13 @@ fn spawn_flooder(
             }
         };
         let mut n = 0u64;
+        let kinds = if unowned_only {
+            &FLOOD[3..]
+        } else {
+            &FLOOD[..]
+        };
         while !stop.load(Ordering::Relaxed) {
-            let (kind, args) = FLOOD[(n % FLOOD.len() as u64) as usize];
+            let (kind, args) = kinds[(n % kinds.len() as u64) as usize];
             if client.send_and_forget(kind, args) {
                 sent.fetch_add(1, Ordering::Relaxed);
             }

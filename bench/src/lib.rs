@@ -81,6 +81,8 @@ pub struct FloodOptions {
     /// Exit non-zero when the flooded p50 is above this many times the quiet one (median of
     /// the pairs).
     pub max_p50_ratio: f64,
+    /// Flood with a kind no process owns only (nothing is answered or logged).
+    pub unowned_only: bool,
     /// Print the figures as JSON too.
     pub json: bool,
 }

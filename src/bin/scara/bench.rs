@@ -114,6 +114,10 @@ pub struct FloodArgs {
     /// Exit non-zero when the flooded run's p50 exceeds this many times the quiet one's.
     #[arg(long, default_value_t = 1.25, value_parser = positive_ratio)]
     max_p50_ratio: f64,
+    /// Flood with a request kind no process owns only: taken and dropped, never answered or
+    /// logged (what the flood costs without the answers).
+    #[arg(long)]
+    unowned_only: bool,
     /// Print the figures as JSON too.
     #[arg(long)]
     json: bool,
@@ -127,6 +131,7 @@ impl From<&FloodArgs> for bench::FloodOptions {
             clients: a.clients,
             config: a.config.clone(),
             max_p50_ratio: a.max_p50_ratio,
+            unowned_only: a.unowned_only,
             json: a.json,
         }
     }
