@@ -10,31 +10,13 @@ use std::time::{Duration, Instant};
 
 use bus::Bus;
 use bus::messages::Reference;
-use common::{Tmux, hand_config, run, run_log, scara, serial, system, text};
+use common::{
+    Tmux, drain_references, hand_config, keep_references_until, run, run_log, scara, serial,
+    system, text,
+};
 
 /// The tick period (s) of the shipped configurations.
 const DT: f64 = 1e-3;
-
-/// Takes every reference that arrived.
-fn drain(refs: &bus::Subscriber<Reference>, seen: &mut Vec<Reference>) {
-    while let Some(r) = refs.receive().unwrap() {
-        seen.push(r);
-    }
-}
-
-/// Keeps the references until `done` holds for what was seen, or 20 s (then the caller's
-/// assertion says what was missing).
-fn keep_until(
-    refs: &bus::Subscriber<Reference>,
-    seen: &mut Vec<Reference>,
-    done: impl Fn(&[Reference]) -> bool,
-) {
-    let deadline = Instant::now() + Duration::from_secs(20);
-    while !done(seen) && Instant::now() < deadline {
-        refs.wait(Duration::from_millis(5)).unwrap();
-        drain(refs, seen);
-    }
-}
 
 /// The newest reference is at rest and has been for `n` ticks.
 fn at_rest_for(n: usize) -> impl Fn(&[Reference]) -> bool {
@@ -132,7 +114,7 @@ fn ctl_pauses_resumes_and_moves_the_arm_with_a_continuous_reference() {
     let refs = bus.subscriber::<Reference>(4096).unwrap();
     let mut launcher = SetGuard(Some(launch(&cfg, &["--idle"])));
     let mut seen = Vec::new();
-    keep_until(&refs, &mut seen, |s| s.len() > 200);
+    keep_references_until(&refs, &mut seen, |s| s.len() > 200);
     assert!(seen.len() > 200, "the idle set streams its hold");
     assert!(seen.iter().all(|r| r.qd_rad_s == [0.0; 2]), "idle: at rest");
     let (ok, line) = ctl(&system, &["pause"]);
@@ -142,12 +124,12 @@ fn ctl_pauses_resumes_and_moves_the_arm_with_a_continuous_reference() {
     );
     let (ok, line) = ctl(&system, &["move-to", "0.25", "-0.25"]);
     assert!(ok && line.contains("moving to (0.25, -0.25) m"), "{line}");
-    keep_until(&refs, &mut seen, |s| s.last().unwrap().qd_rad_s != [0.0; 2]);
+    keep_references_until(&refs, &mut seen, |s| s.last().unwrap().qd_rad_s != [0.0; 2]);
     let (ok, line) = ctl(&system, &["move-to", "0.4", "0.0"]);
     assert!(!ok && line.contains("the arm is moving"), "{line}");
     let (ok, line) = ctl(&system, &["pause"]);
     assert!(ok && line.contains("pausing on the path"), "{line}");
-    keep_until(&refs, &mut seen, at_rest_for(50));
+    keep_references_until(&refs, &mut seen, at_rest_for(50));
     let paused = *seen.last().unwrap();
     assert!(
         (paused.xy_m[0] - 0.25).abs() > 1e-3,
@@ -156,7 +138,7 @@ fn ctl_pauses_resumes_and_moves_the_arm_with_a_continuous_reference() {
     );
     let (ok, line) = ctl(&system, &["resume"]);
     assert!(ok && line.contains("resuming"), "{line}");
-    keep_until(&refs, &mut seen, |s| {
+    keep_references_until(&refs, &mut seen, |s| {
         let r = s.last().unwrap();
         (r.xy_m[0] - 0.25).abs() < 1e-9 && (r.xy_m[1] + 0.25).abs() < 1e-9 && r.qd_rad_s == [0.0; 2]
     });
@@ -165,11 +147,11 @@ fn ctl_pauses_resumes_and_moves_the_arm_with_a_continuous_reference() {
         &["move-to", "0.45", "0.1", "--max-velocity", "0.2"],
     );
     assert!(ok, "{line}");
-    keep_until(&refs, &mut seen, |s| s.last().unwrap().qd_rad_s != [0.0; 2]);
+    keep_references_until(&refs, &mut seen, |s| s.last().unwrap().qd_rad_s != [0.0; 2]);
     ctl_once_paused(&system, &["pause"]);
     let line = ctl_once_paused(&system, &["move-to", "0.35", "0.1", "--duration", "3"]);
     assert!(line.contains("accepted by the planner"), "{line}");
-    keep_until(&refs, &mut seen, |s| {
+    keep_references_until(&refs, &mut seen, |s| {
         let r = s.last().unwrap();
         (r.xy_m[0] - 0.35).abs() < 1e-9 && (r.xy_m[1] - 0.1).abs() < 1e-9 && r.qd_rad_s == [0.0; 2]
     });
@@ -185,12 +167,12 @@ fn ctl_pauses_resumes_and_moves_the_arm_with_a_continuous_reference() {
         let (ok, line) = ctl(&system, args);
         assert!(!ok && line.contains(why), "{args:?}: {line}");
     }
-    keep_until(&refs, &mut seen, at_rest_for(50));
+    keep_references_until(&refs, &mut seen, at_rest_for(50));
     let launcher = launcher.0.take().unwrap();
     common::kill(launcher.id(), libc::SIGTERM);
     let o = launcher.wait_with_output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    drain(&refs, &mut seen);
+    drain_references(&refs, &mut seen);
     assert_continuous(&seen);
     let last = seen.last().unwrap();
     assert!((last.xy_m[0] - 0.35).abs() < 1e-9 && (last.xy_m[1] - 0.1).abs() < 1e-9);
@@ -217,28 +199,28 @@ fn in_the_terminal_ui_space_pauses_and_resumes_and_m_moves_the_arm() {
     let tmux = Tmux::start(&format!("scara-{system}"), &command);
     let mut seen = Vec::new();
     // The paper's line is under way (it moves from tick 0 to 2000).
-    keep_until(&refs, &mut seen, |s| s.last().is_some_and(|r| r.tick > 400));
+    keep_references_until(&refs, &mut seen, |s| s.last().is_some_and(|r| r.tick > 400));
     assert!(!seen.is_empty(), "the set runs under tmux");
     let moving = |s: &[Reference]| s.last().is_some_and(|r| r.qd_rad_s != [0.0; 2]);
     assert!(moving(&seen), "moving when the key is pressed");
     tmux.keys(&["Space"]);
-    keep_until(&refs, &mut seen, at_rest_for(100));
+    keep_references_until(&refs, &mut seen, at_rest_for(100));
     let paused = *seen.last().unwrap();
     assert!(
         paused.tick < 2000 && paused.xy_m[1] > -0.149,
         "stopped on the path before its end: {paused:?}"
     );
     tmux.keys(&["Space"]);
-    keep_until(&refs, &mut seen, moving);
+    keep_references_until(&refs, &mut seen, moving);
     assert!(moving(&seen), "resumed");
-    keep_until(&refs, &mut seen, at_rest_for(100));
+    keep_references_until(&refs, &mut seen, at_rest_for(100));
     let end = *seen.last().unwrap();
     assert!((end.xy_m[0] - 0.4).abs() < 1e-9 && (end.xy_m[1] + 0.15).abs() < 1e-9);
     tmux.keys(&["m"]);
     tmux.keys(&["-l", "0.3 0.1"]);
     tmux.keys(&["Enter"]);
-    keep_until(&refs, &mut seen, moving);
-    keep_until(&refs, &mut seen, at_rest_for(100));
+    keep_references_until(&refs, &mut seen, moving);
+    keep_references_until(&refs, &mut seen, at_rest_for(100));
     let there = *seen.last().unwrap();
     assert!(
         (there.xy_m[0] - 0.3).abs() < 1e-9 && (there.xy_m[1] - 0.1).abs() < 1e-9,
@@ -249,12 +231,12 @@ fn in_the_terminal_ui_space_pauses_and_resumes_and_m_moves_the_arm() {
     tmux.keys(&["l"]);
     let deadline = Instant::now() + Duration::from_secs(10);
     while !run_log(&system).contains("monitor: law:") && Instant::now() < deadline {
-        drain(&refs, &mut seen);
+        drain_references(&refs, &mut seen);
         std::thread::sleep(Duration::from_millis(20));
     }
     tmux.keys(&["C-c"]);
     tmux.wait_until_gone(Duration::from_secs(20));
-    drain(&refs, &mut seen);
+    drain_references(&refs, &mut seen);
     assert_continuous(&seen);
     let log = run_log(&system);
     assert!(log.contains("monitor: pause/resume: accepted"), "{log}");

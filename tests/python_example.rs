@@ -8,7 +8,7 @@ mod common;
 
 use std::path::PathBuf;
 use std::process::{Child, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use bus::messages::Reference;
 use common::*;
@@ -95,22 +95,6 @@ impl Drop for StopSet {
     }
 }
 
-/// Keeps the references that arrive until `done` holds for what was seen, or 20 s (then the
-/// caller's assertion says what was missing).
-fn keep_until(
-    refs: &bus::Subscriber<Reference>,
-    seen: &mut Vec<Reference>,
-    done: impl Fn(&[Reference]) -> bool,
-) {
-    let deadline = Instant::now() + Duration::from_secs(20);
-    while !done(seen) && Instant::now() < deadline {
-        refs.wait(Duration::from_millis(5)).unwrap();
-        while let Some(r) = refs.receive().unwrap() {
-            seen.push(r);
-        }
-    }
-}
-
 /// The newest `n` references are at `xy` (m) and at rest.
 fn at_rest_at(xy: [f64; 2], n: usize) -> impl Fn(&[Reference]) -> bool {
     move |seen| {
@@ -149,7 +133,7 @@ fn the_python_client_moves_the_idle_arm_and_reports_refusals() {
             .unwrap(),
     ));
     let mut seen = Vec::new();
-    keep_until(&refs, &mut seen, |s| s.len() > 200);
+    keep_references_until(&refs, &mut seen, |s| s.len() > 200);
     assert!(seen.len() > 200, "the idle set streams its hold");
     assert!(seen.iter().all(|r| r.qd_rad_s == [0.0; 2]), "idle: at rest");
     let target = [0.3, 0.2];
@@ -169,7 +153,7 @@ fn the_python_client_moves_the_idle_arm_and_reports_refusals() {
         "{out}"
     );
     let before = seen.len();
-    keep_until(&refs, &mut seen, |s| {
+    keep_references_until(&refs, &mut seen, |s| {
         s[before..].iter().any(|r| r.qd_rad_s != [0.0; 2]) && at_rest_at(target, 100)(s)
     });
     assert!(
@@ -195,7 +179,7 @@ fn the_python_client_moves_the_idle_arm_and_reports_refusals() {
     assert_eq!(v["role"], "planner", "{v}");
     assert!(v["reason"].as_str().unwrap().contains("unreachable"), "{v}");
     let after = seen.len();
-    keep_until(&refs, &mut seen, |s| s.len() > after + 200);
+    keep_references_until(&refs, &mut seen, |s| s.len() > after + 200);
     assert!(
         seen.len() > after + 200 && at_rest_at(target, seen.len() - after)(&seen),
         "after the refusal the reference stays at {target:?} at rest"

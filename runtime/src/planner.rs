@@ -25,14 +25,8 @@ pub fn run(config: Option<&Path>, length: RunLength) -> anyhow::Result<()> {
     let mut runner = Runner::join(Role::Planner, config)?;
     let cfg = runner.joined.loaded.config.clone();
     let states = runner.joined.bus.subscriber::<JointState>(64)?;
-    let run_ticks = if length.idle {
-        u64::MAX
-    } else {
-        schedule(&cfg, length)?.ticks()
-    };
     let mut process = PlannerProcess {
-        live: live_planner(&cfg, length, run_ticks)?,
-        run_ticks,
+        live: live_planner(&cfg, length)?,
         lead: u64::from(cfg.runtime.reference_lead_ticks),
         references: runner.joined.bus.publisher::<Reference>()?,
         operator: OperatorServer::new(&runner.joined.bus)?,
@@ -40,7 +34,7 @@ pub fn run(config: Option<&Path>, length: RunLength) -> anyhow::Result<()> {
         next: 0,
         plant_tick: 0,
     };
-    runner.joined.health.set_run_ticks(run_ticks);
+    runner.joined.health.set_run_ticks(process.live.run_ticks());
     runner.ready(&cfg.runtime.planner)?;
     // The controller's reference subscriber must exist before the first reference is sent.
     if runner.wait_for_peer(Role::Controller, LifeState::Ready)? {
@@ -56,13 +50,13 @@ pub fn run(config: Option<&Path>, length: RunLength) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The live planner of `cfg`'s run: its schedule, or (idle) holding its start.
+/// The live planner of `cfg`'s run: its schedule, or (idle: no run length) holding its start.
 fn live_planner(
     cfg: &system_config::SystemConfig,
     length: RunLength,
-    run_ticks: u64,
 ) -> anyhow::Result<LivePlanner> {
     let s = schedule(cfg, length)?;
+    let run_ticks = if length.idle { u64::MAX } else { s.ticks() };
     let kin = ScaraKinematics::new(&cfg.arm).map_err(|e| e.within("arm"))?;
     let limits = LiveLimits {
         max_tip_speed_m_s: cfg.arm.max_tip_speed_m_s,
@@ -82,7 +76,6 @@ fn live_planner(
 /// The planner's step: the plant's ticks in, the references up to `lead` ahead of them out.
 struct PlannerProcess {
     live: LivePlanner,
-    run_ticks: u64,
     lead: u64,
     references: bus::Publisher<Reference>,
     operator: OperatorServer,
@@ -96,7 +89,7 @@ struct PlannerProcess {
 impl PlannerProcess {
     /// Sends the references up to tick `last` (at most the schedule's last), one notify for all.
     fn publish_up_to(&mut self, last: u64) -> Result<(), bus::PortError> {
-        let last = last.min(self.run_ticks.saturating_sub(1));
+        let last = last.min(self.live.run_ticks().saturating_sub(1));
         let mut sent = false;
         while self.next <= last {
             debug_assert_eq!(self.live.tick(), self.next);

@@ -319,3 +319,28 @@ pub fn run_log(system: &str) -> String {
         .and_then(|e| std::fs::read_to_string(e.path()).ok())
         .unwrap_or_default()
 }
+
+/// Takes every reference on `refs` that arrived into `seen`.
+pub fn drain_references(
+    refs: &bus::Subscriber<bus::messages::Reference>,
+    seen: &mut Vec<bus::messages::Reference>,
+) {
+    while let Some(r) = refs.receive().expect("the reference stream reads") {
+        seen.push(r);
+    }
+}
+
+/// Keeps the references until `done` holds for what was seen, or 20 s (then the caller's
+/// assertion says what was missing).
+pub fn keep_references_until(
+    refs: &bus::Subscriber<bus::messages::Reference>,
+    seen: &mut Vec<bus::messages::Reference>,
+    done: impl Fn(&[bus::messages::Reference]) -> bool,
+) {
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while !done(seen) && Instant::now() < deadline {
+        refs.wait(Duration::from_millis(5))
+            .expect("the reference stream waits");
+        drain_references(refs, seen);
+    }
+}

@@ -135,6 +135,11 @@ impl LivePlanner {
         self
     }
 
+    /// Ticks in the run (`u64::MAX`: no run length).
+    pub fn run_ticks(&self) -> u64 {
+        self.run_ticks
+    }
+
     /// The next tick [`Self::next_reference`] gives.
     pub fn tick(&self) -> u64 {
         self.tick
