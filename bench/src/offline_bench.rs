@@ -190,7 +190,7 @@ fn offline_runs(a: &OfflineOptions) -> anyhow::Result<RunFigures> {
     for path in LAWS {
         let loaded = embedded(path)?;
         let cfg = &loaded.config;
-        let ticks = OfflineSet::new(cfg)?.plan.len();
+        let ticks = OfflineSet::new(cfg)?.path.len();
         let simulated_s = ticks as f64 * cfg.system.tick_period_s;
         // Baseline in the same run, alternated with the whole run: the plant alone over the same
         // ticks, no controller or metrics.
@@ -199,7 +199,7 @@ fn offline_runs(a: &OfflineOptions) -> anyhow::Result<RunFigures> {
             || offline::simulate(cfg).map(|r| r.metrics),
             || plant_alone(cfg, ticks),
         );
-        let build = time(a.runs, || OfflineSet::new(cfg).map(|s| s.plan.len()));
+        let build = time(a.runs, || OfflineSet::new(cfg).map(|s| s.path.len()));
         let build_and_run = time(a.runs, || {
             OfflineSet::new(cfg).map(|s| s.run().records.len())
         });

@@ -11,6 +11,7 @@ pub mod clock;
 pub mod config;
 pub mod messages;
 pub mod operator;
+pub mod operator_files;
 pub mod ports;
 pub mod realtime;
 pub mod services;

@@ -39,9 +39,10 @@ use crate::{Bus, BusError, PortError};
 
 /// The suffix of the service's name after `scara/<system>/`.
 pub const OPERATOR_SERVICE: &str = "operator";
-/// Most servers: the three owners (the plant side, the controller, the planner) and up to three
-/// recorders' [`OperatorWatcher`]s (a monitor with `--record`).
-pub const MAX_SERVERS: usize = 6;
+/// Most servers: the three loops that own requests (the plant side, the controller, the
+/// planner), the two file desks beside them (`run` at the planner, `gains` at the controller)
+/// and up to three recorders' [`OperatorWatcher`]s (a monitor with `--record`).
+pub const MAX_SERVERS: usize = 8;
 /// Most clients at once (operators' tools, the terminal UI).
 pub const MAX_CLIENTS: usize = 8;
 /// Most requests one client may have waiting for their answers.
@@ -71,6 +72,10 @@ pub mod request_kind {
     pub const LAW: u32 = 6;
     /// `pause` when moving, `resume` when paused (the terminal UI's space bar; the planner).
     pub const PAUSE_OR_RESUME: u32 = 7;
+    /// Run a job: `args[0..2]` name its file (`crate::operator_files`; the planner).
+    pub const RUN: u32 = 8;
+    /// Load new gains for the running law: `args[0..2]` name the file (the controller).
+    pub const GAINS: u32 = 9;
 
     /// The command-line name of a kind.
     pub fn name(kind: u32) -> &'static str {
@@ -82,6 +87,8 @@ pub mod request_kind {
             MOVE_TO => "move-to",
             LAW => "law",
             PAUSE_OR_RESUME => "pause/resume",
+            RUN => "run",
+            GAINS => "gains",
             _ => "unknown",
         }
     }

@@ -14,6 +14,7 @@ use std::path::Path;
 
 use bus::messages::{Command, Control, Health, JointState, LinkStatus, Reference};
 use bus::operator::{OperatorAnswer, OperatorLogEntry, OperatorRequest};
+use bus::operator_files::FileHeader;
 
 /// One field as the type has it: name, offset, size and type (`u32`, `[f64; 2]`, ...).
 #[derive(Debug, PartialEq)]
@@ -188,6 +189,11 @@ fn status_layouts() -> Vec<Layout> {
             t_arrived_ns,
             t_answered_ns,
             reason,
+        }),
+        layout!(FileHeader {
+            layout_version,
+            kind,
+            id,
         }),
     ]
 }
@@ -406,11 +412,11 @@ fn page() -> String {
 fn every_size_offset_and_type_in_docs_messages_md_is_the_types() {
     let page = page();
     let messages = parse_page(&page).unwrap();
-    assert_eq!(messages.len(), 9, "message sections found: {messages:?}");
+    assert_eq!(messages.len(), 10, "message sections found: {messages:?}");
     let rows: usize = messages.iter().map(|m| m.rows.len()).sum();
     assert_eq!(
         rows,
-        8 + 8 + 17 + 16 + 17 + 4 + 5 + 9 + 11,
+        8 + 8 + 17 + 16 + 17 + 4 + 5 + 9 + 11 + 3,
         "field rows found"
     );
     let version = format!(

@@ -22,7 +22,7 @@ use controller::{
 use monitor::{RunMetrics, TickRecord, Trace};
 use plant_sim::{JointMeasurement, ScaraPlant};
 use system_config::SystemConfig;
-use trajectory_planner::{ContinuousPathPlan, JointReference, ScaraKinematics};
+use trajectory_planner::{JointReference, RunPath, ScaraKinematics};
 
 /// Why an offline run could not start.
 #[derive(Debug, thiserror::Error)]
@@ -54,8 +54,8 @@ pub struct LawSwitchAt {
 pub struct OfflineSet {
     /// Forward kinematics for the Cartesian columns of the trace.
     pub kinematics: ScaraKinematics,
-    /// The precomputed continuous-path plan.
-    pub plan: ContinuousPathPlan,
+    /// The run's path, precomputed: `[planner]`'s line, or `[job]` ([`SystemConfig::run_path`]).
+    pub path: RunPath,
     /// The controller.
     pub controller: Controller,
     /// The simulated arm, at the plan's initial configuration, at rest.
@@ -67,27 +67,26 @@ impl OfflineSet {
     pub fn new(cfg: &SystemConfig) -> Result<Self, SimulateError> {
         let period_s = cfg.system.tick_period_s;
         let kinematics = ScaraKinematics::new(&cfg.arm).map_err(|e| e.within("arm"))?;
-        let plan = ContinuousPathPlan::new(&cfg.planner, &kinematics, period_s)
-            .map_err(|e| config_rules::InvalidKey::from(e).within("planner"))?;
+        let path = cfg.run_path()?;
         let controller =
             Controller::new(&cfg.controller, period_s).map_err(|e| e.within("controller"))?;
         let sim = cfg.plant.sim().map_err(|e| e.within("plant"))?;
         let plant = ScaraPlant::new(
             sim,
             kinematics.link_lengths_m(),
-            plan.initial_q_rad(),
+            path.initial_q_rad(),
             period_s,
         )
         .map_err(|e| e.within("plant.sim"))?;
         Ok(Self {
             kinematics,
-            plan,
+            path,
             controller,
             plant,
         })
     }
 
-    /// Runs the whole plan and returns the per-tick trace.
+    /// Runs the whole path and returns the per-tick trace.
     pub fn run(self) -> Trace {
         self.run_switching(&[])
             .expect("a run without law switches has none to refuse")
@@ -96,7 +95,7 @@ impl OfflineSet {
     /// Runs the whole plan with the law switched at each of `switches` (in tick order; each to
     /// a law other than the one running then, within the run), and returns the per-tick trace.
     pub fn run_switching(mut self, switches: &[LawSwitchAt]) -> Result<Trace, SimulateError> {
-        let ticks = self.plan.len();
+        let ticks = self.path.len();
         if let Some(late) = switches.iter().find(|s| s.tick >= ticks as u64) {
             return Err(SimulateError::LawSwitch {
                 tick: late.tick,
@@ -117,14 +116,14 @@ impl OfflineSet {
                 )?;
             }
             let measurement = self.plant.measurement();
-            let reference = self.plan.sample(tick);
+            let reference = self.path.sample(tick);
             let out = self.controller.step(
                 &controller_reference(&reference),
                 &joint_state(&measurement),
             );
             records.push(tick_record(
                 tick,
-                self.plan.period_s(),
+                self.path.period_s(),
                 &reference,
                 &measurement,
                 &out,
@@ -134,8 +133,8 @@ impl OfflineSet {
             in_flight_u_v = out.u_v;
         }
         Ok(Trace {
-            period_s: self.plan.period_s(),
-            move_end_tick: self.plan.move_end_tick(),
+            period_s: self.path.period_s(),
+            move_end_tick: self.path.move_end_tick(),
             records,
         })
     }

@@ -15,6 +15,7 @@ pub mod bridge;
 pub mod controller;
 pub mod due_command;
 pub mod emulator;
+pub mod file_desk;
 pub mod health;
 
 pub mod law_desk;

@@ -30,6 +30,7 @@ pub fn run(config: Option<&Path>, length: RunLength) -> anyhow::Result<()> {
         lead: u64::from(cfg.runtime.reference_lead_ticks),
         references: runner.joined.bus.publisher::<Reference>()?,
         operator: OperatorServer::new(&runner.joined.bus)?,
+        jobs: planner_desk::start_job_desk(runner.joined.bus.system(), &cfg.arm)?,
         counters: [0; HEALTH_COUNTERS],
         next: 0,
         plant_tick: 0,
@@ -65,7 +66,7 @@ fn live_planner(
         deceleration_rad_s2: cfg.controller.hold_deceleration_rad_s2,
     };
     let start = s.sample(0);
-    let live = LivePlanner::new(s, kin, cfg.planner.elbow, limits, run_ticks);
+    let live = LivePlanner::new(s, kin, cfg.run_elbow(), limits, run_ticks);
     Ok(if length.idle {
         live.holding(start)
     } else {
@@ -79,6 +80,7 @@ struct PlannerProcess {
     lead: u64,
     references: bus::Publisher<Reference>,
     operator: OperatorServer,
+    jobs: planner_desk::JobDesk,
     counters: [u64; HEALTH_COUNTERS],
     /// The next tick to send a reference for.
     next: u64,
@@ -139,6 +141,7 @@ impl Process for PlannerProcess {
             }
         }
         planner_desk::serve(&self.operator, &mut self.live)?;
+        planner_desk::serve_jobs(&mut self.jobs, &mut self.live);
         self.publish_up_to(self.plant_tick + self.lead)?;
         let tick = self.plant_tick;
         Ok(match (final_sample, any) {

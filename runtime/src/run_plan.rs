@@ -2,7 +2,7 @@
 //! streams it, the plant and the device emulator start the arm where it starts, the monitor and
 //! the launcher's recorder take its move-end tick. One function, so no shell imports another.
 
-use trajectory_planner::{ContinuousPathPlan, RunSchedule, ScaraKinematics};
+use trajectory_planner::RunSchedule;
 
 /// What the launcher (or the user) asks the planner to run.
 #[derive(Debug, Clone, Copy, Default)]
@@ -21,9 +21,7 @@ pub fn schedule(
     cfg: &system_config::SystemConfig,
     length: RunLength,
 ) -> anyhow::Result<RunSchedule> {
-    let kin = ScaraKinematics::new(&cfg.arm).map_err(|e| e.within("arm"))?;
-    let plan = ContinuousPathPlan::new(&cfg.planner, &kin, cfg.system.tick_period_s)
-        .map_err(|e| config_rules::InvalidKey::from(e).within("planner"))?;
+    let plan = cfg.run_path()?;
     let mut s = match length.cycles {
         Some(n) => RunSchedule::back_and_forth(plan, n),
         None => RunSchedule::once(plan),

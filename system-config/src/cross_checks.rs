@@ -1,7 +1,7 @@
 //! Rules that span sections: checked by the loader, so `check`, `simulate` and `launch` agree.
 
 use config_rules::{InvalidKey, Rule, show};
-use trajectory_planner::ContinuousPathPlan;
+use trajectory_planner::RunPath;
 
 use super::SystemConfig;
 
@@ -29,7 +29,7 @@ pub fn commands_pass_the_plant(cfg: &SystemConfig) -> Rule {
 /// the bridge's safety layer will fault the run there (zero volts, latched), which a safety
 /// test may want: a warning.
 pub fn path_against_the_bridge(
-    plan: &ContinuousPathPlan,
+    plan: &RunPath,
     bridge: &hardware_bridge::BridgeConfig,
 ) -> Option<(usize, InvalidKey)> {
     let period_s = plan.period_s();
@@ -44,14 +44,20 @@ pub fn path_against_the_bridge(
             )
         }
     };
-    for (tick, r) in plan.samples().iter().enumerate() {
+    let (what, slower) = match plan {
+        RunPath::Line { .. } => (
+            "the path (planner.start_xy_m → end_xy_m)",
+            "lengthen planner.move_s",
+        ),
+        RunPath::Job(_) => ("the job ([job])", "lower job.max_speed_m_s"),
+    };
+    for (tick, r) in plan.samples().enumerate() {
         for axis in 0..2 {
             let [min, max] = bridge.position_limits_rad[axis];
             let q = r.q_rad[axis];
             if !(min..=max).contains(&q) {
                 let rule = format!(
-                    "the path (planner.start_xy_m → end_xy_m) leaves [{}, {}] rad: joint {} at \
-                     {q:.4} rad; {}",
+                    "{what} leaves [{}, {}] rad: joint {} at {q:.4} rad; {}",
                     show(min),
                     show(max),
                     axis + 1,
@@ -66,8 +72,8 @@ pub fn path_against_the_bridge(
             let qd = r.qd_rad_s[axis];
             if qd.abs() > limit {
                 let rule = format!(
-                    "the path moves joint {} at {qd:.4} rad/s, above the limit {} rad/s \
-                     (lengthen planner.move_s or raise the limit); {}",
+                    "{what} moves joint {} at {qd:.4} rad/s, above the limit {} rad/s \
+                     ({slower} or raise the limit); {}",
                     axis + 1,
                     show(limit),
                     consequence(tick)
@@ -83,7 +89,6 @@ pub fn path_against_the_bridge(
 }
 
 /// The plan of a validated configuration (the loader built it once already).
-pub fn plan_of(cfg: &SystemConfig) -> Option<ContinuousPathPlan> {
-    let kin = trajectory_planner::ScaraKinematics::new(&cfg.arm).ok()?;
-    ContinuousPathPlan::new(&cfg.planner, &kin, cfg.system.tick_period_s).ok()
+pub fn plan_of(cfg: &SystemConfig) -> Option<RunPath> {
+    cfg.run_path().ok()
 }

@@ -11,6 +11,7 @@
 mod cross_checks;
 mod embedded;
 mod error;
+mod job_file;
 mod layers;
 mod system;
 
@@ -22,6 +23,7 @@ use toml::{Table, Value};
 
 pub use embedded::{DEFAULT as EMBEDDED_DEFAULT, FILES as EMBEDDED_FILES};
 pub use error::ConfigError;
+pub use job_file::job_from_toml;
 pub use layers::{Layered, MAX_FILE_BYTES, Source};
 pub use system::{PlantKind, PlantSection, SystemSection};
 
@@ -45,6 +47,36 @@ pub struct SystemConfig {
     pub monitor: monitor::MonitorConfig,
     /// `[metrics]`: the chattering metrics' filter.
     pub metrics: monitor::MetricsConfig,
+    /// `[job]`: a job of lines and arcs the run follows instead of `[planner]`'s line, if given
+    /// (the same keys as a job file of `scara ctl run`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub job: Option<trajectory_planner::JobConfig>,
+}
+
+impl SystemConfig {
+    /// The run's path: `[job]` if given, else `[planner]`'s line, planned at the tick; an error
+    /// names its key within the section.
+    pub fn run_path(&self) -> Result<trajectory_planner::RunPath, config_rules::InvalidKey> {
+        let kin =
+            trajectory_planner::ScaraKinematics::new(&self.arm).map_err(|e| e.within("arm"))?;
+        let period_s = self.system.tick_period_s;
+        Ok(match &self.job {
+            Some(job) => {
+                let job = job.within_arm(&self.arm).map_err(|e| e.within("job"))?;
+                trajectory_planner::JobPathPlan::new(&job, &kin, period_s)
+                    .map_err(|e| config_rules::InvalidKey::from(e).within("job"))?
+                    .into()
+            }
+            None => trajectory_planner::ContinuousPathPlan::new(&self.planner, &kin, period_s)
+                .map_err(|e| config_rules::InvalidKey::from(e).within("planner"))?
+                .into(),
+        })
+    }
+
+    /// The inverse-kinematics branch the run keeps: the job's, else `[planner]`'s.
+    pub fn run_elbow(&self) -> trajectory_planner::Elbow {
+        self.job.as_ref().map_or(self.planner.elbow, |j| j.elbow)
+    }
 }
 
 /// A configuration read and validated, with the files it came from.
@@ -312,10 +344,7 @@ pub fn validate(cfg: &SystemConfig) -> Result<(), config_rules::InvalidKey> {
         .validate_for_period(cfg.system.tick_period_s)
         .map_err(|e| e.within("metrics"))?;
     // The path must be feasible for this arm: the plan is built once here to say so early.
-    let kin = trajectory_planner::ScaraKinematics::new(&cfg.arm).map_err(|e| e.within("arm"))?;
-    let plan =
-        trajectory_planner::ContinuousPathPlan::new(&cfg.planner, &kin, cfg.system.tick_period_s)
-            .map_err(|e| config_rules::InvalidKey::from(e).within("planner"))?;
+    let plan = cfg.run_path()?;
     cross_checks::commands_pass_the_plant(cfg)?;
     if cfg.plant.kind == PlantKind::Bridge {
         let bridge = cfg.plant.bridge().map_err(|e| e.within("plant"))?;

@@ -104,6 +104,8 @@ pub enum PlanError {
         kind: &'static str,
         /// What is wrong, with the point and the limit.
         problem: String,
+        /// The same in few words, for an operator's answer ([`PlanError::brief`]).
+        brief: String,
     },
 
     /// The job's `blend_radius_m` does not fit a corner between two lines.
@@ -131,6 +133,17 @@ pub enum PlanError {
 }
 
 impl PlanError {
+    /// The error in few words, the segment named first: what an operator's answer (96 bytes)
+    /// says of a refused job. The whole text is the `Display`.
+    pub fn brief(&self) -> String {
+        match self {
+            PlanError::JobSegment {
+                index, kind, brief, ..
+            } => format!("segment {index} ({kind}): {brief}"),
+            other => crate::live_refusal::brief_path_error(other),
+        }
+    }
+
     /// The `[planner]` key most to blame, relative to the section.
     ///
     /// For a job: `segment` for a segment that cannot be followed, `blend_radius_m` for a blend

@@ -5,10 +5,10 @@
 //! radii that fit) are checked when the plan is built, [`crate::JobPlan::new`].
 
 use config_rules::{InvalidKey, count_in_range, each_in_range, in_range, positive_at_most};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
-use crate::Elbow;
 use crate::config::{MAX_RUN_S, MAX_XY_M};
+use crate::{ArmConfig, Elbow};
 
 /// Most segments a job may have.
 pub const MAX_SEGMENTS: usize = 1000;
@@ -28,7 +28,7 @@ pub const MAX_JOINT_LIMIT_RAD: f64 = 4.0 * std::f64::consts::PI;
 /// A job: from `start_xy_m`, follow the segments in order, each from where the previous ended.
 ///
 /// As TOML: the keys below, then one `[[segment]]` table per segment.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct JobConfig {
     /// Where the tip starts, x-y in metres in the base frame; the arm is there at rest at t = 0.
@@ -53,7 +53,7 @@ pub struct JobConfig {
 }
 
 /// One segment of a job, from the end of the previous one (or the job's start).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 pub enum SegmentConfig {
     /// A straight line to `to_m`.
@@ -156,6 +156,50 @@ impl JobConfig {
         }
         Ok(())
     }
+
+    /// The job as this arm runs it: its limits within `[arm]`'s (`max_tip_speed_m_s`,
+    /// `max_tip_accel_m_s2`: refused if above; `joint_limits_rad`: the two intersected). The
+    /// key of an error is the job's.
+    pub fn within_arm(&self, arm: &ArmConfig) -> Result<JobConfig, InvalidKey> {
+        let above = |key: &str, value: f64, arm_key: &str, limit: f64| {
+            InvalidKey::new(
+                key,
+                format!("{value} exceeds the arm's limit [arm] {arm_key} = {limit}"),
+            )
+        };
+        if self.max_speed_m_s > arm.max_tip_speed_m_s {
+            let (v, l) = (self.max_speed_m_s, arm.max_tip_speed_m_s);
+            return Err(above("max_speed_m_s", v, "max_tip_speed_m_s", l));
+        }
+        if self.max_accel_m_s2 > arm.max_tip_accel_m_s2 {
+            let (v, l) = (self.max_accel_m_s2, arm.max_tip_accel_m_s2);
+            return Err(above("max_accel_m_s2", v, "max_tip_accel_m_s2", l));
+        }
+        let mut job = self.clone();
+        job.joint_limits_rad = match (self.joint_limits_rad, arm.joint_limits_rad) {
+            (Some(own), Some(arm)) => Some(intersect_limits(own, arm)?),
+            (own, arm) => own.or(arm),
+        };
+        Ok(job)
+    }
+}
+
+/// Both joint ranges at once; an error if they do not overlap on an axis.
+fn intersect_limits(a: [[f64; 2]; 2], b: [[f64; 2]; 2]) -> Result<[[f64; 2]; 2], InvalidKey> {
+    let mut both = a;
+    for axis in 0..2 {
+        both[axis] = [a[axis][0].max(b[axis][0]), a[axis][1].min(b[axis][1])];
+        if both[axis][0] >= both[axis][1] {
+            return Err(InvalidKey::new(
+                format!("joint_limits_rad[{axis}]"),
+                format!(
+                    "[{}, {}] does not overlap the arm's [arm] joint_limits_rad[{axis}] = [{}, {}]",
+                    a[axis][0], a[axis][1], b[axis][0], b[axis][1]
+                ),
+            ));
+        }
+    }
+    Ok(both)
 }
 
 #[cfg(test)]
@@ -223,6 +267,46 @@ pub(crate) mod tests {
         let mut many = one_line();
         many.segments = vec![many.segments[0]; MAX_SEGMENTS + 1];
         assert_eq!(many.validate().expect_err("too many").key, "segment");
+    }
+
+    #[test]
+    fn the_arm_limits_bound_a_job() {
+        let arm = |limits| ArmConfig {
+            link_lengths_m: [0.35, 0.30],
+            joint_limits_rad: limits,
+            max_tip_speed_m_s: 0.3,
+            max_tip_accel_m_s2: 1.0,
+        };
+        let job = one_line();
+        assert_eq!(job.within_arm(&arm(None)), Ok(job.clone()));
+        let fast = JobConfig {
+            max_speed_m_s: 0.31,
+            ..one_line()
+        };
+        let err = fast.within_arm(&arm(None)).expect_err("above the arm");
+        assert_eq!(err.key, "max_speed_m_s");
+        assert!(err.rule.contains("[arm] max_tip_speed_m_s = 0.3"), "{err}");
+        let hard = JobConfig {
+            max_accel_m_s2: 1.5,
+            ..one_line()
+        };
+        let err = hard.within_arm(&arm(None)).expect_err("above the arm");
+        assert_eq!(err.key, "max_accel_m_s2");
+        let arm_limits = Some([[-1.0, 1.0], [0.2, 2.0]]);
+        let inherited = job.within_arm(&arm(arm_limits)).expect("within");
+        assert_eq!(inherited.joint_limits_rad, arm_limits);
+        let own = JobConfig {
+            joint_limits_rad: Some([[-2.0, 0.5], [0.1, 1.5]]),
+            ..one_line()
+        };
+        let both = own.within_arm(&arm(arm_limits)).expect("overlapping");
+        assert_eq!(both.joint_limits_rad, Some([[-1.0, 0.5], [0.2, 1.5]]));
+        let apart = JobConfig {
+            joint_limits_rad: Some([[1.5, 2.0], [0.1, 1.5]]),
+            ..one_line()
+        };
+        let err = apart.within_arm(&arm(arm_limits)).expect_err("no overlap");
+        assert_eq!(err.key, "joint_limits_rad[0]");
     }
 
     #[test]

@@ -258,6 +258,7 @@ fn raw_segment(
     let refuse = |problem: String| PlanError::JobSegment {
         index,
         kind: segment.kind(),
+        brief: problem.clone(),
         problem,
     };
     let to_m = Vector2::from(segment.to_m());

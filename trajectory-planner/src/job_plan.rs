@@ -223,6 +223,11 @@ pub(crate) fn joint_limit_problem(
 
 /// The error naming the segment (or blend) a piece belongs to.
 pub(crate) fn piece_error(piece: &Piece, problem: String) -> PlanError {
+    piece_error_brief(piece, problem.clone(), problem)
+}
+
+/// [`piece_error`] with a shorter text for an operator's answer.
+fn piece_error_brief(piece: &Piece, problem: String, brief: String) -> PlanError {
     let (index, kind) = match (piece.origin, piece.shape) {
         (PieceOrigin::Segment(i), Shape::Line { .. }) => (i, "line"),
         (PieceOrigin::Segment(i), Shape::Arc { .. }) => (i, "arc"),
@@ -232,6 +237,7 @@ pub(crate) fn piece_error(piece: &Piece, problem: String) -> PlanError {
         index,
         kind,
         problem,
+        brief,
     }
 }
 
@@ -287,7 +293,13 @@ fn check_piece(kin: &ScaraKinematics, piece: &Piece) -> Result<(), PlanError> {
         }
     }
     let keyed = candidates.map(|p| ("", p));
-    check_points(kin, &keyed[..n]).map_err(|e| piece_error(piece, e.to_string()))
+    check_points(kin, &keyed[..n]).map_err(|e| {
+        piece_error_brief(
+            piece,
+            e.to_string(),
+            crate::live_refusal::brief_path_error(&e),
+        )
+    })
 }
 
 /// Largest sagitta of a sub-arc such that the base can never lie between the sub-arc and its

@@ -13,13 +13,21 @@
 //!   continuous throughout, and the motion goes on from where it stopped, later.
 //! - `move-to` needs the arm at rest (paused, or at the end of its move) and replaces the motion
 //!   with a straight line from where the reference stands ([`crate::live_move`]).
+//! - `run` a job ([`JobPlan`], checked whole when it was built) needs the arm at rest where the
+//!   job starts, and replaces the motion with it; a job is paused and resumed like any motion.
 //! - While the set's e-stop is latched the reference holds where the arm is measured, so the
 //!   arm does not chase its old path after the reset.
 
 use nalgebra::Vector2;
 
 use crate::live_move::{self, MoveRequest};
-use crate::{Elbow, JointReference, LinePlan, Phase, Refusal, RunSchedule, ScaraKinematics};
+use crate::{
+    Elbow, JobPlan, JointReference, LinePlan, Phase, Refusal, RunSchedule, ScaraKinematics,
+};
+
+/// How far from a job's start the reference at rest may be, per joint, rad: the same pose up to
+/// rounding (a `move-to` the job's start ends there to about 1e-12 rad).
+pub const JOB_START_TOLERANCE_RAD: f64 = 1e-6;
 
 /// The limits live moves obey.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -41,6 +49,8 @@ enum Motion {
     Run,
     /// A live straight line.
     Line(LinePlan),
+    /// A job.
+    Job(Box<JobPlan>),
     /// A pose at rest.
     Hold(JointReference),
 }
@@ -51,6 +61,7 @@ impl Motion {
         match self {
             Motion::Run => s.sample(k),
             Motion::Line(l) => l.reference_at(k as f64 * period_s),
+            Motion::Job(j) => j.state_at(k as f64 * period_s).reference,
             Motion::Hold(r) => *r,
         }
     }
@@ -60,6 +71,7 @@ impl Motion {
         match self {
             Motion::Run => s.reference_at(t_s),
             Motion::Line(l) => l.reference_at(t_s),
+            Motion::Job(j) => j.state_at(t_s).reference,
             Motion::Hold(r) => *r,
         }
     }
@@ -69,6 +81,7 @@ impl Motion {
         match self {
             Motion::Run => s.rest_from_tick() as f64 * period_s,
             Motion::Line(l) => l.move_s(),
+            Motion::Job(j) => j.duration_s(),
             Motion::Hold(_) => 0.0,
         }
     }
@@ -100,6 +113,8 @@ pub struct LivePlanner {
     origin_tick: u64,
     warp: Option<Warp>,
     estopped: bool,
+    /// A job another motion replaced, for the shell to free outside the loop.
+    retired: Option<Box<JobPlan>>,
     /// The next tick [`Self::next_reference`] gives.
     tick: u64,
 }
@@ -124,6 +139,7 @@ impl LivePlanner {
             origin_tick: 0,
             warp: None,
             estopped: false,
+            retired: None,
             tick: 0,
         }
     }
@@ -230,6 +246,47 @@ impl LivePlanner {
         Ok(end_tick)
     }
 
+    /// The job from the next tick: the arm must rest where it starts. Returns the tick at which
+    /// it ends; a refused job comes back with the refusal.
+    pub fn run_job(&mut self, job: Box<JobPlan>) -> Result<u64, (Refusal, Box<JobPlan>)> {
+        match self.phase() {
+            Phase::EStopped => return Err((Refusal::EStopped, job)),
+            Phase::Paused | Phase::AtRest => {}
+            p => return Err((Refusal::Moving(p), job)),
+        }
+        let here = self.pose_now();
+        if (here - job.start_q_rad()).abs().max() > JOB_START_TOLERANCE_RAD {
+            let start = job.state_at(0.0).tip.xy_m;
+            let rest = self.kin.forward(here);
+            return Err((
+                Refusal::NotAtJobStart {
+                    rest_xy_m: [rest.x, rest.y],
+                    start_xy_m: [start.x, start.y],
+                },
+                job,
+            ));
+        }
+        let end_tick = self.tick + (job.duration_s() / self.period_s).ceil() as u64;
+        if end_tick >= self.run_ticks {
+            let run_ticks = self.run_ticks;
+            return Err((
+                Refusal::PastRunEnd {
+                    end_tick,
+                    run_ticks,
+                },
+                job,
+            ));
+        }
+        self.start(Motion::Job(job));
+        Ok(end_tick)
+    }
+
+    /// A job that was replaced (by another motion, or by the hold of an e-stop), to be freed
+    /// outside the loop.
+    pub fn take_retired(&mut self) -> Option<Box<JobPlan>> {
+        self.retired.take()
+    }
+
     /// The set's e-stop as the plant reports it, with the arm's measured angles: while latched
     /// the reference holds the measured pose (at rest); the motion is dropped.
     pub fn set_estop(&mut self, latched: bool, measured_q_rad: Vector2<f64>) {
@@ -258,7 +315,9 @@ impl LivePlanner {
     }
 
     fn start(&mut self, motion: Motion) {
-        self.motion = motion;
+        if let Motion::Job(old) = core::mem::replace(&mut self.motion, motion) {
+            self.retired = Some(old);
+        }
         self.origin_tick = self.tick;
         self.warp = None;
     }

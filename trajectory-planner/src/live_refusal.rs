@@ -80,6 +80,13 @@ pub enum Refusal {
         /// The limits, rad.
         limits_rad: [f64; 2],
     },
+    /// A job starts elsewhere than where the arm rests.
+    NotAtJobStart {
+        /// Where the reference rests, metres.
+        rest_xy_m: [f64; 2],
+        /// Where the job starts, metres.
+        start_xy_m: [f64; 2],
+    },
     /// The move would not end before the run does.
     PastRunEnd {
         /// The tick it would end at.
@@ -121,6 +128,14 @@ impl fmt::Display for Refusal {
                 "({:.3}, {:.3}) m needs θ{joint} = {q_rad:.3} rad, outside [{}, {}]",
                 xy_m[0], xy_m[1], limits_rad[0], limits_rad[1]
             ),
+            Refusal::NotAtJobStart {
+                rest_xy_m: [x, y],
+                start_xy_m: [sx, sy],
+            } => write!(
+                f,
+                "the arm rests at ({x:.3}, {y:.3}) m, the job starts at ({sx:.3}, {sy:.3}): \
+                 move-to {sx} {sy} first"
+            ),
             Refusal::PastRunEnd {
                 end_tick,
                 run_ticks,
@@ -131,6 +146,11 @@ impl fmt::Display for Refusal {
             ),
         }
     }
+}
+
+/// A path error in the few words an operator's answer holds.
+pub(crate) fn brief_path_error(e: &PlanError) -> String {
+    Refusal::Path(e.clone()).to_string()
 }
 
 /// A path error in the few words an operator's answer holds (it has 96 bytes).

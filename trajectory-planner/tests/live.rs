@@ -298,3 +298,97 @@ fn the_stamped_acceleration_is_the_velocity_step_for_a_pause_at_any_instant() {
     }
     assert!(worst.0 < 1e-5, "{worst:?}");
 }
+
+/// A job from the paper's start: a line, a tangent arc, a blended corner, a dwell.
+fn job() -> trajectory_planner::JobConfig {
+    use trajectory_planner::SegmentConfig::{Arc, Line};
+    trajectory_planner::JobConfig {
+        start_xy_m: [0.4, 0.15],
+        elbow: Elbow::Positive,
+        max_speed_m_s: 0.2,
+        max_accel_m_s2: 1.0,
+        blend_radius_m: 0.02,
+        joint_limits_rad: None,
+        segments: vec![
+            Line {
+                to_m: [0.4, -0.1],
+                dwell_s: None,
+            },
+            Arc {
+                center_m: [0.3, -0.1],
+                to_m: [0.3, -0.2],
+                clockwise: true,
+                dwell_s: Some(0.2),
+            },
+            Line {
+                to_m: [0.15, -0.2],
+                dwell_s: None,
+            },
+            Line {
+                to_m: [0.15, 0.05],
+                dwell_s: None,
+            },
+        ],
+    }
+}
+
+#[test]
+fn a_job_runs_from_rest_at_its_start_as_its_samples_bit_for_bit() {
+    use trajectory_planner::{JobPathPlan, JobPlan};
+    let samples = JobPathPlan::new(&job(), &arm(), DT).expect("a valid job");
+    let plan = || Box::new(JobPlan::new(&job(), &arm()).expect("a valid job"));
+    let mut p = planner(u64::MAX);
+    // Moving along the paper's line: refused, the job handed back.
+    take(&mut p, 100);
+    let (why, _back) = p.run_job(plan()).expect_err("moving");
+    assert_eq!(why, Refusal::Moving(Phase::Moving));
+    // At rest at the line's end, (0.4, −0.15): not where the job starts.
+    take(&mut p, 3000);
+    let (why, _back) = p.run_job(plan()).expect_err("elsewhere");
+    assert!(
+        why.to_string()
+            .contains("the job starts at (0.400, 0.150): move-to 0.4 0.15 first"),
+        "{why}"
+    );
+    p.move_to(&move_to(0.4, 0.15)).expect("back to the start");
+    let before = take(&mut p, 2000);
+    assert_eq!(p.phase(), Phase::AtRest);
+    let first = p.tick();
+    let end = p.run_job(plan()).expect("at rest at its start");
+    assert_eq!(end - first, samples.len() as u64 - 1);
+    let run = take(&mut p, samples.len() + 50);
+    for (k, r) in run.iter().enumerate() {
+        assert_eq!(bits(r), bits(&samples.sample(k as u64)), "job tick {k}");
+    }
+    assert_eq!(p.phase(), Phase::AtRest);
+    let (dq, _) = largest_steps(&[*before.last().unwrap(), run[0]]);
+    assert!(dq < 1e-9, "no jump into the job: {dq}");
+    // A job replaced (here by the hold of an e-stop) is handed out to be freed elsewhere.
+    assert!(p.take_retired().is_none());
+    p.set_estop(true, run.last().unwrap().q_rad);
+    assert!(p.take_retired().is_some());
+    let (why, _back) = p.run_job(plan()).expect_err("e-stopped");
+    assert_eq!(why, Refusal::EStopped);
+}
+
+#[test]
+fn a_job_pauses_and_resumes_on_its_path_continuously() {
+    use trajectory_planner::JobPlan;
+    let mut p = LivePlanner::new(schedule(), arm(), Elbow::Positive, limits(), u64::MAX)
+        .holding(schedule().sample(0));
+    p.run_job(Box::new(JobPlan::new(&job(), &arm()).expect("valid")))
+        .expect("the idle set rests at the job's start");
+    let mut refs = take(&mut p, 700);
+    p.pause().expect("moving");
+    refs.extend(take(&mut p, 600));
+    assert_eq!(p.phase(), Phase::Paused);
+    let paused = *refs.last().unwrap();
+    assert_eq!(paused.qd_rad_s, Vector2::zeros());
+    p.resume().expect("paused");
+    refs.extend(take(&mut p, 6000));
+    assert_eq!(p.phase(), Phase::AtRest);
+    let end = refs.last().unwrap().xy_m;
+    assert!((end - Vector2::new(0.15, 0.05)).norm() < 1e-9, "{end:?}");
+    let (dq, dqd) = largest_steps(&refs);
+    assert!(dq < 2e-3 && dqd < DT * (DECEL + 10.0), "{dq} {dqd}");
+}

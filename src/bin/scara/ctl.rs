@@ -1,7 +1,10 @@
 //! `scara ctl --system NAME <request>`: an operator's request to the running set over its
 //! operator service (`bus::operator`). Prints the answer; exit code 0 when accepted, 1 when
-//! refused or unanswered, with the reason.
+//! refused or unanswered, with the reason. A request with a file (`run JOB.toml`) checks the
+//! file's own rules here first, naming the file and the key, and sends its bytes beside the
+//! request (`bus::operator_files`); the set checks it again against its arm.
 
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -10,6 +13,7 @@ use clap::{Args, Subcommand};
 use bus::Bus;
 use bus::messages::Role;
 use bus::operator::{OperatorClient, request_kind};
+use bus::operator_files::{FileSender, MAX_FILE_BYTES};
 
 /// Arguments of `scara ctl`.
 #[derive(Args)]
@@ -26,7 +30,7 @@ pub struct CtlArgs {
 }
 
 /// The requests.
-#[derive(Subcommand, Clone, Copy)]
+#[derive(Subcommand, Clone)]
 pub enum CtlRequest {
     /// Emergency stop: zero volts at the plant side from the next tick, latched until `reset`.
     Estop,
@@ -52,6 +56,12 @@ pub enum CtlRequest {
         #[arg(long)]
         max_velocity: Option<f64>,
     },
+    /// Run a job of lines and arcs (a job file, or a configuration with a `[job]` table), checked
+    /// whole before anything moves; the arm must rest where the job starts.
+    Run {
+        /// The job file (TOML).
+        file: PathBuf,
+    },
     /// Switch the control law on the running arm, bumpless.
     Law {
         /// `fsmc`, `smc-two-dead-zones`, `pd`, or `next`.
@@ -75,7 +85,7 @@ fn law_code(name: &str) -> Result<f64, String> {
 }
 
 impl CtlRequest {
-    fn kind(self) -> u32 {
+    fn kind(&self) -> u32 {
         match self {
             Self::Estop => request_kind::ESTOP,
             Self::Reset => request_kind::RESET,
@@ -83,12 +93,26 @@ impl CtlRequest {
             Self::Resume => request_kind::RESUME,
             Self::MoveTo { .. } => request_kind::MOVE_TO,
             Self::Law { .. } => request_kind::LAW,
+            Self::Run { .. } => request_kind::RUN,
         }
     }
 
+    /// The file that goes with the request, read and checked, if it has one.
+    fn file(&self) -> anyhow::Result<Option<Vec<u8>>> {
+        let Self::Run { file } = self else {
+            return Ok(None);
+        };
+        let bytes = read_request_file(file)?;
+        let text = std::str::from_utf8(&bytes)
+            .map_err(|_| anyhow::anyhow!("{}: is not UTF-8 text", file.display()))?;
+        system_config::job_from_toml(text)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
+        Ok(Some(bytes))
+    }
+
     /// The request's arguments (`bus::operator::request_kind`); NaN for an option not given.
-    fn args(self) -> [f64; 4] {
-        match self {
+    fn args(&self) -> [f64; 4] {
+        match *self {
             Self::MoveTo {
                 x,
                 y,
@@ -106,12 +130,44 @@ impl CtlRequest {
     }
 }
 
+/// A request's file, whole, at most [`MAX_FILE_BYTES`]; the error names it.
+fn read_request_file(path: &Path) -> anyhow::Result<Vec<u8>> {
+    let bytes =
+        std::fs::read(path).map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", path.display()))?;
+    if bytes.len() > MAX_FILE_BYTES {
+        anyhow::bail!(
+            "{}: {} bytes, more than the {MAX_FILE_BYTES} a request's file may have",
+            path.display(),
+            bytes.len()
+        );
+    }
+    Ok(bytes)
+}
+
 pub fn ctl(a: &CtlArgs) -> anyhow::Result<ExitCode> {
-    let bus = Bus::join(&a.system, &format!("ctl-{}", std::process::id()))?;
-    let mut client = OperatorClient::new(&bus)?;
     let kind = a.request.kind();
     let name = request_kind::name(kind);
-    match client.ask(kind, a.request.args(), Duration::from_secs_f64(a.wait)) {
+    let file = match a.request.file() {
+        Ok(f) => f,
+        Err(e) => {
+            eprintln!("error: {name}: {e:#}");
+            return Ok(ExitCode::FAILURE);
+        }
+    };
+    let bus = Bus::join(&a.system, &format!("ctl-{}", std::process::id()))?;
+    let mut client = OperatorClient::new(&bus)?;
+    // Kept until the answer came: the set reads the file from the sender's memory.
+    let mut _sender = None;
+    let args = match &file {
+        Some(bytes) => {
+            let sender = FileSender::new(&bus)?;
+            let args = sender.send(kind, bytes)?;
+            _sender = Some(sender);
+            args
+        }
+        None => a.request.args(),
+    };
+    match client.ask(kind, args, Duration::from_secs_f64(a.wait)) {
         Ok(answer) => {
             let who = Role::from_code(answer.role).map_or("?", Role::name);
             let line = format!(
