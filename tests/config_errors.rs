@@ -348,3 +348,21 @@ fn bad_plant_disturbances_name_file_key_and_rule() {
         assert!(msg.contains(rule), "{body}: {msg}");
     }
 }
+
+/// A `[job]` is checked whole when the configuration loads: a point out of reach names the
+/// file, `job.segment` and the segment; a speed above the arm's limit names `job.max_speed_m_s`.
+#[test]
+fn a_job_that_the_arm_cannot_follow_is_rejected_naming_the_segment() {
+    let tour = std::fs::read_to_string(configs_dir().join("job-tour.toml")).unwrap();
+    let (err, path, _d) = load_err(&tour.replace("to_m = [0.450, 0.200]", "to_m = [0.700, 0.200]"));
+    let msg = err.to_string();
+    assert_eq!(err.file(), path, "{msg}");
+    assert_eq!(err.key(), Some("job.segment"), "{msg}");
+    assert!(msg.contains("segment 8 (line)"), "{msg}");
+    let (err, _p, _d) = load_err(&tour.replace("max_speed_m_s = 0.2 ", "max_speed_m_s = 0.5 "));
+    assert_eq!(err.key(), Some("job.max_speed_m_s"), "{err}");
+    assert!(
+        err.to_string().contains("[arm] max_tip_speed_m_s = 0.3"),
+        "{err}"
+    );
+}

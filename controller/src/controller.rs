@@ -270,6 +270,26 @@ impl Controller {
         Ok(LawSwitch { from, to })
     }
 
+    /// New gains from `tuned` (a controller built from the new `[controller]`), from the next
+    /// [`step`](Self::step) on, bumpless as a law switch is ([`crate::law_switch`]): the
+    /// switching lines, the sliding and PD gains, the dead zones, the fuzzy rule base and the
+    /// hierarchy's gains are swapped in. What runs stays: the law, the output limit, the
+    /// estimator and its state, the hierarchy's latch, the output history. `tuned` is left
+    /// holding the old gains, to be dropped where the loop is not. Allocates and frees nothing.
+    pub fn retune(&mut self, tuned: &mut Controller) {
+        core::mem::swap(&mut self.lines, &mut tuned.lines);
+        core::mem::swap(&mut self.sliding, &mut tuned.sliding);
+        core::mem::swap(&mut self.pd, &mut tuned.pd);
+        core::mem::swap(&mut self.fuzzy, &mut tuned.fuzzy);
+        let latched = self.hierarchy.axis2_sliding();
+        core::mem::swap(&mut self.hierarchy, &mut tuned.hierarchy);
+        self.hierarchy.keep_latch(latched);
+        // `s` is measured from the new line: the fuzzy input's Δs starts afresh, as after a
+        // reset, rather than across the two lines.
+        self.s_previous = None;
+        self.switch_pending = true;
+    }
+
     /// The bumpless transfer under way, if any (as of the last step).
     pub fn transfer(&self) -> Option<&Transfer> {
         self.transfer.as_ref()

@@ -33,6 +33,11 @@ impl Hierarchy {
         self.axis2_sliding
     }
 
+    /// Takes over the latch of the hierarchy this one replaces (new gains, same run).
+    pub fn keep_latch(&mut self, axis2_sliding: bool) {
+        self.axis2_sliding = axis2_sliding;
+    }
+
     /// Whether axis 2 has entered sliding mode.
     pub fn axis2_sliding(&self) -> bool {
         self.axis2_sliding

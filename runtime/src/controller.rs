@@ -18,6 +18,7 @@ use controller::{
 };
 use nalgebra::Vector2;
 
+use super::gains_desk;
 use super::law_desk::{self, LawDesk};
 use super::loop_log::LoopLog;
 use super::runner::{Ctx, Process, Runner, Step};
@@ -78,6 +79,7 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
         counters: [0; HEALTH_COUNTERS],
         last_tick: None,
         operator: bus::operator::OperatorServer::new(bus)?,
+        gains: gains_desk::start(bus.system(), &runner.joined.loaded)?,
         estopped: false,
         transfer_since: None,
     };
@@ -112,8 +114,10 @@ struct ControllerProcess {
     lockstep: Option<Duration>,
     counters: [u64; HEALTH_COUNTERS],
     last_tick: Option<u64>,
-    /// The operator service's server: the controller owns `law`.
+    /// The operator service's server: the controller owns `law` (and `gains`, on its desk).
     operator: bus::operator::OperatorServer,
+    /// The desk of `gains FILE`.
+    gains: gains_desk::GainsDesk,
     /// Whether the newest joint state said `ESTOPPED`.
     estopped: bool,
     /// The tick the bumpless transfer under way began at.
@@ -175,7 +179,7 @@ impl Process for ControllerProcess {
 }
 
 impl ControllerProcess {
-    /// The operator's `law` requests, after tick `k`'s command is out.
+    /// The operator's `law` and `gains` requests, after tick `k`'s command is out.
     fn serve_operator(&mut self, k: u64, log: &mut LoopLog) -> Result<(), PortError> {
         let mut switches = self.counters[cc::LAW_SWITCHES];
         law_desk::serve(
@@ -193,6 +197,7 @@ impl ControllerProcess {
             self.transfer_since = None;
         }
         self.counters[cc::LAW_SWITCHES] = switches;
+        gains_desk::serve(&mut self.gains, &mut self.law, self.estopped, k);
         Ok(())
     }
 

@@ -16,6 +16,7 @@ pub mod controller;
 pub mod due_command;
 pub mod emulator;
 pub mod file_desk;
+pub mod gains_desk;
 pub mod health;
 
 pub mod law_desk;

@@ -11,6 +11,7 @@
 mod cross_checks;
 mod embedded;
 mod error;
+mod gains_file;
 mod job_file;
 mod layers;
 mod system;
@@ -23,6 +24,7 @@ use toml::{Table, Value};
 
 pub use embedded::{DEFAULT as EMBEDDED_DEFAULT, FILES as EMBEDDED_FILES};
 pub use error::ConfigError;
+pub use gains_file::{GAIN_TABLES, gains_table, with_gains};
 pub use job_file::job_from_toml;
 pub use layers::{Layered, MAX_FILE_BYTES, Source};
 pub use system::{PlantKind, PlantSection, SystemSection};
@@ -238,16 +240,7 @@ fn load_unenforced(
     for (table, origin) in overrides.layers() {
         layers.overlay(table, Path::new(origin));
     }
-    let config: SystemConfig = serde_path_to_error::deserialize(Value::Table(layers.table.clone()))
-        .map_err(|e| {
-            let (key, rule) = describe_serde_error(&e);
-            ConfigError::Invalid {
-                file: layers.origin_of(&key),
-                key,
-                rule,
-            }
-        })?;
-    validate(&config).map_err(|e| invalid(&layers, e))?;
+    let config = parse_and_validate(&layers)?;
     let warnings = path_warnings(&config, &layers);
     Ok(LoadedConfig {
         config,
@@ -258,6 +251,21 @@ fn load_unenforced(
 }
 
 /// A broken rule, with the file that holds its key.
+/// The merged layers as a configuration, every section's rules and the cross rules checked.
+fn parse_and_validate(layers: &Layered) -> Result<SystemConfig, ConfigError> {
+    let config: SystemConfig = serde_path_to_error::deserialize(Value::Table(layers.table.clone()))
+        .map_err(|e| {
+            let (key, rule) = describe_serde_error(&e);
+            ConfigError::Invalid {
+                file: layers.origin_of(&key),
+                key,
+                rule,
+            }
+        })?;
+    validate(&config).map_err(|e| invalid(layers, e))?;
+    Ok(config)
+}
+
 fn invalid(layers: &Layered, e: config_rules::InvalidKey) -> ConfigError {
     ConfigError::Invalid {
         file: layers.origin_of(&e.key),

@@ -62,6 +62,13 @@ pub enum CtlRequest {
         /// The job file (TOML).
         file: PathBuf,
     },
+    /// Load new gains for the running law, bumpless: a file of `[controller]` gain tables
+    /// (`axis1`, `axis2`, `hierarchy`, `fuzzy_rule_base`) laid over the set's configuration,
+    /// refused unless `scara check`'s rules pass.
+    Gains {
+        /// The gains file (TOML).
+        file: PathBuf,
+    },
     /// Switch the control law on the running arm, bumpless.
     Law {
         /// `fsmc`, `smc-two-dead-zones`, `pd`, or `next`.
@@ -94,19 +101,24 @@ impl CtlRequest {
             Self::MoveTo { .. } => request_kind::MOVE_TO,
             Self::Law { .. } => request_kind::LAW,
             Self::Run { .. } => request_kind::RUN,
+            Self::Gains { .. } => request_kind::GAINS,
         }
     }
 
     /// The file that goes with the request, read and checked, if it has one.
+    /// Its own rules are checked here (the set checks the rest).
     fn file(&self) -> anyhow::Result<Option<Vec<u8>>> {
-        let Self::Run { file } = self else {
+        let (Self::Run { file } | Self::Gains { file }) = self else {
             return Ok(None);
         };
         let bytes = read_request_file(file)?;
         let text = std::str::from_utf8(&bytes)
             .map_err(|_| anyhow::anyhow!("{}: is not UTF-8 text", file.display()))?;
-        system_config::job_from_toml(text)
-            .map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
+        let checked = match self {
+            Self::Run { .. } => system_config::job_from_toml(text).map(|_| ()),
+            _ => system_config::gains_table(text).map(|_| ()),
+        };
+        checked.map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
         Ok(Some(bytes))
     }
 
