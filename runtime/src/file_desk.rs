@@ -27,6 +27,10 @@ use bus::operator_files::{FileShelf, named_file};
 pub const LOOP_WAIT: Duration = Duration::from_secs(1);
 /// How long the thread waits for a request's file to arrive (it is normally there already).
 pub const FILE_WAIT: Duration = Duration::from_millis(200);
+/// How often the thread looks for requests: a file request waits up to this long to be taken
+/// (its file is read and checked in milliseconds anyway), and the thread wakes 100 times a
+/// second, not 1000, beside the set's loops.
+pub const POLL: Duration = Duration::from_millis(10);
 /// Results under way between the thread and the loop, either way.
 const RING: usize = 4;
 
@@ -188,7 +192,7 @@ impl<T> Desk<T> {
                 return;
             }
             self.drop_retired();
-            std::thread::sleep(Duration::from_millis(1));
+            std::thread::sleep(POLL);
         }
     }
 
