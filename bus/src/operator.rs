@@ -39,6 +39,19 @@ use crate::{Bus, BusError, PortError};
 
 /// The suffix of the service's name after `scara/<system>/`.
 pub const OPERATOR_SERVICE: &str = "operator";
+/// The suffix of the e-stop service's name: `estop` goes there, so that a flood of other
+/// requests on the operator service cannot keep it from the plant side (iceoryx2 hands a server
+/// its requests client by client in a fixed order, so a client that always has one waiting is
+/// served first every time, and a loop that takes a few a tick never reaches the others). A
+/// flood of e-stops stops the arm: the safe state. (`reset` stays on the operator service: a
+/// flood there can delay it, and the arm stays stopped meanwhile; `scara reset` releases it
+/// through the control stream.)
+pub const ESTOP_SERVICE: &str = "estop";
+/// Most servers of the e-stop service: the plant side, and one spare.
+pub const MAX_ESTOP_SERVERS: usize = 2;
+/// Most requests waiting on the e-stop service at once: every client's queue full. The plant
+/// side takes them all each tick.
+pub const MAX_ESTOP_WAITING: usize = MAX_CLIENTS * MAX_ACTIVE_REQUESTS_PER_CLIENT;
 /// Most servers: the three loops that own requests (the plant side, the controller, the
 /// planner), the two file desks beside them (`run` at the planner, `gains` at the controller)
 /// and up to three recorders' [`OperatorWatcher`]s (a monitor with `--record`).
@@ -361,9 +374,43 @@ fn reason_text(reason: &[u8; REASON_BYTES]) -> &str {
 
 type Factory = PortFactory<ipc::Service, OperatorRequest, (), OperatorAnswer, ()>;
 
-/// Opens the operator service of `bus`'s system with the set's settings (`docs/messages.md`).
-fn open(bus: &Bus) -> Result<(Factory, String), BusError> {
-    let name = format!("scara/{}/{OPERATOR_SERVICE}", bus.system());
+/// Which of the two services.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Channel {
+    /// `scara/<system>/operator`: every request but `estop`.
+    Operator,
+    /// `scara/<system>/estop`: `estop`, served by the plant side only.
+    EStop,
+}
+
+impl Channel {
+    /// The channel a request of `kind` goes on.
+    fn of(kind: u32) -> Self {
+        match kind {
+            request_kind::ESTOP => Channel::EStop,
+            _ => Channel::Operator,
+        }
+    }
+
+    fn suffix(self) -> &'static str {
+        match self {
+            Channel::Operator => OPERATOR_SERVICE,
+            Channel::EStop => ESTOP_SERVICE,
+        }
+    }
+
+    fn max_servers(self) -> usize {
+        match self {
+            Channel::Operator => MAX_SERVERS,
+            Channel::EStop => MAX_ESTOP_SERVERS,
+        }
+    }
+}
+
+/// Opens one of the two services of `bus`'s system with the set's settings
+/// (`docs/messages.md`).
+fn open_channel(bus: &Bus, channel: Channel) -> Result<(Factory, String), BusError> {
+    let name = format!("scara/{}/{}", bus.system(), channel.suffix());
     let service_name: ServiceName = name
         .as_str()
         .try_into()
@@ -372,11 +419,11 @@ fn open(bus: &Bus) -> Result<(Factory, String), BusError> {
         .node()
         .service_builder(&service_name)
         .request_response::<OperatorRequest, OperatorAnswer>()
-        .max_servers(MAX_SERVERS)
+        .max_servers(channel.max_servers())
         .max_clients(MAX_CLIENTS)
         .max_nodes(crate::services::MAX_NODES)
         .max_active_requests_per_client(MAX_ACTIVE_REQUESTS_PER_CLIENT)
-        .max_response_buffer_size(MAX_RESPONSE_BUFFER)
+        .max_response_buffer_size(channel.max_servers())
         .max_loaned_requests(MAX_ACTIVE_REQUESTS_PER_CLIENT)
         .enable_safe_overflow_for_requests(true)
         .enable_safe_overflow_for_responses(true)
@@ -389,7 +436,15 @@ type OperatorServerPort = Server<ipc::Service, OperatorRequest, (), OperatorAnsw
 
 /// A server on `bus`'s operator service, with the service's factory that must outlive it.
 fn open_server(bus: &Bus) -> Result<(Factory, OperatorServerPort), BusError> {
-    let (factory, name) = open(bus)?;
+    open_channel_server(bus, Channel::Operator)
+}
+
+/// A server on one of the two services, with its factory.
+fn open_channel_server(
+    bus: &Bus,
+    channel: Channel,
+) -> Result<(Factory, OperatorServerPort), BusError> {
+    let (factory, name) = open_channel(bus, channel)?;
     let server = factory
         .server_builder()
         .create()
@@ -403,6 +458,8 @@ fn open_server(bus: &Bus) -> Result<(Factory, OperatorServerPort), BusError> {
 pub struct OperatorServer {
     _factory: Factory,
     server: OperatorServerPort,
+    /// The plant side's server on the e-stop service, taken whole before the operator service.
+    estop: Option<(Factory, OperatorServerPort)>,
     log: AnswerLog,
 }
 
@@ -415,8 +472,19 @@ impl OperatorServer {
         Ok(Self {
             _factory: factory,
             server,
+            estop: None,
             log: AnswerLog::new(bus)?,
         })
+    }
+
+    /// The plant side's server: [`Self::new`], and a server on the e-stop service, whose
+    /// requests [`Self::take`] takes first and all of them, every call (at most
+    /// [`MAX_ESTOP_WAITING`]): an e-stop is taken at the first poll after it arrives, whatever
+    /// floods the operator service.
+    pub fn for_plant_side(bus: &Bus) -> Result<Self, BusError> {
+        let mut s = Self::new(bus)?;
+        s.estop = Some(open_channel_server(bus, Channel::EStop)?);
+        Ok(s)
     }
 
     /// Takes the requests that arrived, at most [`MAX_TAKEN_PER_CALL`], without blocking:
@@ -428,8 +496,21 @@ impl OperatorServer {
         &self,
         mut decide: impl FnMut(&OperatorRequest) -> Option<OperatorAnswer>,
     ) -> Result<(), PortError> {
-        for _ in 0..MAX_TAKEN_PER_CALL {
-            let Some(active) = self.server.receive().map_err(|_| PortError::Receive)? else {
+        if let Some((_, estop)) = &self.estop {
+            self.take_from(estop, MAX_ESTOP_WAITING, &mut decide)?;
+        }
+        self.take_from(&self.server, MAX_TAKEN_PER_CALL, &mut decide)
+    }
+
+    /// Takes at most `most` requests from `server` ([`Self::take`]).
+    fn take_from(
+        &self,
+        server: &OperatorServerPort,
+        most: usize,
+        decide: &mut impl FnMut(&OperatorRequest) -> Option<OperatorAnswer>,
+    ) -> Result<(), PortError> {
+        for _ in 0..most {
+            let Some(active) = server.receive().map_err(|_| PortError::Receive)? else {
                 break;
             };
             let t_taken_ns = monotonic_ns();
@@ -640,10 +721,35 @@ impl OperatorWatcher {
 }
 
 /// An operator's client on the operator service (not for a real-time loop: it waits).
-pub struct OperatorClient {
+type OperatorClientPort = Client<ipc::Service, OperatorRequest, (), OperatorAnswer, ()>;
+
+/// A client's port on one of the two services, with its factory and name.
+struct ClientPort {
     _factory: Factory,
-    client: Client<ipc::Service, OperatorRequest, (), OperatorAnswer, ()>,
+    client: OperatorClientPort,
     name: String,
+}
+
+impl ClientPort {
+    fn new(bus: &Bus, channel: Channel) -> Result<Self, BusError> {
+        let (factory, name) = open_channel(bus, channel)?;
+        let client = factory
+            .client_builder()
+            .create()
+            .map_err(|e| BusError::new(&name, format!("cannot create a client: {e:?}")))?;
+        Ok(Self {
+            _factory: factory,
+            client,
+            name,
+        })
+    }
+}
+
+/// An operator's client: `estop` goes on the e-stop service, every other request on the
+/// operator service.
+pub struct OperatorClient {
+    operator: ClientPort,
+    estop: ClientPort,
     seq: u64,
     last: Option<OperatorRequest>,
 }
@@ -665,18 +771,20 @@ pub enum AskError {
 impl OperatorClient {
     /// A client on `bus`'s operator service.
     pub fn new(bus: &Bus) -> Result<Self, BusError> {
-        let (factory, name) = open(bus)?;
-        let client = factory
-            .client_builder()
-            .create()
-            .map_err(|e| BusError::new(&name, format!("cannot create a client: {e:?}")))?;
         Ok(Self {
-            _factory: factory,
-            client,
-            name,
+            operator: ClientPort::new(bus, Channel::Operator)?,
+            estop: ClientPort::new(bus, Channel::EStop)?,
             seq: 0,
             last: None,
         })
+    }
+
+    /// The port a request of `kind` goes on.
+    fn port(&self, kind: u32) -> &ClientPort {
+        match Channel::of(kind) {
+            Channel::Operator => &self.operator,
+            Channel::EStop => &self.estop,
+        }
     }
 
     /// The last request sent (to tell its entry on the operator log from others').
@@ -703,7 +811,7 @@ impl OperatorClient {
     /// service took it (a client with too many requests under way is refused by iceoryx2).
     pub fn send_and_forget(&mut self, kind: u32, args: [f64; 4]) -> bool {
         let request = self.next_request(kind, args);
-        self.client.send_copy(request).is_ok()
+        self.port(kind).client.send_copy(request).is_ok()
     }
 
     /// Sends a request of `kind` with `args` and waits up to `timeout` for the first answer.
@@ -714,18 +822,19 @@ impl OperatorClient {
         timeout: Duration,
     ) -> Result<OperatorAnswer, AskError> {
         let request = self.next_request(kind, args);
-        let pending = self
+        let port = self.port(kind);
+        let pending = port
             .client
             .send_copy(request)
-            .map_err(|e| AskError::Bus(format!("{}: sending: {e:?}", self.name)))?;
+            .map_err(|e| AskError::Bus(format!("{}: sending: {e:?}", port.name)))?;
         if pending.number_of_server_connections() == 0 {
-            return Err(AskError::NoServer(self.name.clone()));
+            return Err(AskError::NoServer(port.name.clone()));
         }
         let deadline = Instant::now() + timeout;
         while Instant::now() < deadline {
             while let Some(r) = pending
                 .receive()
-                .map_err(|e| AskError::Bus(format!("{}: receiving: {e:?}", self.name)))?
+                .map_err(|e| AskError::Bus(format!("{}: receiving: {e:?}", port.name)))?
             {
                 let a = *r.payload();
                 if a.layout_version == LAYOUT_VERSION && a.seq == request.seq {

@@ -144,7 +144,7 @@ impl Bridge {
             commands: p.bus.subscriber::<Command>(16)?,
             states: p.bus.publisher::<JointState>()?,
             controls: p.bus.subscriber::<Control>(8)?,
-            operator: bus::operator::OperatorServer::new(&p.bus)?,
+            operator: bus::operator::OperatorServer::for_plant_side(&p.bus)?,
             gate: CommandGate::new(cfg.plant.command_gate()),
         };
         let b = Self {

@@ -41,7 +41,7 @@ pub fn run(config: Option<&Path>) -> anyhow::Result<()> {
         commands: bus.subscriber::<Command>(super::due_command::COMMAND_BUFFER)?,
         states: bus.publisher::<JointState>()?,
         controls: bus.subscriber::<Control>(8)?,
-        operator: bus::operator::OperatorServer::new(bus)?,
+        operator: bus::operator::OperatorServer::for_plant_side(bus)?,
         gate: CommandGate::new(cfg.plant.command_gate()),
     };
     runner.ready(&cfg.runtime.plant)?;
