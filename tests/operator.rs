@@ -101,6 +101,18 @@ fn estop_trials(cfg: &Path, system: &str) -> (Vec<Trial>, Vec<Seen>, serde_json:
     while seen.last().is_none_or(|s: &Seen| s.tick < 300) && Instant::now() < deadline {
         keep_for(5, &states, &mut seen);
     }
+    // The operator's panel is a real-time client, as an e-stop's should be: SCHED_FIFO on core
+    // 0, below the set's loops, so that the time from `t_sent_ns` to the request being in the
+    // plant side's queue is the send's, not a descheduled test thread's (this host deschedules
+    // an ordinary thread for milliseconds now and then).
+    let (_, warnings) = bus::realtime::apply(&bus::realtime::RealtimeRequest {
+        core: Some(0),
+        policy: bus::realtime::Policy::Fifo,
+        priority: 50,
+        lock_memory: false,
+        timer_slack_ns: 1,
+    });
+    assert!(warnings.is_empty(), "{warnings:?}");
     let mut rng = Lcg(0x5ca2a);
     let mut trials = Vec::new();
     for _ in 0..TRIALS {
@@ -120,6 +132,7 @@ fn estop_trials(cfg: &Path, system: &str) -> (Vec<Trial>, Vec<Seen>, serde_json:
         });
     }
     keep_for(20, &states, &mut seen);
+    bus::realtime::leave_realtime();
     common::kill(launcher.id(), libc::SIGINT);
     let o = launcher.wait_with_output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -129,7 +142,7 @@ fn estop_trials(cfg: &Path, system: &str) -> (Vec<Trial>, Vec<Seen>, serde_json:
 /// The ticks from the request to zero volts at the plant side, per trial: the e-stop's tick less
 /// the newest tick sampled before the request was sent (0: the tick being written then; 1: the
 /// next one). Asserts what every trial must show on its joint states.
-fn ticks_to_zero_volts(trials: &[Trial], seen: &[Seen]) -> Vec<u64> {
+fn ticks_to_zero_volts(trials: &[Trial], seen: &[Seen]) -> Vec<(u64, u64)> {
     let at = |tick: u64| seen.iter().find(|s| s.tick == tick);
     let mut out = Vec::new();
     for (i, t) in trials.iter().enumerate() {
@@ -146,7 +159,15 @@ fn ticks_to_zero_volts(trials: &[Trial], seen: &[Seen]) -> Vec<u64> {
             e >= before,
             "trial {i}: e-stop at tick {e}, sent after tick {before}"
         );
-        out.push(e - before);
+        // The plant side's own loop around the request: its largest gap between two samples
+        // from `before` to `e` (a host stall freezes it: then the ticks count the stall).
+        let gap_ns = seen
+            .windows(2)
+            .filter(|w| w[0].tick >= before && w[1].tick <= e)
+            .map(|w| w[1].t_sample_ns.saturating_sub(w[0].t_sample_ns))
+            .max()
+            .unwrap_or(0);
+        out.push((e - before, gap_ns));
         // The first tick that says so is the one the answer names, and the arm is at zero volts
         // from it to the reset.
         assert!(
@@ -165,12 +186,27 @@ fn ticks_to_zero_volts(trials: &[Trial], seen: &[Seen]) -> Vec<u64> {
     out
 }
 
+/// A gap between two of the plant side's samples this long is reported as a host stall (the
+/// loop samples every 1 ms).
+const STALL_NS: u64 = 3_000_000;
+
+/// Every trial within 2 ticks (the failure shows each trial's ticks and the plant side's
+/// largest gap between two samples around it, in ns).
+fn assert_within_two_ticks(ticks: &[(u64, u64)]) {
+    assert!(ticks.iter().all(|(t, _)| *t <= 2), "{ticks:?}");
+}
+
 /// The distribution, printed.
-fn report(what: &str, ticks: &[u64], trials: &[Trial]) {
+fn report(what: &str, ticks: &[(u64, u64)], trials: &[Trial]) {
     let mut hist = [0usize; 4];
-    for t in ticks {
+    for (t, _) in ticks {
         hist[(*t as usize).min(3)] += 1;
     }
+    let stalls: Vec<String> = ticks
+        .iter()
+        .filter(|(_, gap)| *gap > STALL_NS)
+        .map(|(t, gap)| format!("{t} ticks in a {:.1} ms stall", *gap as f64 / 1e6))
+        .collect();
     let mut us: Vec<f64> = trials
         .iter()
         .map(|t| (t.estop.t_arrived_ns.saturating_sub(t.t_sent_ns)) as f64 / 1e3)
@@ -178,14 +214,15 @@ fn report(what: &str, ticks: &[u64], trials: &[Trial]) {
     us.sort_by(f64::total_cmp);
     println!(
         "{what}: {} e-stops, ticks from the request to zero volts: 0: {}, 1: {}, 2: {}, more: {}; \
-         request sent -> taken by the plant: p50 {:.0} us, max {:.0} us",
+         request sent -> taken by the plant: p50 {:.0} us, max {:.0} us; host stalls: {:?}",
         ticks.len(),
         hist[0],
         hist[1],
         hist[2],
         hist[3],
         us[us.len() / 2],
-        us[us.len() - 1]
+        us[us.len() - 1],
+        stalls
     );
 }
 
@@ -209,7 +246,7 @@ fn an_estop_puts_the_simulated_arm_at_zero_volts_within_two_ticks_in_every_trial
     let (trials, seen, summary) = estop_trials(&cfg, &system);
     let ticks = ticks_to_zero_volts(&trials, &seen);
     report("simulated arm", &ticks, &trials);
-    assert!(ticks.iter().all(|t| *t <= 2), "{ticks:?}");
+    assert_within_two_ticks(&ticks);
     assert_plant_loop_allocated_nothing(&summary, "plant");
 }
 
@@ -223,7 +260,7 @@ fn an_estop_puts_the_bridge_at_zero_volts_within_two_ticks_in_every_trial() {
     drop(device);
     let ticks = ticks_to_zero_volts(&trials, &seen);
     report("bridge", &ticks, &trials);
-    assert!(ticks.iter().all(|t| *t <= 2), "{ticks:?}");
+    assert_within_two_ticks(&ticks);
     assert_plant_loop_allocated_nothing(&summary, "plant");
 }
 

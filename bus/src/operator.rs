@@ -478,7 +478,7 @@ impl OperatorServer {
     }
 
     /// The plant side's server: [`Self::new`], and a server on the e-stop service, whose
-    /// requests [`Self::take`] takes first and all of them, every call (at most
+    /// requests [`Self::take_estops`] takes, all of them each call (at most
     /// [`MAX_ESTOP_WAITING`]): an e-stop is taken at the first poll after it arrives, whatever
     /// floods the operator service.
     pub fn for_plant_side(bus: &Bus) -> Result<Self, BusError> {
@@ -496,10 +496,20 @@ impl OperatorServer {
         &self,
         mut decide: impl FnMut(&OperatorRequest) -> Option<OperatorAnswer>,
     ) -> Result<(), PortError> {
-        if let Some((_, estop)) = &self.estop {
-            self.take_from(estop, MAX_ESTOP_WAITING, &mut decide)?;
-        }
         self.take_from(&self.server, MAX_TAKEN_PER_CALL, &mut decide)
+    }
+
+    /// The plant side's server ([`Self::for_plant_side`]): takes every request waiting on the
+    /// e-stop service (at most [`MAX_ESTOP_WAITING`]), as [`Self::take`] does; nothing for
+    /// another server.
+    pub fn take_estops(
+        &self,
+        mut decide: impl FnMut(&OperatorRequest) -> Option<OperatorAnswer>,
+    ) -> Result<(), PortError> {
+        match &self.estop {
+            Some((_, estop)) => self.take_from(estop, MAX_ESTOP_WAITING, &mut decide),
+            None => Ok(()),
+        }
     }
 
     /// Takes at most `most` requests from `server` ([`Self::take`]).

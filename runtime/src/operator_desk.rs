@@ -1,6 +1,10 @@
 //! The plant side's desk on the operator service (`bus::operator`): it owns `estop` and
-//! `reset`, because it applies the voltage. Polled once per tick by the plant loop, before the
-//! tick's voltage is picked, so an e-stop that arrived by then puts that very tick at zero volts.
+//! `reset`, because it applies the voltage. The e-stop service is polled once per tick by the
+//! plant loop before the tick's voltage is picked, so an e-stop that arrived by then puts that
+//! very tick at zero volts; the operator service (a `reset`, or an `estop` sent there) once per
+//! tick after the joint state is published, off the path from sample to command, where a flood
+//! of requests costs the loop nothing it must be quick for: what it takes there counts from the
+//! next tick.
 //!
 //! - `estop`: latched ([`EStopLatch`]); zero volts from the tick it is taken at, every tick
 //!   after, until a reset. Always accepted (a second one while latched changes nothing).
@@ -123,12 +127,22 @@ pub struct Desk<'a, L: LatchedFault> {
     pub log: &'a mut LoopLog,
 }
 
-/// Takes the operator's requests that arrived before tick `k`'s voltage is picked and answers
-/// the ones the plant side owns.
+/// Which of the plant side's two polls.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Poll {
+    /// The e-stop service, before tick `k`'s voltage is picked: effective at `k`.
+    EStops,
+    /// The operator service, after tick `k`'s joint state is published: effective at `k + 1`.
+    Operator,
+}
+
+/// Takes the operator's requests of `poll` at tick `k` and answers the ones the plant side
+/// owns.
 pub fn serve<L: LatchedFault>(
     server: &OperatorServer,
     desk: Desk<'_, L>,
     k: u64,
+    poll: Poll,
 ) -> Result<(), PortError> {
     let Desk {
         estop,
@@ -136,7 +150,12 @@ pub fn serve<L: LatchedFault>(
         gate,
         log,
     } = desk;
-    server.take(|request| {
+    // The first tick whose voltage a request taken now can change.
+    let k = match poll {
+        Poll::EStops => k,
+        Poll::Operator => k + 1,
+    };
+    let decide = |request: &OperatorRequest| {
         let t_arrived_ns = monotonic_ns();
         let (tick, reason) = match request.kind {
             request_kind::ESTOP => {
@@ -168,7 +187,11 @@ pub fn serve<L: LatchedFault>(
             _ => return None,
         };
         Some(answer(request, tick, t_arrived_ns, reason))
-    })
+    };
+    match poll {
+        Poll::EStops => server.take_estops(decide),
+        Poll::Operator => server.take(decide),
+    }
 }
 
 /// The plant side's accepted answer to `request`, effective at `tick`.

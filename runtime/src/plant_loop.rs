@@ -6,14 +6,15 @@
 //! Each tick, in this order:
 //! 1. [`PlantSide::next`]: the side waits on its own clock (`plant_side`'s module doc says why
 //!    not on a WaitSet) and samples the joints: tick `k`'s sample, or nothing to publish yet;
-//! 2. the operator's requests that arrived ([`super::operator_desk`]): an e-stop taken now puts
-//!    this tick's voltage, and every later one until a reset, at zero (`ESTOPPED`);
+//! 2. the e-stops that arrived on their own service ([`super::operator_desk`]): an e-stop taken
+//!    now puts this tick's voltage, and every later one until a reset, at zero (`ESTOPPED`);
 //! 3. the command gate's pick for tick `k` ([`PlantSide::pick`]: the command answering sample
 //!    `k − 1`, or the gate's hold, then zero volts and a latched fault);
 //! 4. [`PlantSide::write`]: the voltage goes to the arm (the simulated arm integrates the tick;
 //!    the bridge sends its command datagram), and the side says what the bus is told;
 //! 5. the joint state is published (`FINAL` on the run's last tick) and its readers woken;
-//! 6. the books: the steady state, the operator's reset (`plant_side::reset`, one semantics),
+//! 6. the books: the steady state, the operator's reset (`plant_side::reset`, one semantics:
+//!    from the control stream, and the operator service's requests, effective from the next tick),
 //!    a fault reported once (the heartbeat, `Faulted`, the loop log) and the way back to
 //!    `Running`, the heartbeat's counters.
 //!
@@ -245,7 +246,7 @@ pub fn run(
             return Ok(Outcome::Stopped { next_tick: k });
         }
         k = s.k;
-        serve_operator(side, io, k)?;
+        serve_operator(side, io, k, operator_desk::Poll::EStops)?;
         let (u, applied) = side.pick(k, io)?;
         let estopped = io.estop.engaged();
         let mut w = side.write(k, if estopped { Vector2::zeros() } else { u }, applied);
@@ -277,8 +278,13 @@ pub fn run(
     }
 }
 
-/// The operator's requests that arrived before tick `k`'s voltage is picked (`operator_desk`).
-fn serve_operator(side: &mut impl PlantSide, io: &mut PlantIo, k: u64) -> Result<(), PortError> {
+/// The operator's requests of `poll` at tick `k` (`operator_desk`).
+fn serve_operator(
+    side: &mut impl PlantSide,
+    io: &mut PlantIo,
+    k: u64,
+    poll: operator_desk::Poll,
+) -> Result<(), PortError> {
     let Some(server) = io.operator.as_ref() else {
         return Ok(());
     };
@@ -288,7 +294,7 @@ fn serve_operator(side: &mut impl PlantSide, io: &mut PlantIo, k: u64) -> Result
         gate: &mut io.gate,
         log: io.log,
     };
-    operator_desk::serve(server, desk, k)
+    operator_desk::serve(server, desk, k, poll)
 }
 
 /// Publishes tick `s.k`'s joint state, then wakes its readers.
@@ -316,6 +322,7 @@ fn books(side: &mut impl PlantSide, io: &mut PlantIo, k: u64) -> Result<(), Port
         log: io.log,
     };
     operator_desk::take_controls(&io.controls, desk, k)?;
+    serve_operator(side, io, k, operator_desk::Poll::Operator)?;
     let fault = side.fault(&io.gate);
     match fault {
         Some(f) => {
