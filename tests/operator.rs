@@ -101,18 +101,8 @@ fn estop_trials(cfg: &Path, system: &str) -> (Vec<Trial>, Vec<Seen>, serde_json:
     while seen.last().is_none_or(|s: &Seen| s.tick < 300) && Instant::now() < deadline {
         keep_for(5, &states, &mut seen);
     }
-    // The operator's panel is a real-time client, as an e-stop's should be: SCHED_FIFO on core
-    // 0, below the set's loops, so that the time from `t_sent_ns` to the request being in the
-    // plant side's queue is the send's, not a descheduled test thread's (this host deschedules
-    // an ordinary thread for milliseconds now and then).
-    let (_, warnings) = bus::realtime::apply(&bus::realtime::RealtimeRequest {
-        core: Some(0),
-        policy: bus::realtime::Policy::Fifo,
-        priority: 50,
-        lock_memory: false,
-        timer_slack_ns: 1,
-    });
-    assert!(warnings.is_empty(), "{warnings:?}");
+    // The operator's panel is a real-time client, as an e-stop's should be.
+    common::become_a_realtime_client();
     let mut rng = Lcg(0x5ca2a);
     let mut trials = Vec::new();
     for _ in 0..TRIALS {

@@ -75,16 +75,9 @@ fn every_estop_gets_through_a_flood_of_requests_within_two_ticks() {
         })
         .collect();
     std::thread::sleep(Duration::from_millis(300));
-    // The operator's panel is a real-time client, as in tests/operator.rs (the rogues, started
-    // before, stay ordinary threads).
-    let (_, warnings) = bus::realtime::apply(&bus::realtime::RealtimeRequest {
-        core: Some(0),
-        policy: bus::realtime::Policy::Fifo,
-        priority: 50,
-        lock_memory: false,
-        timer_slack_ns: 1,
-    });
-    assert!(warnings.is_empty(), "{warnings:?}");
+    // The operator's panel is a real-time client (the rogues, started before, stay ordinary
+    // threads).
+    common::become_a_realtime_client();
     let mut operator = OperatorClient::new(&bus).unwrap();
     let mut ticks_to_zero = Vec::new();
     let mut rng = 0x2545_f491_4f6c_dd1du64;

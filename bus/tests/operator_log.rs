@@ -43,9 +43,11 @@ impl Served {
             std::thread::spawn(move || {
                 let mut decide = decide;
                 let bus = Bus::join(&system, "plant").unwrap();
-                let server = OperatorServer::new(&bus).unwrap();
+                // The plant side's server: its e-stop service, then the operator service.
+                let server = OperatorServer::for_plant_side(&bus).unwrap();
                 ready.send(()).unwrap();
                 while !stop.load(Ordering::Relaxed) {
+                    server.take_estops(&mut decide).unwrap();
                     server.take(&mut decide).unwrap();
                     std::thread::sleep(Duration::from_micros(200));
                 }
@@ -172,10 +174,12 @@ fn an_answer_sent_through_take_arrives_on_the_log_with_the_requests_and_the_answ
         (r.t_arrived_ns, r.t_answered_ns)
     );
 
-    // The watcher saw every request, the pause nobody answered too, and answered none.
+    // The watcher saw every request of the operator service, the pause nobody answered too, and
+    // answered none; the e-stop went on its own service, served by the plant side alone (its
+    // answer is on the log above).
     let mut seen = Vec::new();
     watcher.take(|r| seen.push(*r)).unwrap();
-    assert_eq!(seen, [estop_sent, reset_sent, pause_sent]);
+    assert_eq!(seen, [reset_sent, pause_sent]);
 }
 
 #[test]

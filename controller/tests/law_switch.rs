@@ -18,16 +18,8 @@ const PERIOD_S: f64 = 0.001;
 const SWITCH_TICK: usize = 1500;
 const RUN_TICKS: usize = 3000;
 
-/// Both joints on a sine of 0.3 rad at 2 rad/s about a pose of the paper's path.
 fn reference(k: usize) -> JointReference {
-    let t = k as f64 * PERIOD_S;
-    let (a, w) = (0.3, 2.0);
-    let q0 = Vector2::new(-0.8, 1.75);
-    JointReference {
-        q_rad: q0 + Vector2::repeat(a * (w * t).sin()),
-        qd_rad_s: Vector2::repeat(a * w * (w * t).cos()),
-        qdd_rad_s2: Vector2::repeat(-a * w * w * (w * t).sin()),
-    }
+    common::sine_reference(k, PERIOD_S)
 }
 
 /// One run: `from` from the start, switched to `to` before the step of [`SWITCH_TICK`] (when

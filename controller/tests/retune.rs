@@ -18,14 +18,7 @@ const RETUNE_TICK: usize = 1500;
 const RUN_TICKS: usize = 3000;
 
 fn reference(k: usize) -> JointReference {
-    let t = k as f64 * PERIOD_S;
-    let (a, w) = (0.3, 2.0);
-    let q0 = Vector2::new(-0.8, 1.75);
-    JointReference {
-        q_rad: q0 + Vector2::repeat(a * (w * t).sin()),
-        qd_rad_s: Vector2::repeat(a * w * (w * t).cos()),
-        qdd_rad_s2: Vector2::repeat(-a * w * w * (w * t).sin()),
-    }
+    common::sine_reference(k, PERIOD_S)
 }
 
 /// The paper's gains changed the way a tuner would: a steeper switching line, a smaller M1,

@@ -344,3 +344,18 @@ pub fn keep_references_until(
         drain_references(refs, seen);
     }
 }
+
+/// Makes the calling thread an operator's panel: SCHED_FIFO 50 on core 0, below the set's loops,
+/// so that the time from stamping a request to its being in the plant side's queue is the
+/// send's, not a descheduled test thread's (this host deschedules an ordinary thread for
+/// milliseconds now and then). `bus::realtime::leave_realtime` undoes it.
+pub fn become_a_realtime_client() {
+    let (_, warnings) = bus::realtime::apply(&bus::realtime::RealtimeRequest {
+        core: Some(0),
+        policy: bus::realtime::Policy::Fifo,
+        priority: 50,
+        lock_memory: false,
+        timer_slack_ns: 1,
+    });
+    assert!(warnings.is_empty(), "{warnings:?}");
+}

@@ -1,6 +1,7 @@
 //! What the controller's tests and benches share: the paper's gains from the shipped config.
 
-use controller::{ControllerConfig, Law};
+use controller::{ControllerConfig, JointReference, Law};
+use nalgebra::Vector2;
 
 /// The `[controller]` section of `configs/paper-common.toml` with `law` set.
 pub fn paper_config(law: Law) -> ControllerConfig {
@@ -64,5 +65,19 @@ impl LinearArm {
             }
         }
         self.applied_u_v = u_v;
+    }
+}
+
+/// Both joints on a sine of 0.3 rad at 2 rad/s about a pose of the paper's path, at tick `k` of
+/// `period_s`: the moving arm the law switch and the retune tests hand over on.
+#[allow(dead_code)] // not every test binary hands over
+pub fn sine_reference(k: usize, period_s: f64) -> JointReference {
+    let t = k as f64 * period_s;
+    let (a, w) = (0.3, 2.0);
+    let q0 = Vector2::new(-0.8, 1.75);
+    JointReference {
+        q_rad: q0 + Vector2::repeat(a * (w * t).sin()),
+        qd_rad_s: Vector2::repeat(a * w * (w * t).cos()),
+        qdd_rad_s2: Vector2::repeat(-a * w * w * (w * t).sin()),
     }
 }
