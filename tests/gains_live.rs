@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 
 use bus::Bus;
 use bus::messages::{Command, JointState, command_flags};
-use common::{hand_config, json, run, scara, serial, system, text};
+use common::{hand_config, json, scara, serial, system};
 use controller::law_switch::MAX_TRANSFER_TICKS;
 
 /// The path takes the whole run (5 s), so the arm moves before and after the new gains.
@@ -26,9 +26,7 @@ const MOVING: &str = "[planner]\nmove_s = 5.0\nduration_s = 5.0\n";
 fn gains(system: &str, dir: &std::path::Path, name: &str, text_: &str) -> (bool, String) {
     let file = dir.join(name);
     std::fs::write(&file, text_).unwrap();
-    let o = run(&["ctl", "--system", system, "gains", file.to_str().unwrap()]);
-    let (out, err) = text(&o);
-    (o.status.success(), format!("{out}{err}"))
+    common::ctl(system, &["gains", file.to_str().unwrap()])
 }
 
 /// Keeps the commands by tick until the joint states reach `tick` (the subscriber's buffer
@@ -129,9 +127,10 @@ fn new_gains_on_the_moving_arm_are_checked_and_taken_bumpless() {
     assert!(!transfer(k0 - 1), "no transfer before the new gains");
     // The transfer (T1 of controller::law_switch): the step at k0 within B, the largest change
     // of the 100 ticks before, unless walking the offset at B would take more than 1000 ticks;
-    // then it is spread over 1000 (and the step is larger than B). The ticks it shapes: those
-    // flagged, and the one where the offset reaches zero (that output is the new gains' own).
-    let ticks = (k0..k0 + 1100).take_while(|&k| transfer(k)).count() as u32 + 1;
+    // then it is spread over 1000 (and the step is larger than B). Its ticks: the commands it
+    // flagged, as `controller/tests/law_switch.rs` counts them (the offset walked down to zero
+    // over 1000 steps ends on the 999th or, by rounding, the 1000th).
+    let ticks = (k0..k0 + 1100).take_while(|&k| transfer(k)).count() as u32;
     assert!(ticks <= MAX_TRANSFER_TICKS, "a transfer of {ticks} ticks");
     for i in 0..2 {
         let bound = (k0 - 100..k0)

@@ -12,7 +12,10 @@ use std::process::{Child, Stdio};
 
 use bus::Bus;
 use bus::messages::Reference;
-use common::{csv_rows, drain_references, keep_references_until, run, scara, serial, system, text};
+use common::{
+    SetGuard, csv_rows, ctl, drain_references, keep_references_until, run, scara, serial, system,
+    text,
+};
 use scara::config::{self, Overrides};
 use trajectory_planner::RunPath;
 
@@ -91,27 +94,6 @@ fn launch_idle(cfg: &Path) -> Child {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap()
-}
-
-/// `scara ctl --system S args…`: (accepted, the answer's line).
-fn ctl(system: &str, args: &[&str]) -> (bool, String) {
-    let mut all = vec!["ctl", "--system", system];
-    all.extend_from_slice(args);
-    let o = run(&all);
-    let (out, err) = text(&o);
-    (o.status.success(), format!("{out}{err}"))
-}
-
-/// Stops the idle set however the test ends.
-struct SetGuard(Option<Child>);
-
-impl Drop for SetGuard {
-    fn drop(&mut self) {
-        if let Some(mut c) = self.0.take() {
-            common::kill(c.id(), libc::SIGTERM);
-            let _ = c.wait();
-        }
-    }
 }
 
 /// The tick of an accepted `run`'s answer line: "... ticks A to B".

@@ -11,8 +11,8 @@ use std::time::{Duration, Instant};
 use bus::Bus;
 use bus::messages::Reference;
 use common::{
-    Tmux, drain_references, hand_config, keep_references_until, run, run_log, scara, serial,
-    system, text,
+    SetGuard, Tmux, ctl, drain_references, hand_config, keep_references_until, run_log, scara,
+    serial, system,
 };
 
 /// The tick period (s) of the shipped configurations.
@@ -26,16 +26,6 @@ fn at_rest_for(n: usize) -> impl Fn(&[Reference]) -> bool {
                 .iter()
                 .all(|r| r.qd_rad_s == [0.0; 2])
     }
-}
-
-/// `scara ctl --system S args…`: (accepted, the answer's line).
-fn ctl(system: &str, args: &[&str]) -> (bool, String) {
-    let mut all = vec!["ctl", "--system", system];
-    all.extend_from_slice(args);
-    let o = run(&all);
-    let (out, err) = text(&o);
-    assert_eq!(o.status.success(), !out.is_empty(), "{out}{err}");
-    (o.status.success(), format!("{out}{err}"))
 }
 
 /// The references, tick after tick, continuous: each position step within the velocity over the
@@ -243,16 +233,4 @@ fn in_the_terminal_ui_space_pauses_and_resumes_and_m_moves_the_arm() {
     assert!(log.contains("monitor: move-to: accepted"), "{log}");
     assert!(log.contains("monitor: law: accepted"), "{log}");
     assert!(log.contains("smc-two-dead-zones"), "{log}");
-}
-
-/// Stops an idle set (SIGTERM) if the test ends before it stopped it: an idle set runs until then.
-struct SetGuard(Option<Child>);
-
-impl Drop for SetGuard {
-    fn drop(&mut self) {
-        if let Some(mut child) = self.0.take() {
-            common::kill(child.id(), libc::SIGTERM);
-            let _ = child.wait();
-        }
-    }
 }

@@ -407,14 +407,20 @@ impl Channel {
     }
 }
 
-/// Opens one of the two services of `bus`'s system with the set's settings
-/// (`docs/messages.md`).
-fn open_channel(bus: &Bus, channel: Channel) -> Result<(Factory, String), BusError> {
-    let name = format!("scara/{}/{}", bus.system(), channel.suffix());
-    let service_name: ServiceName = name
+/// `scara/<system>/<suffix>` as an iceoryx2 service name, and as text for errors.
+pub(crate) fn service_name(bus: &Bus, suffix: &str) -> Result<(ServiceName, String), BusError> {
+    let name = format!("scara/{}/{suffix}", bus.system());
+    let service_name = name
         .as_str()
         .try_into()
         .map_err(|e| BusError::new(&name, format!("invalid service name: {e:?}")))?;
+    Ok((service_name, name))
+}
+
+/// Opens one of the two services of `bus`'s system with the set's settings
+/// (`docs/messages.md`).
+fn open_channel(bus: &Bus, channel: Channel) -> Result<(Factory, String), BusError> {
+    let (service_name, name) = service_name(bus, channel.suffix())?;
     let factory = bus
         .node()
         .service_builder(&service_name)

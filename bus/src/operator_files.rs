@@ -87,11 +87,7 @@ pub fn named_file(args: &[f64; 4]) -> Option<(u64, usize)> {
 type Factory = PortFactory<ipc::Service, [u8], FileHeader>;
 
 fn open(bus: &Bus) -> Result<(Factory, String), BusError> {
-    let name = format!("scara/{}/{OPERATOR_FILES_SERVICE}", bus.system());
-    let service_name: ServiceName = name
-        .as_str()
-        .try_into()
-        .map_err(|e| BusError::new(&name, format!("invalid service name: {e:?}")))?;
+    let (service_name, name) = crate::operator::service_name(bus, OPERATOR_FILES_SERVICE)?;
     let factory = bus
         .node()
         .service_builder(&service_name)

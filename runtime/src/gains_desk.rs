@@ -52,7 +52,7 @@ pub fn serve(desk: &mut GainsDesk, law: &mut Controller, estopped: bool, k: u64)
                 Role::Controller,
                 request,
                 false,
-                "e-stop latched: everything but `scara ctl reset` is refused until it is released",
+                super::law_desk::Refusal::EStopped.reason(),
             )
         } else {
             law.retune(&mut tuned);

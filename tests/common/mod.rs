@@ -359,3 +359,26 @@ pub fn become_a_realtime_client() {
     });
     assert!(warnings.is_empty(), "{warnings:?}");
 }
+
+/// `scara ctl --system S args…`: (accepted, the answer's line). An accepted request's line is on
+/// standard output, a refused one's on standard error only.
+pub fn ctl(system: &str, args: &[&str]) -> (bool, String) {
+    let mut all = vec!["ctl", "--system", system];
+    all.extend_from_slice(args);
+    let o = run(&all);
+    let (out, err) = text(&o);
+    assert_eq!(o.status.success(), !out.is_empty(), "{out}{err}");
+    (o.status.success(), format!("{out}{err}"))
+}
+
+/// A set started by a test, stopped (SIGTERM, then waited for) however the test ends.
+pub struct SetGuard(pub Option<Child>);
+
+impl Drop for SetGuard {
+    fn drop(&mut self) {
+        if let Some(mut child) = self.0.take() {
+            kill(child.id(), libc::SIGTERM);
+            let _ = child.wait();
+        }
+    }
+}
