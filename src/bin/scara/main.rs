@@ -8,8 +8,10 @@ mod args;
 mod bench;
 mod check;
 mod ctl;
+mod design;
 mod emulator;
 mod fuzzy_surface;
+mod identify;
 mod launch;
 mod monitor;
 mod plant;
@@ -17,6 +19,7 @@ mod process;
 mod report;
 mod reset;
 mod simulate;
+mod tune;
 
 use std::process::ExitCode;
 
@@ -50,6 +53,15 @@ enum Command {
     Report(report::ReportArgs),
     /// Validate a configuration and evaluate the sliding-mode existence conditions (Eqs. 6-9).
     Check(check::CheckArgs),
+    /// Commissioning: excite each axis, fit J, B (and Coulomb friction) per axis, write
+    /// `[controller.identified]`.
+    Identify(identify::IdentifyArgs),
+    /// Commissioning: the sliding gains from `[controller.identified]` with a stated margin to
+    /// Eqs. 6-9, written as a configuration layer.
+    Design(design::DesignArgs),
+    /// Commissioning: tune the fuzzy-SMC's scaling factors and dead zones over several scenarios
+    /// with an evolutionary optimiser.
+    Tune(tune::TuneArgs),
     /// The fuzzy output surface (before K3) on a grid over [-1, 1]², as CSV.
     FuzzySurface(fuzzy_surface::FuzzySurfaceArgs),
     /// The plant process (the simulated arm, clock master of the set); or, with a subcommand,
@@ -88,6 +100,9 @@ fn main() -> ExitCode {
         Command::Compare(a) => simulate::compare(&a),
         Command::Report(a) => report::report(&a),
         Command::Check(a) => check::check(&a),
+        Command::Identify(a) => identify::identify(&a),
+        Command::Design(a) => design::design(&a),
+        Command::Tune(a) => tune::tune(&a),
         Command::FuzzySurface(a) => fuzzy_surface::fuzzy_surface(&a),
         Command::Plant {
             command: Some(command),

@@ -1,0 +1,1 @@
+//! Commissioning cores (work in progress).
