@@ -61,7 +61,7 @@ never hardware-bridge "deterministic steps over plain data: no bus, iceoryx2, cl
 never system-config "it reads files and validates data: no runtime, recording, report or UI" \
     runtime recording report offline ratatui plotters mcap
 only offline "only the cores, the configuration, nalgebra and thiserror: no bus, clock, threads or files" \
-    system-config config-rules trajectory-planner plant-sim controller monitor nalgebra thiserror
+    system-config config-rules trajectory-planner plant-sim controller monitor identification nalgebra thiserror
 only recording "the bus's message types, never its ports: data in, files out" \
     system-config trajectory-planner controller monitor bus serde serde_json toml thiserror mcap nalgebra csv schemars
 only identification "a pure core: the cores' types, nalgebra, serde, sci-rs and thiserror; no IPC, clock, threads or files" \

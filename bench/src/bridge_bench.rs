@@ -20,6 +20,7 @@ pub(crate) fn bridge_bench(a: &BridgeOptions) -> anyhow::Result<ExitCode> {
         record: None,
         out: None,
         idle: false,
+        excite: false,
     };
     let (bridge_cfg, sim_cfg) = configs(a)?;
     let sim = run(sim_cfg, &options)?;

@@ -93,6 +93,7 @@ fn one_run(a: &FloodOptions, pair: usize, flood: bool) -> anyhow::Result<RunFigu
             record: None,
             out: None,
             idle: false,
+            excite: false,
         },
     );
     stop.store(true, Ordering::Relaxed);

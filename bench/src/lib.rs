@@ -138,6 +138,7 @@ pub fn realtime(a: &RealtimeOptions) -> anyhow::Result<ExitCode> {
             record: None,
             out: None,
             idle: false,
+            excite: false,
         },
     )?;
     let s = &outcome.summary;

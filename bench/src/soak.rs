@@ -134,6 +134,7 @@ pub fn run(a: &SoakOptions) -> anyhow::Result<ExitCode> {
             record: None,
             out: None,
             idle: false,
+            excite: false,
         },
     );
     stop.store(true, Ordering::Relaxed);

@@ -67,6 +67,8 @@ pub struct LaunchOptions {
     pub out: Option<std::path::PathBuf>,
     /// Hold the start and wait for the operator's requests until stopped (realtime only).
     pub idle: bool,
+    /// Start the controller process as the exciter of `[identify]` (`scara identify`).
+    pub excite: bool,
 }
 
 /// How a launch ended, with everything recorded.
@@ -250,7 +252,7 @@ fn start_set(
         relay_stdout: false,
         terminal: false,
     };
-    set.extend(spawn_set(exe, config_path, length, &io)?);
+    set.extend(spawn_set(exe, config_path, length, options.excite, &io)?);
     Ok(set)
 }
 
@@ -432,9 +434,18 @@ fn spawn_set(
     exe: &Path,
     config: &Path,
     length: RunLength,
+    excite: bool,
     io: &children::ChildIo,
 ) -> anyhow::Result<Vec<SetMember>> {
     let config = config.display().to_string();
+    let mut controller_args = vec![
+        "controller".to_owned(),
+        "--config".to_owned(),
+        config.clone(),
+    ];
+    if excite {
+        controller_args.push("--excite".to_owned());
+    }
     let mut planner_args = vec!["planner".to_owned(), "--config".to_owned(), config.clone()];
     if let Some(c) = length.cycles {
         planner_args.extend(["--cycles".to_owned(), c.to_string()]);
@@ -447,14 +458,7 @@ fn spawn_set(
     }
     let mut set = Vec::new();
     for (role, args) in [
-        (
-            Role::Controller,
-            vec![
-                "controller".to_owned(),
-                "--config".to_owned(),
-                config.clone(),
-            ],
-        ),
+        (Role::Controller, controller_args),
         (Role::Planner, planner_args),
         (
             Role::Plant,

@@ -11,6 +11,7 @@
 
 #![warn(clippy::too_many_lines)]
 
+pub mod excite;
 pub mod open_loop;
 
 use nalgebra::Vector2;

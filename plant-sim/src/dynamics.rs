@@ -44,6 +44,14 @@ impl DynamicParameters {
         )
     }
 
+    /// The inertia each axis sees with the other held, at `q_rad`: the diagonal of M(q),
+    /// `[Jr1 + a1 + 2 a3 cos q2, Jr2 + a2]`. This is the linearised J of Eq. 1 that identifying
+    /// one axis at a time measures (`scara identify`), and the truth its result is checked against.
+    pub fn held_axis_inertia_kg_m2(&self, q_rad: Vector2<f64>) -> [f64; 2] {
+        let m = self.mass_matrix(q_rad);
+        [m[(0, 0)], m[(1, 1)]]
+    }
+
     /// Ṁ = (∂M/∂q2) q̇2: M depends on the elbow angle only.
     pub fn mass_matrix_rate(&self, q_rad: Vector2<f64>, qd_rad_s: Vector2<f64>) -> Matrix2<f64> {
         let h = self.a[2] * q_rad.y.sin();

@@ -16,11 +16,13 @@ mod phase_plane;
 mod style;
 pub mod table;
 mod time_series;
+mod velocity_fit;
 
 use std::path::{Path, PathBuf};
 
 pub use input::{InputError, read_run};
 use recording::run_dir::RunOnDisk;
+pub use velocity_fit::{VelocityPanel, draw_velocity_fit};
 
 /// Why plotting failed.
 #[derive(Debug, thiserror::Error)]

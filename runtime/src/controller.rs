@@ -231,7 +231,8 @@ impl ControllerProcess {
     }
 }
 
-fn newest_state(
+/// The newest joint state that arrived (the others counted as missed), if any.
+pub(crate) fn newest_state(
     states: &bus::Subscriber<JointState>,
     counters: &mut [u64; HEALTH_COUNTERS],
 ) -> Result<Option<JointState>, PortError> {

@@ -15,6 +15,7 @@ pub mod bridge;
 pub mod controller;
 pub mod due_command;
 pub mod emulator;
+pub mod exciter;
 pub mod file_desk;
 pub mod gains_desk;
 pub mod health;

@@ -13,6 +13,7 @@ mod embedded;
 mod error;
 mod gains_file;
 mod job_file;
+pub mod layer_file;
 mod layers;
 mod system;
 
@@ -53,6 +54,9 @@ pub struct SystemConfig {
     /// (the same keys as a job file of `scara ctl run`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub job: Option<trajectory_planner::JobConfig>,
+    /// `[identify]`: the excitation of `scara identify` and its fit (every key has a default).
+    #[serde(default)]
+    pub identify: identification::IdentifyConfig,
 }
 
 impl SystemConfig {
@@ -347,6 +351,9 @@ pub fn validate(cfg: &SystemConfig) -> Result<(), config_rules::InvalidKey> {
     )
     .map_err(|e| e.within("controller.estimator"))?;
     cfg.monitor.validate().map_err(|e| e.within("monitor"))?;
+    cfg.identify
+        .validate(cfg.system.tick_period_s)
+        .map_err(|e| e.within("identify"))?;
     cfg.metrics.validate().map_err(|e| e.within("metrics"))?;
     cfg.metrics
         .validate_for_period(cfg.system.tick_period_s)

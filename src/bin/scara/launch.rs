@@ -47,7 +47,7 @@ pub struct LaunchArgs {
     idle: bool,
 }
 
-fn parse_mode(s: &str) -> Result<bus::Mode, String> {
+pub(crate) fn parse_mode(s: &str) -> Result<bus::Mode, String> {
     match s {
         "realtime" => Ok(bus::Mode::Realtime),
         "lockstep" => Ok(bus::Mode::Lockstep),
@@ -80,6 +80,7 @@ pub fn launch(a: &LaunchArgs) -> anyhow::Result<ExitCode> {
             record: a.record.clone(),
             out: a.out.clone(),
             idle: a.idle,
+            excite: false,
         },
     )?;
     if let Some(dir) = &a.out {

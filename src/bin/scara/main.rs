@@ -74,7 +74,7 @@ enum Command {
         process: process::ProcessArgs,
     },
     /// The controller process: the control law between joint states and commands.
-    Controller(process::ProcessArgs),
+    Controller(process::ControllerArgs),
     /// The trajectory-planner process: streams the references ahead of the plant.
     Planner(process::PlannerArgs),
     /// Benchmarks of the project that print their figures.

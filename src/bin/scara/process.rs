@@ -52,9 +52,24 @@ pub fn planner(a: &PlannerArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-pub fn controller(a: &ProcessArgs) -> anyhow::Result<ExitCode> {
+/// Arguments of the controller process.
+#[derive(Args)]
+pub struct ControllerArgs {
+    #[command(flatten)]
+    common: ProcessArgs,
+    /// Run the excitation of `[identify]` in the control law's place (as `scara identify` starts
+    /// it): each joint state answered with the exciter's voltages, the references not followed.
+    #[arg(long)]
+    excite: bool,
+}
+
+pub fn controller(a: &ControllerArgs) -> anyhow::Result<ExitCode> {
     supervised();
-    process::controller::run(a.config.as_deref())?;
+    if a.excite {
+        process::exciter::run(a.common.config.as_deref())?;
+    } else {
+        process::controller::run(a.common.config.as_deref())?;
+    }
     Ok(ExitCode::SUCCESS)
 }
 
