@@ -1,0 +1,140 @@
+//! The objective: tracking weighed against chattering, over the training scenarios, each figure
+//! relative to the input configuration's own (the paper's parameters, for `configs/fsmc.toml`).
+//!
+//! For scenario `σ` and axis `i`, with the paper's figures as the reference:
+//!
+//! ```text
+//! r = RMS e / RMS e_paper      m = max|e| / max|e|_paper      h = HP u / HP u_paper
+//! tracking(σ, i)  = (r + W_MAX · m) / (1 + W_MAX)
+//! axis(i)         = mean over σ of tracking(σ, i)
+//! excess(σ, i)    = max(0, h / HP_CAP − 1)
+//! f = (mean(tracking) + max(axis(1), axis(2))) / 2 + W_HP · mean(h) + PENALTY · mean(excess)
+//! ```
+//!
+//! The worse axis counts twice, so that the optimiser cannot buy one axis' tracking with the
+//! other's: the two axes have separate gains, and both must improve.
+//!
+//! Chattering is a constraint, not only a weight: the high-pass RMS of u (the chattering measure,
+//! `monitor`'s `hp_rms_u_mv`) may not exceed `HP_CAP` of the paper's in any training scenario
+//! without a penalty that outweighs any tracking gain. The cap is below 1 so that the held-out
+//! scenarios, which the tuner never sees, keep a margin. The paper's point itself scores 1 plus
+//! the penalty of its own excess over the cap.
+
+use monitor::RunMetrics;
+
+/// Weight of the max-error ratio against the RMS-error ratio.
+pub const W_MAX: f64 = 0.5;
+/// The share of the paper's high-pass u a candidate may reach without penalty.
+pub const HP_CAP: f64 = 0.85;
+/// Weight of the mean high-pass ratio (prefers the smoother of two equal trackers).
+pub const W_HP: f64 = 0.02;
+/// Weight of the mean excess over the cap.
+pub const PENALTY: f64 = 50.0;
+/// A reference figure below this (mV or mrad) is taken as this, so a ratio stays finite.
+const FLOOR: f64 = 1e-9;
+
+/// The three figures of one axis the objective reads.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxisFigures {
+    /// RMS tracking error, mrad.
+    pub rms_e_mrad: f64,
+    /// Largest |e|, mrad.
+    pub max_e_mrad: f64,
+    /// RMS of the high-passed u (chattering), mV.
+    pub hp_rms_u_mv: f64,
+}
+
+/// Axis 1, axis 2 of one run.
+pub type RunFigures = [AxisFigures; 2];
+
+/// The figures of a run's metrics.
+pub fn figures(m: &RunMetrics) -> RunFigures {
+    m.axes.map(|a| AxisFigures {
+        rms_e_mrad: a.rms_e_mrad,
+        max_e_mrad: a.max_e_mrad,
+        hp_rms_u_mv: a.hp_rms_u_mv,
+    })
+}
+
+/// Whether every figure is a finite number.
+pub fn finite(f: &RunFigures) -> bool {
+    f.iter()
+        .all(|a| a.rms_e_mrad.is_finite() && a.max_e_mrad.is_finite() && a.hp_rms_u_mv.is_finite())
+}
+
+/// The objective of `runs` (one per training scenario) against `reference` (the paper's, same
+/// order). Lower is better; the reference itself scores `1 + PENALTY · excess(1 / HP_CAP)`.
+///
+/// # Panics
+/// If the two have different lengths or are empty: one reference per scenario.
+pub fn score(runs: &[RunFigures], reference: &[RunFigures]) -> f64 {
+    assert_eq!(runs.len(), reference.len(), "one reference per scenario");
+    assert!(!runs.is_empty(), "at least one scenario");
+    let (mut per_axis, mut hp, mut excess) = ([0.0; 2], 0.0, 0.0);
+    for (run, paper) in runs.iter().zip(reference) {
+        for (i, (a, p)) in run.iter().zip(paper).enumerate() {
+            let r = a.rms_e_mrad / p.rms_e_mrad.max(FLOOR);
+            let m = a.max_e_mrad / p.max_e_mrad.max(FLOOR);
+            let h = a.hp_rms_u_mv / p.hp_rms_u_mv.max(FLOOR);
+            per_axis[i] += (r + W_MAX * m) / (1.0 + W_MAX);
+            hp += h;
+            excess += (h / HP_CAP - 1.0).max(0.0);
+        }
+    }
+    let scenarios = runs.len() as f64;
+    let n = 2.0 * scenarios;
+    let axis = per_axis.map(|t| t / scenarios);
+    let tracking = 0.5 * (axis[0] + axis[1]) / 2.0 + 0.5 * axis[0].max(axis[1]);
+    tracking + W_HP * hp / n + PENALTY * excess / n
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fig(rms: f64, max: f64, hp: f64) -> AxisFigures {
+        AxisFigures {
+            rms_e_mrad: rms,
+            max_e_mrad: max,
+            hp_rms_u_mv: hp,
+        }
+    }
+
+    #[test]
+    fn halving_the_errors_halves_the_tracking_term() {
+        let paper = [[fig(1.0, 2.0, 0.5), fig(0.8, 1.5, 0.2)]];
+        let quiet = 0.5 * HP_CAP;
+        let half = [[fig(0.5, 1.0, 0.5 * quiet), fig(0.4, 0.75, 0.2 * quiet)]];
+        let f = score(&half, &paper);
+        assert!((f - (0.5 + W_HP * quiet)).abs() < 1e-12, "{f}");
+    }
+
+    #[test]
+    fn the_worse_axis_counts_twice() {
+        let paper = [[fig(1.0, 1.0, 1.0), fig(1.0, 1.0, 1.0)]];
+        let quiet = 0.5 * HP_CAP;
+        // Axis 2 four times better, axis 1 unchanged, against both twice better: the balanced
+        // one wins although its mean ratio is the same (0.5 + 0.5 vs 1 + 0.25 ... 0.625).
+        let lopsided = [[fig(1.0, 1.0, quiet), fig(0.25, 0.25, quiet)]];
+        let balanced = [[fig(0.5, 0.5, quiet), fig(0.5, 0.5, quiet)]];
+        assert!(score(&balanced, &paper) < score(&lopsided, &paper));
+        let f = score(&lopsided, &paper);
+        assert!(
+            (f - (0.5 * 0.625 + 0.5 * 1.0 + W_HP * quiet)).abs() < 1e-12,
+            "{f}"
+        );
+    }
+
+    #[test]
+    fn chattering_above_the_cap_outweighs_any_tracking_gain() {
+        let paper = [[fig(1.0, 2.0, 0.5), fig(0.8, 1.5, 0.2)]];
+        let at_cap = [[fig(0.5, 1.0, 0.5 * HP_CAP), fig(0.4, 0.75, 0.2 * HP_CAP)]];
+        // Perfect tracking with 50 % more chattering than the paper on one axis.
+        let loud = [[fig(0.0, 0.0, 0.75), fig(0.0, 0.0, 0.2 * HP_CAP)]];
+        assert!(score(&loud, &paper) > score(&at_cap, &paper) + 1.0);
+        // The paper itself: tracking 1, and its own excess over the cap on both axes.
+        let own = score(&paper, &paper);
+        let expected = 1.0 + W_HP + PENALTY * (1.0 / HP_CAP - 1.0);
+        assert!((own - expected).abs() < 1e-12, "{own}");
+    }
+}
