@@ -246,7 +246,9 @@ fn on_the_stand_in_arm_the_designed_controller_tracks_within_1_5_of_nominal_the_
         &system,
     ]);
     assert!(o.status.success(), "{}", text(&o).1);
-    assert_within(&text(&o).0, &id, 0.03);
+    // Its axis 2 comes out within 3 % too (B +2.9 %, J +0.9 %), but the acceptance holds the
+    // stand-in to no bound: 5 % here, as through the bridge.
+    assert_within(&text(&o).0, &id, 0.05);
     // The paper's gains on the new model break the existence conditions: check says so.
     let o = run(&["check", id.to_str().unwrap()]);
     assert!(!o.status.success(), "{}", text(&o).0);

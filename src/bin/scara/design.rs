@@ -22,8 +22,20 @@ pub struct DesignArgs {
     #[arg(long, value_name = "DESIGNED.toml")]
     out: PathBuf,
     /// Every condition must still hold with J/k and B/k each off by this fraction, in (0, 0.5].
-    #[arg(long, value_name = "M", default_value_t = DEFAULT_MARGIN)]
+    #[arg(long, value_name = "M", default_value_t = DEFAULT_MARGIN, value_parser = margin)]
     margin: f64,
+}
+
+/// A margin in (0, 0.5].
+fn margin(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .parse()
+        .map_err(|_| format!("must be a number (got {s:?})"))?;
+    if v > 0.0 && v <= design::MAX_MARGIN {
+        Ok(v)
+    } else {
+        Err(format!("must lie in (0, {}] (got {v})", design::MAX_MARGIN))
+    }
 }
 
 pub fn design(a: &DesignArgs) -> anyhow::Result<ExitCode> {
