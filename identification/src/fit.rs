@@ -352,3 +352,115 @@ fn best_delay(
             |best, x| if x.1 < best.1 { x } else { best },
         )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::IdentifyConfig;
+
+    fn opts() -> FitOptions {
+        FitOptions {
+            lowpass_hz: 25.0,
+            max_delay_ticks: 4.0,
+            travel_rad: [0.5, 0.5],
+            gain_nm_per_v: [1.0, 1.0],
+        }
+    }
+
+    #[test]
+    fn a_short_record_or_one_without_motion_is_refused() {
+        let schedule = Schedule::new(&IdentifyConfig::default(), 0.001);
+        let (q, u) = (vec![[0.0; 2]; 1000], vec![[0.0; 2]; 1000]);
+        let rec = Recorded {
+            period_s: 0.001,
+            q_rad: &q,
+            u_v: &u,
+        };
+        assert_eq!(
+            fit(&rec, &schedule, &opts()),
+            Err(FitError::TooShort {
+                needed: 23_000,
+                got: 1000
+            })
+        );
+        let n = schedule.total_ticks() as usize;
+        let (q, u) = (vec![[0.0, 1.0]; n], vec![[0.0; 2]; n]);
+        let rec = Recorded {
+            period_s: 0.001,
+            q_rad: &q,
+            u_v: &u,
+        };
+        let e = fit(&rec, &schedule, &opts()).expect_err("no motion");
+        assert!(
+            matches!(
+                e,
+                FitError::NotPositive {
+                    axis: 1,
+                    what: "J",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert!(e.to_string().contains("identify.amplitude_v[0]"), "{e}");
+    }
+
+    #[test]
+    fn a_first_order_axis_is_fitted_exactly_with_its_delay() {
+        // J q̈ + B q̇ = k u(t − 2 ticks), integrated finely, sampled at 1 kHz: the fit finds J, B
+        // and the delay of two ticks.
+        let cfg = IdentifyConfig::default();
+        let schedule = Schedule::new(&cfg, 0.001);
+        let n = schedule.total_ticks() as usize;
+        let (j, b) = ([0.2, 0.05], [1.0, 0.5]);
+        let mut q = vec![[0.0; 2]; n];
+        let mut u = vec![[0.0; 2]; n];
+        let (mut x, mut v) = ([0.0; 2], [0.0; 2]);
+        for k in 0..n {
+            q[k] = x;
+            let t = k as f64 * 1e-3;
+            u[k] = [
+                (7.0 * t).sin() + (23.0 * t).sin(),
+                (11.0 * t).sin() + (31.0 * t).sin(),
+            ];
+            let applied = if k >= 2 { u[k - 2] } else { [0.0; 2] };
+            for _ in 0..100 {
+                for i in 0..2 {
+                    let a = (applied[i] - b[i] * v[i]) / j[i];
+                    v[i] += a * 1e-5;
+                    x[i] += v[i] * 1e-5;
+                }
+            }
+        }
+        let rec = Recorded {
+            period_s: 0.001,
+            q_rad: &q,
+            u_v: &u,
+        };
+        let fits = fit(
+            &rec,
+            &schedule,
+            &FitOptions {
+                travel_rad: [10.0; 2],
+                ..opts()
+            },
+        )
+        .expect("fits");
+        for i in 0..2 {
+            let f = &fits[i];
+            assert!((f.inertia_kg_m2 / j[i] - 1.0).abs() < 0.01, "{i}: {f:?}");
+            assert!(
+                (f.damping_kg_m2_s / b[i] - 1.0).abs() < 0.01,
+                "{i}: J {} B {}",
+                f.inertia_kg_m2,
+                f.damping_kg_m2_s
+            );
+            assert!(
+                (f.delay_ticks - 2.5).abs() <= 0.5,
+                "{i}: delay {}",
+                f.delay_ticks
+            );
+            assert!(f.velocity_fit_pct > 99.0);
+        }
+    }
+}
