@@ -1,14 +1,13 @@
 //! The design of the sliding gains from an identified model (`scara design`): the reference
-//! design (the paper's Table 5 gains on Table 4's model) carried over to the new model, with a
-//! stated margin to the existence conditions (Eqs. 5-9).
+//! design (the paper's gains on Table 4's model) carried over to the new model, each switching
+//! pair at a stated margin from its existence condition (Eqs. 5-9).
 //!
 //! Per axis, with J, B, k of the new model:
 //!
 //! - the slope c stays the reference's unless Eq. 5's first term (c < B/J) needs it lower: then
 //!   `c = B/J · (1 − m)/(1 + m)`, which still holds when J and B are each off by the margin m;
-//! - each switching pair (α, β, γ) is centred on its limit L (Eqs. 6, 8, 9) with the reference's
-//!   half-widths taken relative to the scale N of that limit, and never less than the margin:
-//!   `(L − r₁ N, L + r₂ N)`, `rₙ = max(reference's rₙ, m)`, with
+//! - each switching pair (α, β, γ) is centred on its limit L (Eqs. 6, 8, 9) at the margin m from
+//!   it, relative to the scale N of that limit: `(L − m N, L + m N)`, with
 //!
 //!   | gain | limit L | scale N (bounds how far L moves when J/k and B/k are off by a fraction) |
 //!   |---|---|---|
@@ -17,8 +16,9 @@
 //!   | γ (Eq. 9) | J/k | J/k |
 //!
 //!   so every condition still holds when J/k and B/k are each off by up to m (the stated margin),
-//!   and where c and B/J are the reference's the sliding dynamics `(k/J)(ψ − L)` are the
-//!   reference's exactly;
+//!   and no wider: when s crosses zero, ψ of Eq. 4 jumps by the pair's width, `2 m N` times e, θ̇d
+//!   or θ̈d, which is the chattering of the switching terms. Table 5 keeps 6.5 % to 57 % (its
+//!   model was identified by hand); an identification good to a few percent needs less;
 //! - the terms in volts that act on ṡ through k/J — M1 and M2 of ψf (Eq. 4), the dead zones'
 //!   M1 (Eq. 10), the fuzzy output scale K3 (Eq. 11), the PD gains and the hierarchy's axis-2
 //!   gain — scale with (J/k) / (J/k of the reference), so the reaching and quasi-sliding
@@ -91,7 +91,6 @@ pub fn design(
     let mut out = reference.clone();
     out.identified = identified.clone();
     let mut scale = [1.0; 2];
-    let mut margins = Vec::new();
     for (i, s) in scale.iter_mut().enumerate() {
         let old = Model::of(&reference.identified, i);
         let new = Model::of(identified, i);
@@ -100,13 +99,12 @@ pub fn design(
             0 => &mut out.axis1,
             _ => &mut out.axis2,
         };
-        let c_ref = axis.sliding.c_per_s;
-        let c = c_ref.min(new.b / new.j * (1.0 - margin) / (1.0 + margin));
+        let c = axis.sliding.c_per_s.min(new.b / new.j * (1.0 - margin) / (1.0 + margin));
         let sl = &mut axis.sliding;
-        let (rl, rs) = (old.limits(c_ref), new.limits(c));
-        sl.alpha_v_per_rad = centred(sl.alpha_v_per_rad, rl[0], rs[0], margin);
-        sl.beta_v_s_per_rad = centred(sl.beta_v_s_per_rad, rl[1], rs[1], margin);
-        sl.gamma_v_s2_per_rad = centred(sl.gamma_v_s2_per_rad, rl[2], rs[2], margin);
+        let [alpha, beta, gamma] = new.limits(c).map(|(l, n)| [l - margin * n, l + margin * n]);
+        sl.alpha_v_per_rad = alpha;
+        sl.beta_v_s_per_rad = beta;
+        sl.gamma_v_s2_per_rad = gamma;
         sl.c_per_s = c;
         sl.m1_v *= *s;
         sl.m2_v_per_rad *= *s;
@@ -115,13 +113,12 @@ pub fn design(
         axis.fuzzy.k3_v *= *s;
         axis.pd.kp_v_per_rad *= *s;
         axis.pd.kd_v_s_per_rad *= *s;
-        margins.extend(axis_margins(i, &axis.sliding, &new));
     }
     out.hierarchy.axis2_proportional_gain_v_per_rad *= scale[1];
     Ok(Design {
+        margins: tolerances(&out),
         controller: out,
         scale,
-        margins,
     })
 }
 
@@ -168,17 +165,15 @@ impl Model {
     }
 }
 
-/// The pair centred on the new limit with the reference's relative half-widths (at least the
-/// margin): `(L − r₁ N, L + r₂ N)`.
-fn centred(
-    pair: [f64; 2],
-    (l_ref, n_ref): (f64, f64),
-    (l, n): (f64, f64),
-    margin: f64,
-) -> [f64; 2] {
-    let below = ((l_ref - pair[0]) / n_ref).max(margin);
-    let above = ((pair[1] - l_ref) / n_ref).max(margin);
-    [l - below * n, l + above * n]
+/// How much model error each existence condition of `controller`'s gains tolerates on its
+/// `[controller.identified]` (negative where a condition fails): Eq. 5's first term, Eqs. 6, 8
+/// and 9, axis 1 first.
+pub fn tolerances(controller: &ControllerConfig) -> Vec<Margin> {
+    (0..2)
+        .flat_map(|i| {
+            axis_margins(i, &controller.axis(i).sliding, &Model::of(&controller.identified, i))
+        })
+        .collect()
 }
 
 /// The tolerated model error of every condition of axis `i`.

@@ -22,35 +22,33 @@ fn paper() -> ControllerConfig {
 }
 
 #[test]
-fn on_the_papers_model_the_design_is_the_papers() {
+fn on_the_papers_model_the_design_keeps_c_and_the_volts_and_narrows_the_pairs_to_the_margin() {
     let p = paper();
+    // Table 5 on Table 4 tolerates J/k and B/k off by 6.5 % at the tightest (axis 2's β).
+    let paper = identification::design::tolerances(&p);
+    let tightest = paper.iter().map(|m| m.tolerated).fold(f64::INFINITY, f64::min);
+    assert!((0.064..0.066).contains(&tightest), "{tightest}");
     let d = design(&p, &p.identified, DEFAULT_MARGIN).expect("a design");
     assert_eq!(d.scale, [1.0, 1.0]);
     for i in 0..2 {
-        let (a, b) = (&p.axis(i).sliding, &d.controller.axis(i).sliding);
-        assert_eq!(a.c_per_s, b.c_per_s);
+        let (a, b) = (p.axis(i), d.controller.axis(i));
+        assert_eq!(a.sliding.c_per_s, b.sliding.c_per_s);
+        assert_eq!(a.sliding.m1_v, b.sliding.m1_v);
+        assert_eq!(a.fuzzy, b.fuzzy);
+        assert_eq!(a.dead_zones, b.dead_zones);
         for (x, y) in [
-            (a.alpha_v_per_rad, b.alpha_v_per_rad),
-            (a.beta_v_s_per_rad, b.beta_v_s_per_rad),
-            (a.gamma_v_s2_per_rad, b.gamma_v_s2_per_rad),
+            (a.sliding.alpha_v_per_rad, b.sliding.alpha_v_per_rad),
+            (a.sliding.beta_v_s_per_rad, b.sliding.beta_v_s_per_rad),
+            (a.sliding.gamma_v_s2_per_rad, b.sliding.gamma_v_s2_per_rad),
         ] {
-            for n in 0..2 {
-                assert!(
-                    (x[n] - y[n]).abs() < 1e-12,
-                    "axis {}: {x:?} vs {y:?}",
-                    i + 1
-                );
-            }
+            // The same limit in the middle, a narrower pair around it.
+            assert!(((x[0] + x[1]) - (y[0] + y[1])).abs() < 1e-3, "axis {}: {x:?} vs {y:?}", i + 1);
+            assert!(y[1] - y[0] < x[1] - x[0], "axis {}: {x:?} vs {y:?}", i + 1);
         }
-        assert_eq!(p.axis(i).fuzzy.k3_v, d.controller.axis(i).fuzzy.k3_v);
     }
-    // The paper's gains tolerate J/k and B/k off by at least 6 % (axis 2's β, the tightest).
-    let tightest = d
-        .margins
-        .iter()
-        .map(|m| m.tolerated)
-        .fold(f64::INFINITY, f64::min);
-    assert!((0.06..0.07).contains(&tightest), "{tightest}");
+    for g in d.margins.iter().filter(|g| !g.gain_key.ends_with("c_per_s")) {
+        assert!((g.tolerated - DEFAULT_MARGIN).abs() < 1e-12, "{g:?}");
+    }
 }
 
 #[test]
