@@ -113,8 +113,9 @@ mod tests {
     fn the_worse_axis_counts_twice() {
         let paper = [[fig(1.0, 1.0, 1.0), fig(1.0, 1.0, 1.0)]];
         let quiet = 0.5 * HP_CAP;
-        // Axis 2 four times better, axis 1 unchanged, against both twice better: the balanced
-        // one wins although its mean ratio is the same (0.5 + 0.5 vs 1 + 0.25 ... 0.625).
+        // Axis 2 four times better and axis 1 unchanged (mean ratio 0.625), against both axes
+        // twice better (mean 0.5): the balanced point wins, and the lopsided one pays for its
+        // worse axis (1.0) at half weight.
         let lopsided = [[fig(1.0, 1.0, quiet), fig(0.25, 0.25, quiet)]];
         let balanced = [[fig(0.5, 0.5, quiet), fig(0.5, 0.5, quiet)]];
         assert!(score(&balanced, &paper) < score(&lopsided, &paper));

@@ -220,3 +220,79 @@ pub fn with_law(law: controller::Law) -> Table {
     let controller = Table::from_iter([("law".to_owned(), Value::String(law.name().to_owned()))]);
     Table::from_iter([("controller".to_owned(), Value::Table(controller))])
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenarios;
+
+    fn paper() -> LoadedConfig {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/fsmc.toml");
+        system_config::load(&path, &system_config::Overrides::default()).expect("fsmc.toml loads")
+    }
+
+    fn nominal_problem() -> Problem {
+        let training = scenarios::training("nominal").expect("a training scenario");
+        Problem::new(&paper(), &training, false).expect("the paper's problem")
+    }
+
+    #[test]
+    fn a_candidate_breaking_an_existence_condition_is_rejected() {
+        let problem = nominal_problem();
+        let mut gains = problem.space().gains_table(problem.start());
+        // α1 of axis 1 above its limit (J c² − B c)/k = −0.379 at c = 4 (Eq. 6).
+        let alpha = toml::Value::Array(vec![toml::Value::Float(-0.3), toml::Value::Float(0.621)]);
+        gains["controller"]["axis1"]["sliding"]
+            .as_table_mut()
+            .expect("the sliding table")
+            .insert("alpha_v_per_rad".to_owned(), alpha);
+        match problem.evaluate_gains(&gains) {
+            Evaluation::Rejected(why) => {
+                assert!(
+                    why.contains("alpha_v_per_rad") && why.contains("Eq. 6"),
+                    "{why}"
+                );
+            }
+            scored => panic!("scored a candidate that violates Eq. 6: {scored:?}"),
+        }
+        // And c at its limit B/J (Eq. 5, first term).
+        let mut gains = problem.space().gains_table(problem.start());
+        gains["controller"]["axis2"]["sliding"]
+            .as_table_mut()
+            .expect("the sliding table")
+            .insert("c_per_s".to_owned(), toml::Value::Float(0.7864 / 0.06162));
+        assert!(matches!(
+            problem.evaluate_gains(&gains),
+            Evaluation::Rejected(_)
+        ));
+    }
+
+    #[test]
+    fn the_start_is_the_paper_and_scores_its_own_figures() {
+        let problem = nominal_problem();
+        let Evaluation::Scored { objective, figures } = problem.evaluate(problem.start()) else {
+            panic!("the paper's gains are valid");
+        };
+        // Decoding the paper's point reproduces its gains to rounding: the same figures.
+        for (a, p) in figures[0].iter().zip(&problem.reference()[0]) {
+            assert!(
+                (a.rms_e_mrad / p.rms_e_mrad - 1.0).abs() < 1e-6,
+                "{a:?} {p:?}"
+            );
+        }
+        let expected = objective::score(problem.reference(), problem.reference());
+        assert!(
+            (objective - expected).abs() < 1e-6,
+            "{objective} vs {expected}"
+        );
+    }
+
+    #[test]
+    fn a_law_other_than_the_fuzzy_smc_is_refused() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/smc-two-dead-zones.toml");
+        let smc = system_config::load(&path, &system_config::Overrides::default()).expect("loads");
+        let training = scenarios::training("nominal").expect("a training scenario");
+        let err = Problem::new(&smc, &training, false).expect_err("not the fuzzy-SMC");
+        assert!(err.to_string().contains("controller.law"), "{err}");
+    }
+}

@@ -108,3 +108,37 @@ pub fn optimise(
 pub const DEFAULT_BUDGET: usize = 2000;
 /// The default seed of `scara tune`.
 pub const DEFAULT_SEED: u64 = 1;
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use super::*;
+    use crate::scenarios;
+
+    #[test]
+    fn a_seed_fixes_the_outcome_and_the_best_never_loses_to_the_start() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/fsmc.toml");
+        let loaded = system_config::load(&path, &system_config::Overrides::default())
+            .expect("fsmc.toml loads");
+        let training = scenarios::training("nominal").expect("a training scenario");
+        let problem = Problem::new(&loaded, &training, false).expect("the problem");
+        for method in Method::ALL {
+            let settings = |seed| Settings {
+                method,
+                budget: 45,
+                seed,
+            };
+            let a = optimise(&problem, settings(7), &mut |_| {});
+            let b = optimise(&problem, settings(7), &mut |_| {});
+            assert_eq!(a, b, "{method}: same seed, same outcome");
+            assert_eq!(a.evaluations, 45);
+            assert!(a.best.objective() <= a.start_objective, "{method}");
+            let c = optimise(&problem, settings(8), &mut |_| {});
+            assert_ne!(
+                a.history, c.history,
+                "{method}: another seed searches elsewhere"
+            );
+        }
+    }
+}
