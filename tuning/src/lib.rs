@@ -13,9 +13,11 @@
 //! - [`assess`]: paper, tuned and reference SMC in every scenario, train and held-out.
 //!
 //! Dependency rule (enforced by `scripts/check-deps.sh`): it is the offline composition scored in
-//! parallel, so it never depends on the bus, `iceoryx2`, the runtime, the launcher, recordings,
-//! reports, a terminal UI (`ratatui`) or a progress bar (`indicatif`): it reports progress through
-//! a callback, and the `scara` binary draws it.
+//! parallel, so it never depends on the runtime, the launcher, recordings, reports, a terminal UI
+//! (`ratatui`) or a progress bar (`indicatif`): it reports progress through a callback, and the
+//! `scara` binary draws it. Nor does it take the bus or `iceoryx2` itself: they reach its tree
+//! only through `system-config`, which holds the `[runtime]` section's types from `bus` (as
+//! `offline`'s tree has them); no port, clock or IPC call is made here.
 
 pub mod assess;
 pub mod cmaes;
