@@ -7,9 +7,14 @@
 //! r = RMS e / RMS e_paper      m = max|e| / max|e|_paper      h = HP u / HP u_paper
 //! tracking(σ, i)  = (r + W_MAX · m) / (1 + W_MAX)
 //! axis(i)         = mean over σ of tracking(σ, i)
-//! excess(σ, i)    = max(0, h / HP_CAP − 1)
+//! excess(σ, i)    = max(0, h / HP_CAP − 1) + max(0, RMS e / (SMC_CAP · RMS e_smc) − 1)
 //! f = (mean(tracking) + max(axis(1), axis(2))) / 2 + W_HP · mean(h) + PENALTY · mean(excess)
 //! ```
+//!
+//! `RMS e_smc` is the paper's SMC with two dead zones in the same scenario (the input's gains
+//! under Eq. 4): the tuned fuzzy-SMC must track better than it everywhere, so coming within
+//! `SMC_CAP` of it costs as chattering above the cap does (the margin, as HP_CAP's, is for the
+//! held-out scenarios).
 //!
 //! The worse axis counts twice, so that the optimiser cannot buy one axis' tracking with the
 //! other's: the two axes have separate gains, and both must improve.
@@ -26,6 +31,8 @@ use monitor::RunMetrics;
 pub const W_MAX: f64 = 0.5;
 /// The share of the paper's high-pass u a candidate may reach without penalty.
 pub const HP_CAP: f64 = 0.85;
+/// The share of the reference SMC's RMS e a candidate may reach without penalty.
+pub const SMC_CAP: f64 = 0.95;
 /// Weight of the mean high-pass ratio (prefers the smoother of two equal trackers).
 pub const W_HP: f64 = 0.02;
 /// Weight of the mean excess over the cap.
@@ -63,22 +70,24 @@ pub fn finite(f: &RunFigures) -> bool {
 }
 
 /// The objective of `runs` (one per training scenario) against `reference` (the paper's, same
-/// order). Lower is better; the reference itself scores `1 + PENALTY · excess(1 / HP_CAP)`.
+/// order) and `smc` (the paper's SMC with two dead zones, same order). Lower is better.
 ///
 /// # Panics
-/// If the two have different lengths or are empty: one reference per scenario.
-pub fn score(runs: &[RunFigures], reference: &[RunFigures]) -> f64 {
+/// If the three have different lengths or are empty: one reference per scenario.
+pub fn score(runs: &[RunFigures], reference: &[RunFigures], smc: &[RunFigures]) -> f64 {
     assert_eq!(runs.len(), reference.len(), "one reference per scenario");
+    assert_eq!(runs.len(), smc.len(), "one SMC reference per scenario");
     assert!(!runs.is_empty(), "at least one scenario");
     let (mut per_axis, mut hp, mut excess) = ([0.0; 2], 0.0, 0.0);
-    for (run, paper) in runs.iter().zip(reference) {
-        for (i, (a, p)) in run.iter().zip(paper).enumerate() {
+    for ((run, paper), smc) in runs.iter().zip(reference).zip(smc) {
+        for (i, ((a, p), q)) in run.iter().zip(paper).zip(smc).enumerate() {
             let r = a.rms_e_mrad / p.rms_e_mrad.max(FLOOR);
             let m = a.max_e_mrad / p.max_e_mrad.max(FLOOR);
             let h = a.hp_rms_u_mv / p.hp_rms_u_mv.max(FLOOR);
             per_axis[i] += (r + W_MAX * m) / (1.0 + W_MAX);
             hp += h;
             excess += (h / HP_CAP - 1.0).max(0.0);
+            excess += (a.rms_e_mrad / (SMC_CAP * q.rms_e_mrad).max(FLOOR) - 1.0).max(0.0);
         }
     }
     let scenarios = runs.len() as f64;
@@ -92,7 +101,10 @@ pub fn score(runs: &[RunFigures], reference: &[RunFigures]) -> f64 {
 mod tests {
     use super::*;
 
-    fn fig(rms: f64, max: f64, hp: f64) -> AxisFigures {
+    /// An SMC reference so far behind that it never costs.
+    const FREE: [RunFigures; 1] = [[fig(1e3, 1e3, 1e3), fig(1e3, 1e3, 1e3)]];
+
+    const fn fig(rms: f64, max: f64, hp: f64) -> AxisFigures {
         AxisFigures {
             rms_e_mrad: rms,
             max_e_mrad: max,
@@ -105,7 +117,7 @@ mod tests {
         let paper = [[fig(1.0, 2.0, 0.5), fig(0.8, 1.5, 0.2)]];
         let quiet = 0.5 * HP_CAP;
         let half = [[fig(0.5, 1.0, 0.5 * quiet), fig(0.4, 0.75, 0.2 * quiet)]];
-        let f = score(&half, &paper);
+        let f = score(&half, &paper, &FREE);
         assert!((f - (0.5 + W_HP * quiet)).abs() < 1e-12, "{f}");
     }
 
@@ -118,8 +130,8 @@ mod tests {
         // worse axis (1.0) at half weight.
         let lopsided = [[fig(1.0, 1.0, quiet), fig(0.25, 0.25, quiet)]];
         let balanced = [[fig(0.5, 0.5, quiet), fig(0.5, 0.5, quiet)]];
-        assert!(score(&balanced, &paper) < score(&lopsided, &paper));
-        let f = score(&lopsided, &paper);
+        assert!(score(&balanced, &paper, &FREE) < score(&lopsided, &paper, &FREE));
+        let f = score(&lopsided, &paper, &FREE);
         assert!(
             (f - (0.5 * 0.625 + 0.5 * 1.0 + W_HP * quiet)).abs() < 1e-12,
             "{f}"
@@ -132,10 +144,16 @@ mod tests {
         let at_cap = [[fig(0.5, 1.0, 0.5 * HP_CAP), fig(0.4, 0.75, 0.2 * HP_CAP)]];
         // Perfect tracking with 50 % more chattering than the paper on one axis.
         let loud = [[fig(0.0, 0.0, 0.75), fig(0.0, 0.0, 0.2 * HP_CAP)]];
-        assert!(score(&loud, &paper) > score(&at_cap, &paper) + 1.0);
+        assert!(score(&loud, &paper, &FREE) > score(&at_cap, &paper, &FREE) + 1.0);
         // The paper itself: tracking 1, and its own excess over the cap on both axes.
-        let own = score(&paper, &paper);
+        let own = score(&paper, &paper, &FREE);
         let expected = 1.0 + W_HP + PENALTY * (1.0 / HP_CAP - 1.0);
         assert!((own - expected).abs() < 1e-12, "{own}");
+        // Tracking behind the SMC's (axis 1) or within SMC_CAP of it (axis 2) costs like
+        // chattering above its cap.
+        let smc = [[fig(0.45, 2.0, 9.0), fig(0.4, 1.5, 9.0)]];
+        let behind = score(&at_cap, &paper, &smc) - score(&at_cap, &paper, &FREE);
+        let excess = (0.5 / (SMC_CAP * 0.45) - 1.0) + (1.0 / SMC_CAP - 1.0);
+        assert!((behind - PENALTY * excess / 2.0).abs() < 1e-12, "{behind}");
     }
 }

@@ -84,11 +84,13 @@ pub struct Problem {
     start: Vec<f64>,
     bases: Vec<ScenarioBase>,
     reference: Vec<RunFigures>,
+    smc: Vec<RunFigures>,
 }
 
 impl Problem {
     /// The problem over `loaded`'s gains, trained on `training`; `membership` adds the NM/PM
-    /// peaks to the space. Runs the input configuration once per scenario for the reference.
+    /// peaks to the space. Runs the input configuration once per scenario for the reference, and
+    /// once more under `law = "smc-two-dead-zones"` for the SMC's.
     pub fn new(
         loaded: &LoadedConfig,
         training: &[Scenario],
@@ -107,11 +109,17 @@ impl Problem {
             .iter()
             .map(|b| run_figures(&b.loaded.config, b.scenario.name))
             .collect::<Result<Vec<_>, _>>()?;
+        let law = with_law(controller::Law::SmcTwoDeadZones);
+        let smc = training
+            .iter()
+            .map(|s| run_figures(&configure(loaded, s, Some(&law))?, s.name))
+            .collect::<Result<Vec<_>, _>>()?;
         Ok(Self {
             space,
             start,
             bases,
             reference,
+            smc,
         })
     }
 
@@ -164,7 +172,7 @@ impl Problem {
             }
         }
         Evaluation::Scored {
-            objective: objective::score(&figures, &self.reference),
+            objective: objective::score(&figures, &self.reference, &self.smc),
             figures,
         }
     }
@@ -280,7 +288,7 @@ mod tests {
                 "{a:?} {p:?}"
             );
         }
-        let expected = objective::score(problem.reference(), problem.reference());
+        let expected = objective::score(problem.reference(), problem.reference(), &problem.smc);
         assert!(
             (objective - expected).abs() < 1e-6,
             "{objective} vs {expected}"

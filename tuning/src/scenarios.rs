@@ -1,6 +1,8 @@
 //! The scenarios a candidate is scored on: plant (and sensor, and path) changes laid as TOML
 //! layers over the input configuration. Five train the tuner; five others are held out: the
-//! tuner never sees them, the final table shows how the tuned gains do there.
+//! tuner never sees them, the final table shows how the tuned gains do there. A sixth training
+//! scenario, `fast-move`, changes the path's timing: gains tuned on one path only chattered on
+//! another (docs/tuning.md says how that was found).
 //!
 //! The real-sensor arm is the `[plant.sim.non_ideal]` and `[controller.estimator]` tables of
 //! `configs/real-arm.toml`, the tour the `[job]` table of `configs/job-tour.toml`: read from those
@@ -53,8 +55,8 @@ enum Layer {
 const REAL_ARM: &str = include_str!("../../configs/real-arm.toml");
 const JOB_TOUR: &str = include_str!("../../configs/job-tour.toml");
 
-/// Every scenario: the five training ones first, then the five held out.
-pub const CATALOGUE: [Scenario; 10] = [
+/// Every scenario: the six training ones first, then the five held out.
+pub const CATALOGUE: [Scenario; 11] = [
     Scenario {
         name: "nominal",
         description: "the input configuration as it is (the paper's line, no payload)",
@@ -84,6 +86,12 @@ pub const CATALOGUE: [Scenario; 10] = [
         description: "the arm starts 0.02 rad off the path on both joints",
         set: Set::Train,
         layer: Layer::Text("[plant.sim]\ninitial_offset_rad = [0.02, 0.02]\n"),
+    },
+    Scenario {
+        name: "fast-move",
+        description: "the paper's line in 1.2 s instead of 2 s (a path the gains must not chatter on)",
+        set: Set::Train,
+        layer: Layer::Text("[planner]\nmove_s = 1.2\n"),
     },
     Scenario {
         name: "payload-2kg",
@@ -117,7 +125,11 @@ pub const CATALOGUE: [Scenario; 10] = [
     },
 ];
 
-/// The names of the training scenarios, the default of `--scenarios`.
+/// The default of `--scenarios`: every training scenario.
+pub const DEFAULT_TRAINING: &str =
+    "nominal,payload-4kg,real-arm,payload-step,initial-offset,fast-move";
+
+/// The names of the training scenarios.
 pub fn training_names() -> Vec<&'static str> {
     CATALOGUE
         .iter()
@@ -244,13 +256,14 @@ mod tests {
     use super::*;
 
     #[test]
-    fn every_layer_parses_and_the_sets_are_five_and_five() {
+    fn every_layer_parses_and_the_sets_are_six_and_five() {
         for s in CATALOGUE {
             let _ = s.layer();
         }
-        assert_eq!(training_names().len(), 5);
+        assert_eq!(training_names().len(), 6);
+        assert_eq!(DEFAULT_TRAINING, training_names().join(","));
         assert_eq!(held_out().len(), 5);
-        let real = CATALOGUE[9].layer();
+        let real = CATALOGUE[10].layer();
         let sim = &real["plant"]["sim"];
         assert_eq!(sim["payload_kg"].as_float(), Some(2.0));
         assert_eq!(

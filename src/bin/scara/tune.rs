@@ -24,12 +24,8 @@ pub struct TuneArgs {
     /// reference every figure is relative to.
     #[arg(long, value_name = "FILE")]
     config: PathBuf,
-    /// Training scenarios, comma-separated (default: all five training scenarios).
-    #[arg(
-        long,
-        value_name = "LIST",
-        default_value = "nominal,payload-4kg,real-arm,payload-step,initial-offset"
-    )]
+    /// Training scenarios, comma-separated (default: all six training scenarios).
+    #[arg(long, value_name = "LIST", default_value = scenarios::DEFAULT_TRAINING)]
     scenarios: String,
     /// Evaluations (each runs every training scenario once).
     #[arg(long, value_name = "N", default_value_t = tuning::run::DEFAULT_BUDGET)]
