@@ -188,6 +188,7 @@ fn bad_flags_are_refused_naming_the_flag_and_the_rule() {
             vec!["--out", "/nonexistent-dir/t.toml"],
             "--out /nonexistent-dir/t.toml",
         ),
+        (vec!["--out", "configs/fsmc.toml"], "is the input file"),
     ] {
         let mut all = vec!["tune", "--config", "configs/fsmc.toml"];
         if !args.contains(&"--out") {

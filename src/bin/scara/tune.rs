@@ -166,6 +166,12 @@ fn extends_path(input: &Path, out: &Path) -> anyhow::Result<String> {
             out.display()
         );
     }
+    if std::fs::canonicalize(out).is_ok_and(|o| o == input_abs) {
+        bail!(
+            "--out {}: is the input file; the tuned file extends it, so it must be another",
+            out.display()
+        );
+    }
     let rel = output::relative(&dir_abs, &input_abs);
     rel.to_str()
         .map(str::to_owned)
