@@ -66,8 +66,10 @@ only recording "the bus's message types, never its ports: data in, files out" \
     system-config trajectory-planner controller monitor bus serde serde_json toml thiserror mcap nalgebra csv schemars
 only identification "a pure core: the cores' types, nalgebra, serde, sci-rs and thiserror; no IPC, clock, threads or files" \
     config-rules controller nalgebra serde sci-rs thiserror
-never tuning "the offline composition scored in parallel: no bus, runtime, launcher, recording or UI" \
-    "${ipc[@]}" runtime launcher recording report ratatui indicatif
+only tuning "the offline composition scored in parallel: the configuration, the cores, rayon and its random numbers; no bus, runtime or UI" \
+    system-config config-rules controller offline monitor nalgebra rayon rand rand_chacha rand_distr toml thiserror
+never tuning "the offline composition scored in parallel: no runtime, launcher, recording, report or UI" \
+    runtime launcher recording report ratatui indicatif
 never recording "data in, files out: no runtime, report or UI" runtime report ratatui plotters
 only report "files in, pictures and text out: no bus, runtime, clock or threads" \
     recording offline system-config monitor serde serde_json thiserror plotters epaint_default_fonts

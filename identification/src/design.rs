@@ -99,7 +99,10 @@ pub fn design(
             0 => &mut out.axis1,
             _ => &mut out.axis2,
         };
-        let c = axis.sliding.c_per_s.min(new.b / new.j * (1.0 - margin) / (1.0 + margin));
+        let c = axis
+            .sliding
+            .c_per_s
+            .min(new.b / new.j * (1.0 - margin) / (1.0 + margin));
         let sl = &mut axis.sliding;
         let [alpha, beta, gamma] = new.limits(c).map(|(l, n)| [l - margin * n, l + margin * n]);
         sl.alpha_v_per_rad = alpha;
@@ -171,7 +174,11 @@ impl Model {
 pub fn tolerances(controller: &ControllerConfig) -> Vec<Margin> {
     (0..2)
         .flat_map(|i| {
-            axis_margins(i, &controller.axis(i).sliding, &Model::of(&controller.identified, i))
+            axis_margins(
+                i,
+                &controller.axis(i).sliding,
+                &Model::of(&controller.identified, i),
+            )
         })
         .collect()
 }

@@ -26,7 +26,10 @@ fn on_the_papers_model_the_design_keeps_c_and_the_volts_and_narrows_the_pairs_to
     let p = paper();
     // Table 5 on Table 4 tolerates J/k and B/k off by 6.5 % at the tightest (axis 2's β).
     let paper = identification::design::tolerances(&p);
-    let tightest = paper.iter().map(|m| m.tolerated).fold(f64::INFINITY, f64::min);
+    let tightest = paper
+        .iter()
+        .map(|m| m.tolerated)
+        .fold(f64::INFINITY, f64::min);
     assert!((0.064..0.066).contains(&tightest), "{tightest}");
     let d = design(&p, &p.identified, DEFAULT_MARGIN).expect("a design");
     assert_eq!(d.scale, [1.0, 1.0]);
@@ -42,11 +45,19 @@ fn on_the_papers_model_the_design_keeps_c_and_the_volts_and_narrows_the_pairs_to
             (a.sliding.gamma_v_s2_per_rad, b.sliding.gamma_v_s2_per_rad),
         ] {
             // The same limit in the middle, a narrower pair around it.
-            assert!(((x[0] + x[1]) - (y[0] + y[1])).abs() < 1e-3, "axis {}: {x:?} vs {y:?}", i + 1);
+            assert!(
+                ((x[0] + x[1]) - (y[0] + y[1])).abs() < 1e-3,
+                "axis {}: {x:?} vs {y:?}",
+                i + 1
+            );
             assert!(y[1] - y[0] < x[1] - x[0], "axis {}: {x:?} vs {y:?}", i + 1);
         }
     }
-    for g in d.margins.iter().filter(|g| !g.gain_key.ends_with("c_per_s")) {
+    for g in d
+        .margins
+        .iter()
+        .filter(|g| !g.gain_key.ends_with("c_per_s"))
+    {
         assert!((g.tolerated - DEFAULT_MARGIN).abs() < 1e-12, "{g:?}");
     }
 }
