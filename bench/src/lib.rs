@@ -1,7 +1,7 @@
 //! The benchmarks of `scara bench`, each printing its figures against a baseline measured in the
 //! same run: the offline composition and the controller step ([`offline_bench`], [`steps`]), the
 //! process set in realtime ([`realtime`]), through the hardware bridge ([`bridge_bench`]) and over
-//! a long run ([`soak`]). The `scara` command parses the flags into the option structs here.
+//! a long run ([`soak`]), and a default-budget tuning run ([`tune_bench`]). The `scara` command parses the flags into the option structs here.
 //!
 //! Dependency rule (enforced by `scripts/check-deps.sh`): it never depends on the `scara`
 //! command's package or its command-line parser (`clap`): the binary parses, the benches measure.
@@ -18,6 +18,7 @@ mod flood;
 pub mod offline_bench;
 pub mod soak;
 pub mod steps;
+pub mod tune_bench;
 
 /// Options of `scara bench soak`.
 #[derive(Debug, Clone)]

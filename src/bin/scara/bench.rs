@@ -25,6 +25,28 @@ pub enum BenchCommand {
     /// Pairs of realtime runs, quiet and with rogue clients flooding the operator service: the
     /// loop's latency flooded over quiet.
     Flood(FloodArgs),
+    /// A default-budget `scara tune` run against the 3-minute target, beside the same evaluations
+    /// made one at a time (the baseline of the same run).
+    Tune(TuneBenchArgs),
+}
+
+/// Arguments of `scara bench tune`.
+#[derive(Args)]
+pub struct TuneBenchArgs {
+    /// Configuration to tune (default: the embedded paper fuzzy-SMC configuration).
+    #[arg(long)]
+    config: Option<std::path::PathBuf>,
+    /// Evaluations of the timed run.
+    #[arg(long, default_value_t = tuning::run::DEFAULT_BUDGET,
+          value_parser = clap::builder::TypedValueParser::map(clap::value_parser!(u64).range(2..=1_000_000), |v| v as usize))]
+    budget: usize,
+    /// Evaluations of the serial baseline.
+    #[arg(long, default_value_t = 60,
+          value_parser = clap::builder::TypedValueParser::map(clap::value_parser!(u64).range(1..=100_000), |v| v as usize))]
+    baseline_evaluations: usize,
+    /// The target (s): exit 1 above it.
+    #[arg(long, default_value_t = 180.0, value_parser = super::args::duration_s)]
+    max_s: f64,
 }
 
 /// Arguments of `scara bench soak`.
@@ -184,7 +206,27 @@ pub fn run(cmd: &BenchCommand) -> anyhow::Result<ExitCode> {
         BenchCommand::Bridge(a) => bench::bridge(&a.into()),
         BenchCommand::Soak(a) => bench::soak::run(&a.into()),
         BenchCommand::Flood(a) => bench::flood(&a.into()),
+        BenchCommand::Tune(a) => tune(a),
     }
+}
+
+fn tune(a: &TuneBenchArgs) -> anyhow::Result<ExitCode> {
+    let loaded =
+        scara::config::load_or_default(a.config.as_deref(), &scara::config::Overrides::default())?;
+    let report = bench::tune_bench::run(
+        &loaded,
+        &bench::tune_bench::TuneBenchOptions {
+            budget: a.budget,
+            baseline_evaluations: a.baseline_evaluations,
+            max_s: a.max_s,
+        },
+    )?;
+    print!("{}", report.render());
+    Ok(if report.met() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
 }
 
 impl From<&SoakArgs> for SoakOptions {
