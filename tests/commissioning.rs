@@ -67,6 +67,19 @@ fn truth_of(cfg_file: &Path) -> [f64; 4] {
     [j[0], sim.damping_kg_m2_s[0], j[1], sim.damping_kg_m2_s[1]]
 }
 
+/// `scara identify --config CONFIG --out OUT EXTRA...` to the end.
+fn identify(config: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "identify",
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    run(&args)
+}
+
 #[test]
 fn identify_on_the_2_20_encoder_arm_within_3_percent_and_again_from_its_recording() {
     let _serial = serial();
@@ -74,21 +87,11 @@ fn identify_on_the_2_20_encoder_arm_within_3_percent_and_again_from_its_recordin
     let out = dir.path().join("id.toml");
     let system = system("identify");
     let real_arm = config("real-arm.toml");
-    let args = |extra: &[&str]| {
-        let mut a = vec![
-            "identify",
-            "--config",
-            real_arm.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ];
-        a.extend_from_slice(extra);
-        a.into_iter().map(str::to_owned).collect::<Vec<_>>()
-    };
-    let o = scara()
-        .args(args(&["--mode", "lockstep", "--system", &system]))
-        .output()
-        .unwrap();
+    let o = identify(
+        &real_arm,
+        &out,
+        &["--mode", "lockstep", "--system", &system],
+    );
     let (stdout, stderr) = text(&o);
     assert!(o.status.success(), "{stderr}");
     assert_within(&stdout, &out, 0.03);
@@ -107,10 +110,7 @@ fn identify_on_the_2_20_encoder_arm_within_3_percent_and_again_from_its_recordin
     assert!(first.contains("[controller.identified]"), "{first}");
     // Again from the recording: the same model.
     let mcap = dir.path().join("id.mcap");
-    let o = scara()
-        .args(args(&["--from", mcap.to_str().unwrap()]))
-        .output()
-        .unwrap();
+    let o = identify(&real_arm, &out, &["--from", mcap.to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o).1);
     let again = std::fs::read_to_string(&out).unwrap();
     let body = |s: &str| s.split("extends").nth(1).unwrap_or_default().to_owned();
@@ -134,17 +134,7 @@ fn identify_refuses_a_sweep_that_leaves_its_travel_and_a_recording_that_is_no_ex
     )
     .unwrap();
     let out = dir.path().join("id.toml");
-    let o = run(&[
-        "identify",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--mode",
-        "lockstep",
-        "--system",
-        &system,
-    ]);
+    let o = identify(&cfg, &out, &["--mode", "lockstep", "--system", &system]);
     let stderr = text(&o).1;
     assert!(!o.status.success());
     assert!(stderr.contains("identify.travel_rad[0] = 0.01"), "{stderr}");
@@ -163,15 +153,11 @@ fn identify_refuses_a_sweep_that_leaves_its_travel_and_a_recording_that_is_no_ex
         "--json",
     ]);
     assert!(o.status.success(), "{}", text(&o).1);
-    let o = run(&[
-        "identify",
-        "--config",
-        config("fsmc.toml").to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--from",
-        mcap.to_str().unwrap(),
-    ]);
+    let o = identify(
+        &config("fsmc.toml"),
+        &out,
+        &["--from", mcap.to_str().unwrap()],
+    );
     let stderr = text(&o).1;
     assert!(!o.status.success());
     assert!(
@@ -204,13 +190,7 @@ fn identify_through_the_bridge_and_the_device_emulator_within_5_percent() {
         .spawn()
         .unwrap();
     let out = dir.path().join("id.toml");
-    let o = run(&[
-        "identify",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = identify(&cfg, &out, &[]);
     kill(device.id(), libc::SIGTERM);
     let _ = device.wait();
     let (stdout, stderr) = text(&o);
@@ -234,17 +214,7 @@ fn on_the_stand_in_arm_the_designed_controller_tracks_within_1_5_of_nominal_the_
     let system = system("commission");
     let (id, designed) = (dir.path().join("id.toml"), dir.path().join("designed.toml"));
     let new_arm = config("new-arm.toml");
-    let o = run(&[
-        "identify",
-        "--config",
-        new_arm.to_str().unwrap(),
-        "--out",
-        id.to_str().unwrap(),
-        "--mode",
-        "lockstep",
-        "--system",
-        &system,
-    ]);
+    let o = identify(&new_arm, &id, &["--mode", "lockstep", "--system", &system]);
     assert!(o.status.success(), "{}", text(&o).1);
     // Its axis 2 comes out within 3 % too (B +2.9 %, J +0.9 %), but the acceptance holds the
     // stand-in to no bound: 5 % here, as through the bridge.

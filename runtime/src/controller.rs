@@ -137,15 +137,8 @@ impl Process for ControllerProcess {
             return Ok(Step::Idle);
         };
         let t_woke_ns = monotonic_ns();
+        count_missed(&mut self.last_tick, state.tick, &mut self.counters);
         let counters = &mut self.counters;
-        if let Some(prev) = self.last_tick {
-            if state.tick > prev + 1 {
-                counters[cc::STATES_MISSED] += state.tick - prev - 1;
-            } else if state.tick <= prev {
-                counters[cc::STATES_MISSED] += 1;
-            }
-        }
-        self.last_tick = Some(state.tick);
         drain_references(&self.references, &mut self.feed, state.tick, counters)?;
         if let Some(timeout) = self.lockstep {
             self.wait_for_reference(state.tick, timeout, ctx)?;
@@ -229,6 +222,23 @@ impl ControllerProcess {
         }
         Ok(())
     }
+}
+
+/// Counts the states missed between the previous tick handled (`last`) and `tick`: a gap counts
+/// its ticks, a tick not after the last one counts one; `last` becomes `tick`.
+pub(crate) fn count_missed(
+    last: &mut Option<u64>,
+    tick: u64,
+    counters: &mut [u64; HEALTH_COUNTERS],
+) {
+    if let Some(prev) = *last {
+        if tick > prev + 1 {
+            counters[cc::STATES_MISSED] += tick - prev - 1;
+        } else if tick <= prev {
+            counters[cc::STATES_MISSED] += 1;
+        }
+    }
+    *last = Some(tick);
 }
 
 /// The newest joint state that arrived (the others counted as missed), if any.

@@ -73,12 +73,7 @@ impl Process for ExciterProcess {
             return Ok(Step::Idle);
         };
         let t_woke_ns = monotonic_ns();
-        if let Some(prev) = self.last_tick
-            && state.tick != prev + 1
-        {
-            self.counters[cc::STATES_MISSED] += state.tick.saturating_sub(prev + 1).max(1);
-        }
-        self.last_tick = Some(state.tick);
+        super::controller::count_missed(&mut self.last_tick, state.tick, &mut self.counters);
         let finite = state
             .q_rad
             .iter()
