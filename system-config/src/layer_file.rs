@@ -68,6 +68,10 @@ mod tests {
             relative_to(Path::new("/a/b/c.toml"), Path::new("/a/b")),
             PathBuf::from("c.toml")
         );
+        assert_eq!(
+            relative_to(Path::new("/w/f.toml"), Path::new("/tmp/a/b")),
+            PathBuf::from("../../../w/f.toml")
+        );
         let mut body = Table::new();
         body.insert("x".into(), toml::Value::Float(1.5));
         let text = layer_text(

@@ -172,7 +172,7 @@ fn extends_path(input: &Path, out: &Path) -> anyhow::Result<String> {
             out.display()
         );
     }
-    let rel = output::relative(&dir_abs, &input_abs);
+    let rel = config::layer_file::relative_to(&input_abs, &dir_abs);
     rel.to_str()
         .map(str::to_owned)
         .with_context(|| format!("--config {}: its path is not UTF-8", input.display()))
